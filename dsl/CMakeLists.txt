@@ -1,0 +1,7 @@
+# The scene language: tokens -> syntax tree -> validated scene model. Knows nothing of Vulkan.
+file(GLOB CAUSTICA_DSL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(caustica_dsl STATIC ${CAUSTICA_DSL_SOURCES})
+target_include_directories(caustica_dsl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(caustica_dsl PUBLIC glm::glm fmt::fmt)
+target_compile_options(caustica_dsl PRIVATE -Wall -Wextra)
+set_target_properties(caustica_dsl PROPERTIES POSITION_INDEPENDENT_CODE ON)

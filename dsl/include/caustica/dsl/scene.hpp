@@ -1,0 +1,128 @@
+// The validated scene model: plain data, world space, no Vulkan.
+//
+// This is the third of the scene language's stages (tokens -> syntax tree -> scene model ->
+// packed buffers). Everything here is already checked: finite numbers, normalised directions,
+// resolved material indices, every shape turned into a world-space quadric.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace caustica {
+
+// Where a token or node came from, printed as `file:line:col`.
+struct FileLoc {
+    std::string file;
+    int line = 0;
+    int column = 0;
+};
+
+// A quadric F(x) = [x 1]^T M [x 1] with M symmetric; inside where F > 0.
+struct Quadric {
+    glm::dmat4 m{0.0};
+};
+
+enum class ShapeKind : std::uint32_t { Sphere, Ellipsoid, Cylinder, Cone, Paraboloid, Plane, General };
+
+// One f * R(x) term: R = Q^3 where Q >= 0, else 0 (paper eq. 1-2).
+struct Perturbation {
+    double factor = 0.0;
+    ShapeKind kind = ShapeKind::General;
+    Quadric q;
+    FileLoc loc;
+};
+
+// A base quadric and its perturbations: F'(x) = F(x) + sum f_i R_i(x).
+struct Shape {
+    ShapeKind kind = ShapeKind::General;
+    Quadric q;
+    std::vector<Perturbation> perturbations;
+    // World-space box that contains the shape's inside, when it is bounded (sphere, ellipsoid
+    // and their positive perturbations); unbounded shapes are clipped by the scene bounds.
+    bool bounded = false;
+    glm::dvec3 boxMin{0.0}, boxMax{0.0};
+    FileLoc loc;
+};
+
+enum class NodeOp : std::uint32_t { Shape, Union, Intersect, Subtract };
+
+// An object tree. Union = max, Intersect = min, Subtract(A, B, ...) = min(A, -B, ...).
+struct Node {
+    NodeOp op = NodeOp::Shape;
+    Shape shape;                 // when op == Shape
+    std::vector<Node> children;  // otherwise (at least one)
+    FileLoc loc;
+};
+
+struct Material {
+    std::string name;
+    bool transparent = false;     // true when `ior` was given
+    double ior = 1.0;             // transparent only
+    glm::dvec3 absorption{0.0};   // per metre, Beer-Lambert (transparent only)
+    double roughness = 0.3;       // Cook-Torrance parameter, (0, 1]
+    glm::dvec3 albedo{0.8};       // opaque receivers
+    double schlick = 1.0;         // 1 diffuse ... 0 mirror (opaque receivers)
+    FileLoc loc;
+};
+
+struct Object {
+    std::string name;
+    int material = -1;  // index into Scene::materials
+    Node root;
+    FileLoc loc;
+};
+
+enum class LightFrame : std::uint32_t { World, Camera };
+
+struct Light {
+    glm::dvec3 direction{0.0, -1.0, 0.0};  // unit, the direction the light travels
+    LightFrame frame = LightFrame::World;  // camera frame: x right, y up, z forward
+    glm::dvec3 irradiance{1.0};            // W/m^2 per channel, on a surface facing the light
+    FileLoc loc;
+};
+
+struct Camera {
+    glm::dvec3 eye{0.0, 1.0, 3.0};
+    glm::dvec3 target{0.0};
+    glm::dvec3 up{0.0, 1.0, 0.0};
+    double fov = 40.0;  // vertical, degrees
+    FileLoc loc;
+};
+
+// Limits the language enforces (documented in README and docs/scene-language.md).
+inline constexpr int kMaxImageSize = 8192;
+inline constexpr int kMaxSlices = 8192;
+inline constexpr int kMaxLights = 8;
+inline constexpr double kMaxFilter = 8.0;
+
+struct RenderSettings {
+    int width = 640;
+    int height = 480;
+    int slices = 256;
+    double filter = 1.0;     // light filter kernel width, in light texels (0 = no filter)
+    double lightScale = 1.0; // light grid resolution relative to the image
+    double maxGain = 16.0;   // bound on the caustic gain of one plane step
+};
+
+struct Bounds {
+    glm::dvec3 min{-2.0};
+    glm::dvec3 max{2.0};
+    bool given = false;
+};
+
+struct Scene {
+    std::string name;  // file stem, e.g. "fig4-ellipsoid"
+    RenderSettings render;
+    Camera camera;
+    std::vector<Light> lights;
+    glm::dvec3 environment{0.0};
+    Bounds bounds;
+    std::vector<Material> materials;
+    std::vector<Object> objects;  // later objects win where they overlap
+};
+
+}  // namespace caustica

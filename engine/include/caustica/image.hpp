@@ -1,0 +1,35 @@
+// Linear RGBA float images and their files (OpenImageIO).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace caustica {
+
+// Row-major, top row first, 4 floats (linear RGB + alpha) per pixel.
+struct ImageRGBA {
+    int width = 0;
+    int height = 0;
+    std::vector<float> pixels;
+
+    ImageRGBA() = default;
+    ImageRGBA(int w, int h) : width(w), height(h), pixels(std::size_t(w) * std::size_t(h) * 4, 0.0f) {}
+    float* at(int x, int y) { return &pixels[(std::size_t(y) * width + x) * 4]; }
+    const float* at(int x, int y) const { return &pixels[(std::size_t(y) * width + x) * 4]; }
+};
+
+class ImageIoError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+// Writes by extension: .exr keeps linear floats; .png (and .jpg/.tif) is tone-mapped to 8-bit sRGB.
+// The file is written to a temporary name beside the target and renamed, so an interrupted write
+// never leaves a truncated image under the final name. Throws ImageIoError.
+void writeImage(const std::string& path, const ImageRGBA& image);
+
+// Reads any format OpenImageIO knows into linear RGBA floats (sRGB 8-bit files are linearised).
+ImageRGBA readImage(const std::string& path);
+
+}  // namespace caustica

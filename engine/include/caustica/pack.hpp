@@ -1,0 +1,30 @@
+// Packing of a validated scene model into the std430 buffers the shaders read
+// (glsl/caustica_shared.h), and the per-frame parameters of a sweep.
+#pragma once
+
+#include <vector>
+
+#include <caustica/dsl/scene.hpp>
+#include <caustica_shared.h>
+
+namespace caustica {
+
+struct PackedScene {
+    std::vector<gpu::GpuShape> shapes;
+    std::vector<gpu::GpuPerturbation> perturbations;
+    std::vector<gpu::GpuNode> nodes;  // one postfix program per object
+    std::vector<gpu::GpuObject> objects;
+    std::vector<gpu::GpuMaterial> materials;
+};
+
+// Throws std::invalid_argument when a tree is deeper than the shader's stack (gpu::CSG_STACK).
+PackedScene packScene(const Scene& scene);
+
+// Camera basis, depth range of the planes over the bounds, light grid over the bounds, lights in
+// world space, image sizes from scene.render.
+gpu::FrameParams makeFrameParams(const Scene& scene);
+
+// Size of the light grid for the given image size and scene.render.lightScale.
+int lightGridSize(int imageSize, double lightScale);
+
+}  // namespace caustica

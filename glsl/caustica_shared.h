@@ -1,0 +1,121 @@
+// Structs, binding numbers and sizes shared by the C++ engine and the GLSL shaders.
+// All storage buffers use std430; every member is a vec4/mat4/uvec4 so that the C++ and GLSL
+// layouts agree without padding rules (checked by static_assert below).
+#ifndef CAUSTICA_SHARED_H
+#define CAUSTICA_SHARED_H
+
+#ifdef __cplusplus
+#include <cstdint>
+#include <glm/glm.hpp>
+namespace caustica::gpu {
+using uint = std::uint32_t;
+using vec4 = glm::vec4;
+using uvec4 = glm::uvec4;
+using mat4 = glm::mat4;
+#define CAUSTICA_CONST inline constexpr uint
+#else
+#define CAUSTICA_CONST const uint
+#endif
+
+// Descriptor set 0 bindings.
+CAUSTICA_CONST BINDING_FRAME = 0;            // FrameParams (storage buffer)
+CAUSTICA_CONST BINDING_SHAPES = 1;           // GpuShape[]
+CAUSTICA_CONST BINDING_PERTURBATIONS = 2;    // GpuPerturbation[]
+CAUSTICA_CONST BINDING_NODES = 3;            // GpuNode[] (postfix programs, one per object)
+CAUSTICA_CONST BINDING_OBJECTS = 4;          // GpuObject[]
+CAUSTICA_CONST BINDING_MATERIALS = 5;        // GpuMaterial[]
+CAUSTICA_CONST BINDING_LIGHT_INTENSITY = 6;  // image2DArray rgba32f: rgb intensity; layer 2*light + (plane & 1)
+CAUSTICA_CONST BINDING_LIGHT_DIRECTION = 7;  // image2DArray rgba32f: xyz direction, w = index of refraction
+CAUSTICA_CONST BINDING_VIEW_POSITION = 8;    // image2D rgba32f: xyz position, w = state (see VIEW_*)
+CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, w = medium (material index + 1, 0 = outside)
+CAUSTICA_CONST BINDING_VIEW_RADIANCE = 10;   // image2D rgba32f: rgb accumulated radiance, a = opacity
+CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path
+
+CAUSTICA_CONST WORKGROUP_X = 8;
+CAUSTICA_CONST WORKGROUP_Y = 8;
+
+CAUSTICA_CONST MAX_LIGHTS = 8;
+CAUSTICA_CONST CSG_STACK = 8;   // deepest postfix stack an object program may need
+
+// Node opcodes of an object's postfix program.
+CAUSTICA_CONST NODE_SHAPE = 0;      // push shape `arg`
+CAUSTICA_CONST NODE_UNION = 1;      // pop b, a; push max(a, b)
+CAUSTICA_CONST NODE_INTERSECT = 2;  // pop b, a; push min(a, b)
+CAUSTICA_CONST NODE_SUBTRACT = 3;   // pop b, a; push min(a, -b)
+
+// View ray states (VIEW_POSITION.w).
+CAUSTICA_CONST VIEW_ALIVE = 0;
+CAUSTICA_CONST VIEW_DONE = 1;
+
+// A base quadric F = x^T q x (x homogeneous, q symmetric, world space) and its perturbations
+// perturbations[first .. first + count).
+struct GpuShape {
+    mat4 q;
+    uvec4 info;  // x = first perturbation, y = count, z = shape kind, w = 0
+};
+
+// f * R(x), R = Q^3 where Q >= 0.
+struct GpuPerturbation {
+    mat4 q;
+    vec4 factor;  // x = form factor
+};
+
+struct GpuNode {
+    uvec4 code;  // x = opcode, y = argument (shape index), zw = 0
+};
+
+struct GpuObject {
+    uvec4 info;     // x = first node, y = node count, z = material index, w = 0
+    vec4 boxMin;    // world-space box containing the object's inside (clipped by the bounds)
+    vec4 boxMax;
+};
+
+struct GpuMaterial {
+    vec4 absorption;  // rgb per metre; w = ior (0 for an opaque receiver)
+    vec4 albedo;      // rgb; w = Schlick parameter (1 diffuse .. 0 mirror)
+    vec4 surface;     // x = Cook-Torrance roughness, yzw = 0
+};
+
+struct GpuLight {
+    vec4 direction;   // world space, unit, the direction of travel; w = 0
+    vec4 irradiance;  // rgb; w = 0
+};
+
+struct FrameParams {
+    vec4 eye;          // xyz; w = tan(fov / 2)
+    vec4 right;        // camera x axis; w = aspect (width / height)
+    vec4 up;           // camera y axis
+    vec4 forward;      // camera z axis (into the scene)
+    vec4 environment;  // rgb radiance of the surroundings
+    vec4 sweep;        // x = depth of plane 0, y = plane spacing, z = plane count, w = index smoothing width (m)
+    vec4 lightGrid;    // camera-space x0, y0 of texel (0,0) and texel size dx, dy
+    vec4 shading;      // x = filter width (texels), y = max caustic gain per plane, z = bisection steps, w = 0
+    vec4 boundsMin;
+    vec4 boundsMax;
+    uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
+    uvec4 counts;      // x = objects, y = lights, zw = 0
+    GpuLight lights[MAX_LIGHTS];
+};
+
+struct SweepPush {
+    uint plane;   // index j of the plane written by this dispatch
+    uint light;   // light index (light pass only)
+    uint pad0;
+    uint pad1;
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(GpuShape) == 80);
+static_assert(sizeof(GpuPerturbation) == 80);
+static_assert(sizeof(GpuNode) == 16);
+static_assert(sizeof(GpuObject) == 48);
+static_assert(sizeof(GpuMaterial) == 48);
+static_assert(sizeof(GpuLight) == 32);
+static_assert(offsetof(FrameParams, image) == 160);
+static_assert(offsetof(FrameParams, lights) == 192);
+static_assert(sizeof(FrameParams) == 192 + 32 * MAX_LIGHTS);
+static_assert(sizeof(SweepPush) == 16);
+}  // namespace caustica::gpu
+#endif
+
+#endif  // CAUSTICA_SHARED_H

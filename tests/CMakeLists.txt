@@ -1,0 +1,12 @@
+# One GoogleTest binary; every tests/test_*.cpp joins it. Vulkan tests run with the validation
+# layer on (the fixtures in vk_test.hpp fail a test on any validation message).
+file(GLOB CAUSTICA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(caustica_tests ${CAUSTICA_TEST_SOURCES})
+target_link_libraries(caustica_tests PRIVATE caustica_engine GTest::gtest GTest::gtest_main)
+target_compile_definitions(caustica_tests PRIVATE
+  CAUSTICA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CAUSTICA_BINARY="$<TARGET_FILE:caustica>")
+add_dependencies(caustica_tests caustica)
+include(GoogleTest)
+gtest_discover_tests(caustica_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "CAUSTICA_VALIDATE=1;VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
