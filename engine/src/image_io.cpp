@@ -1,0 +1,204 @@
+// Image files through OpenImageIO.
+//
+// Writing: .exr (and .hdr) keep the linear floats (32-bit float, RGBA). Every other format is
+// written as 8 bits per channel: each linear colour value is scaled by an exposure of 1, clamped to
+// [0, 1] (NaN becomes 0) and encoded with the sRGB transfer function; alpha is clamped and stored
+// linearly, unassociated. JPEG, which has no alpha, gets RGB only. The bytes go to
+// `<dir>/.<stem>.tmp-<pid>.<ext>` first and are renamed onto the target, so the final name only
+// ever holds a complete image.
+//
+// Reading: any format OpenImageIO reads, as float RGBA. Integer-typed files (8 and 16 bits) are
+// taken as sRGB-encoded unless the file itself declares a linear colour space, and are linearised
+// with the inverse sRGB curve; floating-point files are taken as linear. Alpha is never decoded.
+#include <caustica/image.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <system_error>
+
+#include <unistd.h>
+
+#include <fmt/format.h>
+#include <OpenImageIO/imageio.h>
+
+namespace caustica {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string lowerExtension(const fs::path& path) {
+    std::string ext = path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+bool isFloatFormat(const std::string& ext) { return ext == ".exr" || ext == ".hdr"; }
+
+// The sRGB transfer function (IEC 61966-2-1), linear [0, 1] -> encoded [0, 1].
+float srgbEncode(float linear) {
+    if (linear <= 0.0031308f) return 12.92f * linear;
+    return 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
+}
+
+// Its inverse, encoded [0, 1] -> linear [0, 1].
+float srgbDecode(float encoded) {
+    if (encoded <= 0.04045f) return encoded / 12.92f;
+    return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
+}
+
+// Clamps to [0, 1]; NaN goes to 0, +inf to 1.
+float clampUnit(float x) {
+    if (!(x > 0.0f)) return 0.0f;
+    return x < 1.0f ? x : 1.0f;
+}
+
+std::uint8_t toByte(float unit) { return static_cast<std::uint8_t>(std::lround(unit * 255.0f)); }
+
+std::string oiioMessage(const std::string& message) {
+    return message.empty() ? std::string("unknown OpenImageIO error") : message;
+}
+
+// Removes the temporary file unless released; every early exit of writeImage passes through it.
+struct TempFileGuard {
+    fs::path path;
+    bool armed = true;
+    ~TempFileGuard() {
+        if (!armed) return;
+        std::error_code ec;
+        fs::remove(path, ec);
+    }
+};
+
+}  // namespace
+
+void writeImage(const std::string& path, const ImageRGBA& image) {
+    if (image.width <= 0 || image.height <= 0 ||
+        image.pixels.size() != std::size_t(image.width) * std::size_t(image.height) * 4) {
+        throw ImageIoError(fmt::format("cannot write {}: invalid image of {}x{} with {} floats", path,
+                                       image.width, image.height, image.pixels.size()));
+    }
+    const fs::path target(path);
+    if (target.filename().empty()) throw ImageIoError(fmt::format("cannot write {}: no file name", path));
+    const std::string ext = lowerExtension(target);
+    if (ext.empty()) throw ImageIoError(fmt::format("cannot write {}: no extension to choose a format", path));
+
+    const fs::path dir = target.parent_path();
+    if (!dir.empty()) {
+        std::error_code ec;
+        fs::create_directories(dir, ec);
+        if (ec) {
+            throw ImageIoError(fmt::format("cannot write {}: cannot create directory {}: {}", path, dir.string(),
+                                           ec.message()));
+        }
+    }
+    const fs::path temp =
+        dir / fmt::format(".{}.tmp-{}{}", target.stem().string(), static_cast<long>(::getpid()),
+                          target.extension().string());
+
+    auto out = OIIO::ImageOutput::create(temp.string());
+    if (!out) throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(OIIO::geterror())));
+
+    const std::size_t count = std::size_t(image.width) * std::size_t(image.height);
+    bool ok = false;
+    TempFileGuard guard{temp};
+    if (isFloatFormat(ext)) {
+        const int channels = ext == ".hdr" ? 3 : 4;  // Radiance HDR has no alpha
+        OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
+        if (channels == 4) spec.alpha_channel = 3;
+        spec.attribute("oiio:ColorSpace", "Linear");
+        if (!out->open(temp.string(), spec)) {
+            throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror())));
+        }
+        if (channels == 4) {
+            ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
+        } else {
+            ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data(), 4 * sizeof(float));
+        }
+    } else {
+        const int channels = (ext == ".jpg" || ext == ".jpeg") ? 3 : 4;
+        std::vector<std::uint8_t> bytes(count * channels);
+        for (std::size_t i = 0; i < count; ++i) {
+            const float* p = &image.pixels[i * 4];
+            for (int c = 0; c < 3; ++c) bytes[i * channels + c] = toByte(srgbEncode(clampUnit(p[c] * 1.0f)));
+            if (channels == 4) bytes[i * channels + 3] = toByte(clampUnit(p[3]));
+        }
+        OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::UINT8);
+        if (channels == 4) spec.alpha_channel = 3;
+        spec.attribute("oiio:ColorSpace", "sRGB");
+        spec.attribute("oiio:UnassociatedAlpha", 1);  // store alpha as given, without premultiplying
+        if (ext == ".jpg" || ext == ".jpeg") spec.attribute("Compression", "jpeg:95");
+        if (!out->open(temp.string(), spec)) {
+            throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror())));
+        }
+        ok = out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
+    }
+    if (!ok) {
+        std::string message = oiioMessage(out->geterror());
+        out->close();
+        throw ImageIoError(fmt::format("cannot write {}: {}", path, message));
+    }
+    if (!out->close()) throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror())));
+    out.reset();
+
+    std::error_code ec;
+    fs::rename(temp, target, ec);
+    if (ec) throw ImageIoError(fmt::format("cannot write {}: cannot rename temporary file: {}", path, ec.message()));
+    guard.armed = false;
+}
+
+ImageRGBA readImage(const std::string& path) {
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);  // alpha back as it was stored
+    auto in = OIIO::ImageInput::open(path, &config);
+    if (!in) throw ImageIoError(fmt::format("cannot read {}: {}", path, oiioMessage(OIIO::geterror())));
+
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1) {
+        throw ImageIoError(fmt::format("cannot read {}: unsupported image of {}x{}x{} with {} channels", path,
+                                       spec.width, spec.height, spec.depth, spec.nchannels));
+    }
+    const int width = spec.width;
+    const int height = spec.height;
+    const int channels = std::min(spec.nchannels, 4);
+    const std::size_t count = std::size_t(width) * std::size_t(height);
+    std::vector<float> data(count * channels);
+    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, data.data())) {
+        throw ImageIoError(fmt::format("cannot read {}: {}", path, oiioMessage(in->geterror())));
+    }
+
+    const std::string colorSpace = spec.get_string_attribute("oiio:ColorSpace");
+    const bool integer = spec.format.basetype != OIIO::TypeDesc::FLOAT &&
+                         spec.format.basetype != OIIO::TypeDesc::HALF &&
+                         spec.format.basetype != OIIO::TypeDesc::DOUBLE;
+    const bool declaredLinear = colorSpace == "Linear" || colorSpace == "linear" || colorSpace == "scene_linear";
+    const bool srgb = colorSpace == "sRGB" || (integer && !declaredLinear);
+    // Which of the first `channels` channels is alpha: the declared one, or the last of 2 or 4.
+    int alpha = spec.alpha_channel;
+    if (alpha < 0 || alpha >= channels) alpha = (channels == 2 || channels == 4) ? channels - 1 : -1;
+
+    ImageRGBA image(width, height);
+    for (std::size_t i = 0; i < count; ++i) {
+        const float* src = &data[i * channels];
+        float* dst = &image.pixels[i * 4];
+        float colour[3];
+        int colourChannels = 0;
+        for (int c = 0; c < channels && colourChannels < 3; ++c) {
+            if (c == alpha) continue;
+            colour[colourChannels++] = srgb ? srgbDecode(src[c]) : src[c];
+        }
+        if (colourChannels == 1) colour[1] = colour[2] = colour[0];  // gray
+        else if (colourChannels == 2) colour[2] = 0.0f;              // two colour channels: blue empty
+        else if (colourChannels == 0) colour[0] = colour[1] = colour[2] = 0.0f;
+        dst[0] = colour[0];
+        dst[1] = colour[1];
+        dst[2] = colour[2];
+        dst[3] = alpha >= 0 ? src[alpha] : 1.0f;
+    }
+    return image;
+}
+
+}  // namespace caustica
