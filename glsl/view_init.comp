@@ -1,0 +1,19 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// View rays from the eye through each pixel centre, placed on plane 0.
+#include "sweep.glsl"
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
+    vec2 ndc = (vec2(px) + 0.5) / vec2(frame.image.xy) * 2.0 - 1.0;
+    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
+    vec3 x = frame.eye.xyz + d * (planeDepth(0u) / dot(d, frame.forward.xyz));
+    int o = classify(x);
+    bool blocked = isOpaque(o);  // the first plane starts inside an opaque object: nothing is seen
+    imageStore(viewPosition, px, vec4(x, float(blocked ? VIEW_DONE : VIEW_ALIVE)));
+    imageStore(viewDirection, px, vec4(d, float(o + 1)));
+    imageStore(viewRadiance, px, vec4(0.0, 0.0, 0.0, blocked ? 1.0 : 0.0));
+    imageStore(viewThroughput, px, vec4(blocked ? vec3(0.0) : vec3(1.0), 0.0));
+}

@@ -1,0 +1,100 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// View pass for plane j (paper steps 7-9): each ray steps to plane j. Where it crosses a surface
+// on the way (a change of the owning object), the crossing is located by bisection and shaded
+// with the analytic normal: receivers are lit from the light buffer of plane j-1 and end the ray;
+// at dielectric interfaces the environment and the lights' highlights are reflected with Fresnel's
+// weight and the ray refracts by Snell's law (or reflects at total internal reflection). Media
+// absorb by Beer-Lambert. Radiance is composited front to back through the path's throughput.
+#include "sweep.glsl"
+
+const int kMaxCrossings = 4;  // surfaces one ray may cross between two planes
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
+    vec4 position = imageLoad(viewPosition, px);
+    if (position.w != float(VIEW_ALIVE)) return;
+    vec4 direction = imageLoad(viewDirection, px);
+    vec4 radiance = imageLoad(viewRadiance, px);
+    vec3 throughput = imageLoad(viewThroughput, px).rgb;
+
+    vec3 x = position.xyz, d = direction.xyz;
+    int medium = int(direction.w) - 1;
+    uint j = push.plane;
+    vec3 fwd = frame.forward.xyz, env = frame.environment.rgb;
+    float zj = planeDepth(j);
+    bool done = false;
+    int bisections = int(frame.shading.z);
+
+    for (int crossing = 0; crossing <= kMaxCrossings && !done; ++crossing) {
+        float df = dot(d, fwd);
+        if (df <= 1e-4) {  // it cannot reach the next plane: it leaves the sweep sideways or back
+            radiance.rgb += throughput * env;
+            done = true;
+            break;
+        }
+        float t = (zj - depthOf(x)) / df;
+        if (t <= 0.0) break;
+        vec3 y = x + d * t;
+        int objectY = classify(y);
+        if (objectY == medium || crossing == kMaxCrossings) {
+            throughput *= exp(-absorptionOf(medium) * t);
+            x = y;
+            break;
+        }
+        // Locate the first change of owner on [x, y].
+        vec3 a = x, b = y;
+        int objectB = objectY;
+        for (int k = 0; k < bisections; ++k) {
+            vec3 m = 0.5 * (a + b);
+            int om = classify(m);
+            if (om == medium) a = m;
+            else { b = m; objectB = om; }
+        }
+        vec3 hit = 0.5 * (a + b);
+        throughput *= exp(-absorptionOf(medium) * length(hit - x));
+        int surface = interfaceObject(medium, objectB);
+        vec3 nOut = outwardNormal(surface, hit);
+        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
+        vec3 v = -d;
+
+        if (isOpaque(objectB)) {  // a receiver: shade and stop
+            GpuMaterial m = materials[materialOf(objectB)];
+            vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
+            for (uint l = 0u; l < frame.counts.y; ++l) {
+                LightSample s = lightAt(a, l, j);
+                lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, -s.direction);
+            }
+            radiance.rgb += throughput * lit;
+            radiance.a = 1.0;
+            throughput = vec3(0.0);
+            done = true;
+            break;
+        }
+
+        float n1 = iorOf(medium), n2 = iorOf(objectB);
+        float fr = fresnelDielectric(dot(n, v), n1, n2);
+        float alpha = materials[materialOf(surface)].surface.x;
+        vec3 reflected = fr * env;
+        for (uint l = 0u; l < frame.counts.y; ++l) {
+            LightSample s = lightAt(a, l, j);
+            reflected += s.intensity * cookTorrance(n, v, -s.direction, alpha, n1, n2);
+        }
+        radiance.rgb += throughput * reflected;
+        if (fr >= 1.0) {  // total internal reflection: stays in the medium
+            d = reflect(d, n);
+            x = a;
+        } else {
+            throughput *= 1.0 - fr;
+            d = refract(d, n, n1 / n2);
+            x = b;
+            medium = objectB;
+        }
+    }
+
+    imageStore(viewPosition, px, vec4(x, float(done ? VIEW_DONE : VIEW_ALIVE)));
+    imageStore(viewDirection, px, vec4(d, float(medium + 1)));
+    imageStore(viewRadiance, px, radiance);
+    imageStore(viewThroughput, px, vec4(throughput, 0.0));
+}
