@@ -24,7 +24,10 @@ find_package(glm REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Vulkan REQUIRED)
-find_package(OpenImageIO REQUIRED)
+# Debian's OpenImageIO CMake package points at OpenCV and PyImath files it does not depend on;
+# its pkg-config file is self-contained.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 add_compile_definitions(CAUSTICA_VERSION="${PROJECT_VERSION}")

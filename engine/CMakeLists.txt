@@ -4,7 +4,7 @@ file(GLOB CAUSTICA_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 add_library(caustica_engine STATIC ${CAUSTICA_ENGINE_SOURCES})
 target_include_directories(caustica_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(caustica_engine PUBLIC caustica_dsl caustica_glsl Vulkan::Headers fmt::fmt
-                      PRIVATE OpenImageIO::OpenImageIO ${CMAKE_DL_LIBS})
+                      PRIVATE PkgConfig::OpenImageIO ${CMAKE_DL_LIBS})
 target_compile_definitions(caustica_engine PUBLIC VK_NO_PROTOTYPES)
 target_compile_options(caustica_engine PRIVATE -Wall -Wextra)
 set_target_properties(caustica_engine PROPERTIES POSITION_INDEPENDENT_CODE ON)
