@@ -1,18 +1,12 @@
-// Shared by the sweep's compute shaders: bindings, the evaluation of the packed object trees,
-// the media, the light-buffer lookups and the shading models. See docs/method.md.
+// Shared by the sweep's compute shaders: bindings, the light-buffer lookups and the planes; the
+// evaluation of the packed object trees, the media and the shading models come from scene.glsl.
+// See docs/method.md.
 #ifndef CAUSTICA_SWEEP_GLSL
 #define CAUSTICA_SWEEP_GLSL
 
-#include "caustica_shared.h"
+#include "scene.glsl"
 
 layout(local_size_x = WORKGROUP_X, local_size_y = WORKGROUP_Y) in;
-
-layout(std430, set = 0, binding = BINDING_FRAME) readonly buffer FrameBuffer { FrameParams frame; };
-layout(std430, set = 0, binding = BINDING_SHAPES) readonly buffer ShapeBuffer { GpuShape shapes[]; };
-layout(std430, set = 0, binding = BINDING_PERTURBATIONS) readonly buffer PerturbationBuffer { GpuPerturbation perturbations[]; };
-layout(std430, set = 0, binding = BINDING_NODES) readonly buffer NodeBuffer { GpuNode nodes[]; };
-layout(std430, set = 0, binding = BINDING_OBJECTS) readonly buffer ObjectBuffer { GpuObject objects[]; };
-layout(std430, set = 0, binding = BINDING_MATERIALS) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
 
 layout(set = 0, binding = BINDING_LIGHT_INTENSITY, rgba32f) uniform image2DArray lightIntensity;
 layout(set = 0, binding = BINDING_LIGHT_DIRECTION, rgba32f) uniform image2DArray lightDirection;
@@ -22,119 +16,6 @@ layout(set = 0, binding = BINDING_VIEW_RADIANCE, rgba32f) uniform image2D viewRa
 layout(set = 0, binding = BINDING_VIEW_THROUGHPUT, rgba32f) uniform image2D viewThroughput;
 
 layout(push_constant) uniform PushConstants { SweepPush push; };
-
-const float PI = 3.14159265358979;
-
-// ---------------------------------------------------------------------------------------------
-// Functions: value and analytic gradient packed as vec4(grad.xyz, value).
-
-vec4 quadricEval(mat4 q, vec3 p) {
-    vec4 h = vec4(p, 1.0);
-    vec4 qh = q * h;  // q is symmetric, so grad F = 2 (q h).xyz
-    return vec4(2.0 * qh.xyz, dot(h, qh));
-}
-
-// F' = F + sum f_i R_i, R_i = Q_i^3 where Q_i >= 0 (C^2, grad R = 3 Q^2 grad Q).
-vec4 shapeEval(uint s, vec3 p) {
-    uvec4 info = shapes[s].info;
-    vec4 f = quadricEval(shapes[s].q, p);
-    for (uint i = 0u; i < info.y; ++i) {
-        uint k = info.x + i;
-        vec4 q = quadricEval(perturbations[k].q, p);
-        if (q.w > 0.0) {
-            float q2 = q.w * q.w;
-            f += perturbations[k].factor.x * vec4(3.0 * q2 * q.xyz, q2 * q.w);
-        }
-    }
-    return f;
-}
-
-// Runs the object's postfix program: union = max, intersect = min, subtract = min(a, -b).
-vec4 objectEval(uint o, vec3 p) {
-    vec4 stack[CSG_STACK];
-    int sp = 0;
-    uint first = objects[o].info.x, count = objects[o].info.y;
-    for (uint n = first; n < first + count; ++n) {
-        uvec4 code = nodes[n].code;
-        if (code.x == NODE_SHAPE) {
-            stack[sp++] = shapeEval(code.y, p);
-        } else {
-            vec4 b = stack[--sp];
-            vec4 a = stack[sp - 1];
-            if (code.x == NODE_UNION) a = a.w >= b.w ? a : b;
-            else if (code.x == NODE_INTERSECT) a = a.w <= b.w ? a : b;
-            else a = a.w <= -b.w ? a : -b;
-            stack[sp - 1] = a;
-        }
-    }
-    return stack[0];
-}
-
-bool inBox(vec3 p, vec3 lo, vec3 hi) { return all(greaterThanEqual(p, lo)) && all(lessThanEqual(p, hi)); }
-bool inBounds(vec3 p) { return inBox(p, frame.boundsMin.xyz, frame.boundsMax.xyz); }
-
-// The object that owns point p: the last declared one whose inside holds it, or -1.
-int classify(vec3 p) {
-    if (!inBounds(p)) return -1;
-    for (int o = int(frame.counts.x) - 1; o >= 0; --o) {
-        if (!inBox(p, objects[o].boxMin.xyz, objects[o].boxMax.xyz)) continue;
-        if (objectEval(uint(o), p).w > 0.0) return o;
-    }
-    return -1;
-}
-
-uint materialOf(int o) { return objects[o].info.z; }
-bool isOpaque(int o) { return o >= 0 && materials[materialOf(o)].absorption.w <= 0.0; }
-float iorOf(int o) { return o < 0 ? 1.0 : max(materials[materialOf(o)].absorption.w, 1e-3); }
-vec3 absorptionOf(int o) { return o < 0 ? vec3(0.0) : materials[materialOf(o)].absorption.rgb; }
-
-// The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
-int interfaceObject(int from, int to) { return to > from ? to : from; }
-
-// Outward unit normal of object o at p (F' grows inwards).
-vec3 outwardNormal(int o, vec3 p) {
-    vec3 g = objectEval(uint(o), p).xyz;
-    float l = length(g);
-    return l > 0.0 ? -g / l : vec3(0.0, 0.0, 1.0);
-}
-
-// Refractive index smoothed over `width` metres around every transparent surface, composited in
-// declaration order so that later objects win: n = n_prev + (n_o - n_prev) S(F'/(|grad F'| w)).
-// Returns vec4(grad n, n).
-vec4 indexField(vec3 p, float width) {
-    vec4 field = vec4(0.0, 0.0, 0.0, 1.0);
-    if (!inBounds(p)) return field;
-    for (uint o = 0u; o < frame.counts.x; ++o) {
-        float nO = materials[objects[o].info.z].absorption.w;
-        if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
-        if (!inBox(p, objects[o].boxMin.xyz - width, objects[o].boxMax.xyz + width)) continue;
-        vec4 f = objectEval(o, p);
-        float gl = length(f.xyz);
-        if (gl < 1e-20) continue;
-        float s = f.w / (gl * width);
-        if (s <= -1.0) continue;
-        float t = 1.0, dt = 0.0;
-        if (s < 1.0) {
-            t = 0.5 + 0.75 * s - 0.25 * s * s * s;  // C1 step from -1 to 1
-            dt = 0.75 * (1.0 - s * s);
-        }
-        vec3 gradT = dt / width * (f.xyz / gl);
-        field.xyz = (1.0 - t) * field.xyz + (nO - field.w) * gradT;
-        field.w = mix(field.w, nO, t);
-    }
-    return field;
-}
-
-// Unpolarised Fresnel reflectance of a dielectric interface (1 at total internal reflection).
-float fresnelDielectric(float cosI, float etaI, float etaT) {
-    cosI = clamp(cosI, 0.0, 1.0);
-    float sinT2 = (etaI / etaT) * (etaI / etaT) * (1.0 - cosI * cosI);
-    if (sinT2 >= 1.0) return 1.0;
-    float cosT = sqrt(1.0 - sinT2);
-    float rs = (etaI * cosI - etaT * cosT) / (etaI * cosI + etaT * cosT);
-    float rp = (etaT * cosI - etaI * cosT) / (etaT * cosI + etaI * cosT);
-    return 0.5 * (rs * rs + rp * rp);
-}
 
 // ---------------------------------------------------------------------------------------------
 // Planes and the light grid.
@@ -213,48 +94,6 @@ LightSample lightAt(vec3 p, uint light, uint j) {
         s = lookupLight(lightTexelCoord(q), light, layer);
     }
     return s;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Shading.
-
-// GGX (Trowbridge-Reitz) distribution, alpha = roughness.
-float ggx(float nh, float alpha) {
-    float a2 = alpha * alpha;
-    float d = nh * nh * (a2 - 1.0) + 1.0;
-    return a2 / (PI * d * d);
-}
-
-// Smith-Schlick masking for GGX.
-float smithG1(float nx, float alpha) {
-    float k = alpha * 0.5;
-    return nx / (nx * (1.0 - k) + k);
-}
-
-// Cook-Torrance specular BRDF of a dielectric interface (times cos), without the light.
-float cookTorrance(vec3 n, vec3 v, vec3 l, float alpha, float etaI, float etaT) {
-    float nl = dot(n, l), nv = dot(n, v);
-    if (nl <= 0.0 || nv <= 0.0) return 0.0;
-    vec3 h = normalize(l + v);
-    float f = fresnelDielectric(dot(v, h), etaI, etaT);
-    alpha = max(alpha, 1e-3);
-    return f * ggx(max(dot(n, h), 0.0), alpha) * smithG1(nl, alpha) * smithG1(nv, alpha) / (4.0 * nv);
-}
-
-// Schlick's distribution Z(t) = r / (pi (1 + r t^2 - t^2)^2): r = 1 uniform, r -> 0 a mirror.
-float schlickZ(float t, float r) {
-    float d = 1.0 + r * t * t - t * t;
-    return r / (PI * d * d);
-}
-
-// Receiver: albedo * [ s/pi + (1 - s) Z(n.h; s) G / (4 n.l n.v) ] times n.l, s = Schlick parameter.
-vec3 receiverBrdfCos(vec3 albedo, float s, vec3 n, vec3 v, vec3 l) {
-    float nl = dot(n, l), nv = dot(n, v);
-    if (nl <= 0.0 || nv <= 0.0) return vec3(0.0);
-    vec3 h = normalize(l + v);
-    float r = max(s, 1e-3);
-    float glossy = schlickZ(max(dot(n, h), 0.0), r) * smithG1(nl, r) * smithG1(nv, r) / (4.0 * nl * nv);
-    return albedo * (s / PI + (1.0 - s) * glossy) * nl;
 }
 
 #endif
