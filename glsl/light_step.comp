@@ -31,6 +31,21 @@ LightSample filteredLight(vec2 f, uint light, int layer, float width) {
     return r;
 }
 
+// The optical direction v = n d advanced by the integrated index gradient, renormalised so that
+// |v| = n at the end of the step: the component of n d across the gradient is kept exactly, which
+// is Snell's law for a planar interface; where no real direction keeps it, the ray is reflected
+// (total internal reflection).
+vec3 bend(vec3 d, float nStart, vec3 kick, float nEnd) {
+    float kl = length(kick);
+    if (kl < 1e-12) return d;
+    vec3 g = kick / kl;
+    float dn = dot(d, g);
+    vec3 dt = nStart * (d - dn * g) / nEnd;  // the tangential part of n d is unchanged by the kick
+    float dt2 = dot(dt, dt);
+    if (dt2 >= 1.0) return d - 2.0 * dn * g;
+    return dt + (dn >= 0.0 ? 1.0 : -1.0) * sqrt(1.0 - dt2) * g;
+}
+
 void main() {
     ivec2 t = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = lightGridSize();
@@ -82,13 +97,13 @@ void main() {
     if (bends) {
         const int steps = 8;
         float h = len / float(steps);
-        vec3 v = n0.w * d;
+        vec3 kick = vec3(0.0);  // integral of grad n along the segment
         for (int k = 0; k < steps; ++k) {
             vec3 x = q + seg * ((float(k) + 0.5) / float(steps));
-            v += indexField(x, width).xyz * h;
+            kick += indexField(x, width).xyz * h;
             tau += absorptionOf(classify(x)) * h;
         }
-        d = normalize(v);
+        d = bend(d, n0.w, kick, n2.w);
     } else {
         tau = absorptionOf(classify(q + 0.5 * seg)) * len;
     }
