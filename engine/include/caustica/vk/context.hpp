@@ -1,0 +1,132 @@
+// The Vulkan context: instance (API 1.3), optional validation with a recording messenger, one
+// physical device, one logical device with one compute queue, and the memory allocator.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <caustica/vk/error.hpp>
+#include <caustica/vk/handles.hpp>
+
+namespace caustica::vk {
+
+class Allocator;
+
+struct ContextOptions {
+    // Turns on VK_LAYER_KHRONOS_validation with synchronization validation. The environment
+    // variable CAUSTICA_VALIDATE=1 turns it on as well.
+    bool validate = false;
+    // Empty: automatic (discrete > integrated > virtual > CPU). Digits: the device's index in
+    // listDevices(); otherwise a case-insensitive substring of its name.
+    std::string device;
+    std::string applicationName = "caustica";
+};
+
+// A physical device as listDevices() and the context describe it.
+struct DeviceInfo {
+    std::uint32_t index = 0;
+    std::string name;
+    VkPhysicalDeviceType type = VK_PHYSICAL_DEVICE_TYPE_OTHER;
+    std::uint32_t apiVersion = 0;
+    std::string driver;              // driver name and info, e.g. "llvmpipe: Mesa 22.3.6"
+    std::uint64_t deviceLocalBytes = 0;
+    bool suitable = false;           // Vulkan 1.3, a compute queue, maintenance4, synchronization2
+    std::string unsuitableBecause;   // empty when suitable
+};
+
+const char* deviceTypeName(VkPhysicalDeviceType type);
+// "Vulkan 1.3.238"
+std::string versionString(std::uint32_t apiVersion);
+// One line: "[0] llvmpipe (LLVM 15.0.6, 256 bits) (cpu, Vulkan 1.3.230, llvmpipe: Mesa 22.3.6)".
+std::string describe(const DeviceInfo& device);
+
+// Every Vulkan physical device the loader finds, with a bare instance (no validation).
+std::vector<DeviceInfo> listDevices();
+
+// Warnings and errors reported through VK_EXT_debug_utils while validation is on.
+struct ValidationMessage {
+    VkDebugUtilsMessageSeverityFlagBitsEXT severity;
+    std::string id;    // e.g. "SYNC-HAZARD-READ-AFTER-WRITE" or a VUID
+    std::string text;  // the full message
+};
+
+class Context {
+public:
+    explicit Context(const ContextOptions& options = {});
+    ~Context();
+    Context(const Context&) = delete;
+    Context& operator=(const Context&) = delete;
+
+    VkInstance instance() const noexcept { return instance_; }
+    VkPhysicalDevice physicalDevice() const noexcept { return physical_; }
+    VkDevice device() const noexcept { return device_; }
+    VkQueue queue() const noexcept { return queue_; }
+    std::uint32_t queueFamily() const noexcept { return queueFamily_; }
+    const DeviceInfo& deviceInfo() const noexcept { return info_; }
+    const VkPhysicalDeviceProperties& properties() const noexcept { return properties_; }
+    const VkPhysicalDeviceLimits& limits() const noexcept { return properties_.limits; }
+    const VkPhysicalDeviceMemoryProperties& memoryProperties() const noexcept { return memory_; }
+    // The largest single allocation the device allows (Vulkan 1.1 maintenance3).
+    VkDeviceSize maxMemoryAllocationSize() const noexcept { return maxAllocation_; }
+    Allocator& allocator() noexcept { return *allocator_; }
+
+    // Timestamps on the compute queue: unsupported when the queue has no valid timestamp bits.
+    bool timestampsSupported() const noexcept { return timestampValidBits_ > 0; }
+    std::uint32_t timestampValidBits() const noexcept { return timestampValidBits_; }
+    double timestampPeriodNs() const noexcept { return properties_.limits.timestampPeriod; }
+
+    // VK_EXT_memory_budget: what this process may still allocate from `heap` (bytes); without the
+    // extension, the heap's size.
+    bool memoryBudgetSupported() const noexcept { return memoryBudget_; }
+    VkDeviceSize heapBudget(std::uint32_t heap) const;
+
+    bool validationEnabled() const noexcept { return validation_; }
+    bool synchronizationValidationEnabled() const noexcept { return syncValidation_; }
+    std::vector<ValidationMessage> validationMessages() const;
+    std::size_t validationMessageCount() const;
+    void clearValidationMessages();
+
+    // Gives `handle` a debug name (shown in validation messages and debuggers); a no-op without
+    // VK_EXT_debug_utils.
+    void setName(VkObjectType type, std::uint64_t handle, const std::string& name) const;
+    template <class Handle>
+    void name(Handle handle, VkObjectType type, const std::string& name) const {
+        setName(type, reinterpret_cast<std::uint64_t>(handle), name);
+    }
+
+    // Submits one command buffer and waits for it with a timeout; throws VulkanError
+    // (VK_TIMEOUT, VK_ERROR_DEVICE_LOST, ...) instead of hanging.
+    void submitAndWait(VkCommandBuffer commands, VkFence fence,
+                       std::chrono::milliseconds timeout = kDefaultTimeout) const;
+    static constexpr std::chrono::milliseconds kDefaultTimeout{60000};
+
+    // Called by the messenger; public only for the C callback.
+    void recordMessage(ValidationMessage message);
+
+private:
+    bool validation_ = false;
+    bool syncValidation_ = false;
+    bool debugUtils_ = false;
+    bool memoryBudget_ = false;
+    VkInstance instance_ = VK_NULL_HANDLE;
+    UniqueMessenger messenger_;
+    VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+    DeviceInfo info_;
+    VkPhysicalDeviceProperties properties_{};
+    VkPhysicalDeviceMemoryProperties memory_{};
+    VkDeviceSize maxAllocation_ = 0;
+    std::uint32_t queueFamily_ = 0;
+    std::uint32_t timestampValidBits_ = 0;
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkQueue queue_ = VK_NULL_HANDLE;
+    std::unique_ptr<Allocator> allocator_;
+
+    mutable std::mutex messagesMutex_;
+    std::vector<ValidationMessage> messages_;
+};
+
+}  // namespace caustica::vk

@@ -1,0 +1,92 @@
+// Compute pipelines from embedded SPIR-V: the one descriptor set layout and push-constant range
+// all shaders share (glsl/caustica_shared.h), specialization constants, and a pipeline cache.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <caustica/vk/context.hpp>
+#include <caustica/vk/memory.hpp>
+
+namespace caustica::vk {
+
+// SPIR-V words of one shader, as the build embeds them (caustica/shaders/NAME.h).
+struct ShaderCode {
+    std::string name;
+    std::span<const std::uint32_t> words;
+};
+
+// ShaderCode for the shader glsl/NAME.comp; needs #include <caustica/shaders/NAME.h>.
+#define CAUSTICA_SHADER(NAME) \
+    ::caustica::vk::ShaderCode { #NAME, std::span<const std::uint32_t>(spirv_##NAME) }
+
+// Values for `layout(constant_id = N) const ...` declarations. Every value is 4 bytes (int,
+// uint, float, bool as VkBool32).
+class SpecConstants {
+public:
+    SpecConstants& set(std::uint32_t id, std::uint32_t value);
+    SpecConstants& set(std::uint32_t id, std::int32_t value);
+    SpecConstants& set(std::uint32_t id, float value);
+    SpecConstants& set(std::uint32_t id, bool value);
+
+    bool empty() const noexcept { return entries_.empty(); }
+    // Valid while this object lives and is not changed.
+    const VkSpecializationInfo* info() const;
+    // Identical for identical (id, bits) sets, whatever order they were set in.
+    std::string key() const;
+
+private:
+    SpecConstants& setBits(std::uint32_t id, std::uint32_t bits);
+    std::map<std::uint32_t, std::uint32_t> entries_;  // id -> bits, sorted by id
+    mutable std::vector<VkSpecializationMapEntry> map_;
+    mutable std::vector<std::uint32_t> data_;
+    mutable VkSpecializationInfo info_{};
+};
+
+// Descriptor set layout with bindings 0..11 (0-5 storage buffers, 6-7 storage image 2D arrays,
+// 8-11 storage images 2D), a pipeline layout with one push-constant range of
+// sizeof(gpu::SweepPush) bytes, and one descriptor set to fill.
+class SweepLayout {
+public:
+    explicit SweepLayout(Context& context);
+
+    VkDescriptorSetLayout setLayout() const noexcept { return setLayout_.get(); }
+    VkPipelineLayout pipelineLayout() const noexcept { return pipelineLayout_.get(); }
+    VkDescriptorSet set() const noexcept { return set_; }
+    static std::uint32_t pushBytes();
+
+    // Points `binding` at the whole of `buffer` (bindings 0-5) or at `image` in GENERAL layout
+    // (bindings 6-11). Only call while no submitted work uses the set.
+    void bind(std::uint32_t binding, const Buffer& buffer);
+    void bind(std::uint32_t binding, const Image& image);
+
+private:
+    Context* context_;
+    UniqueDescriptorSetLayout setLayout_;
+    UniquePipelineLayout pipelineLayout_;
+    UniqueDescriptorPool pool_;
+    VkDescriptorSet set_ = VK_NULL_HANDLE;  // freed with the pool
+};
+
+// Compute pipelines of one layout, cached by (shader name, specialization constants).
+class PipelineCache {
+public:
+    PipelineCache(Context& context, VkPipelineLayout layout);
+
+    VkPipeline get(const ShaderCode& shader, const SpecConstants& constants = {});
+    std::size_t size() const noexcept { return pipelines_.size(); }
+    std::uint64_t created() const noexcept { return created_; }
+
+private:
+    VkShaderModule module(const ShaderCode& shader);
+    Context* context_;
+    VkPipelineLayout layout_;
+    std::map<std::string, UniqueShaderModule> modules_;
+    std::map<std::string, UniquePipeline> pipelines_;
+    std::uint64_t created_ = 0;
+};
+
+}  // namespace caustica::vk
