@@ -10,3 +10,8 @@ add_dependencies(caustica_tests caustica)
 include(GoogleTest)
 gtest_discover_tests(caustica_tests DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "CAUSTICA_VALIDATE=1;VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
+
+# libFuzzer targets (clang): tests/fuzz, run by scripts/fuzz.
+if(CAUSTICA_FUZZ)
+  add_subdirectory(fuzz)
+endif()
