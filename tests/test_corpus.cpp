@@ -1,0 +1,126 @@
+// Replays the saved fuzzing corpus (tests/fuzz/corpus) through the properties the libFuzzer targets
+// check (tests/fuzz/properties.hpp), in the normal build: a fixed pass over every saved input. Inputs
+// the fuzzers found to break a property are also named regression tests at the end of this file.
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#define CAUSTICA_PROPERTIES_PACK 1
+#include "fuzz/properties.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kCorpus = fs::path(CAUSTICA_SOURCE_DIR) / "tests" / "fuzz" / "corpus";
+
+std::vector<std::string> corpusFiles() {
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (auto& entry : fs::directory_iterator(kCorpus, ec))
+        if (entry.is_regular_file()) names.push_back(entry.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+}
+
+std::string readBytes(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Both fuzz targets' properties for one input given as bytes; the end-to-end one goes through a file.
+void expectProperties(const std::string& bytes, const std::string& label) {
+    EXPECT_EQ(caustica::fuzz::checkParse(bytes, label + ".scene"), "") << label;
+    const fs::path file = fs::temp_directory_path() / ("caustica-corpus-" + label + ".scene");
+    {
+        std::ofstream out(file, std::ios::binary);
+        out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    }
+    EXPECT_EQ(caustica::fuzz::checkFile(file.string(), bytes), "") << label;
+    fs::remove(file);
+}
+
+class Corpus : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Corpus, KeepsEveryProperty) {
+    const fs::path path = kCorpus / GetParam();
+    const std::string bytes = readBytes(path);
+    EXPECT_EQ(caustica::fuzz::checkParse(bytes, path.string()), "") << path;
+    EXPECT_EQ(caustica::fuzz::checkFile(path.string(), bytes), "") << path;
+}
+
+std::string testName(const ::testing::TestParamInfo<std::string>& info) {
+    std::string name;
+    for (char c : info.param) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+    return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Saved, Corpus, ::testing::ValuesIn(corpusFiles()), testName);
+
+TEST(CorpusContents, HoldsTheSamplesAndTheHandWrittenScenes) {
+    const auto names = corpusFiles();
+    EXPECT_GE(names.size(), 30u);
+    for (auto& sample : fs::directory_iterator(fs::path(CAUSTICA_SOURCE_DIR) / "samples")) {
+        if (sample.path().extension() != ".scene") continue;
+        const std::string name = sample.path().filename().string();
+        ASSERT_TRUE(std::find(names.begin(), names.end(), name) != names.end()) << name << " is not in the corpus";
+        EXPECT_EQ(readBytes(kCorpus / name), readBytes(sample.path())) << name << " differs from samples/";
+    }
+}
+
+TEST(CorpusContents, SamplesAreValidScenes) {
+    for (auto& sample : fs::directory_iterator(fs::path(CAUSTICA_SOURCE_DIR) / "samples")) {
+        if (sample.path().extension() != ".scene") continue;
+        auto r = caustica::loadSceneFile(sample.path().string());
+        EXPECT_TRUE(r.ok()) << sample.path();
+    }
+}
+
+// The property checks themselves notice what they are meant to notice.
+TEST(CorpusProperties, DiagnosticChecksRejectBadLocations) {
+    using caustica::Diagnostic;
+    const std::string text = "ab\ncd\n";
+    std::vector<Diagnostic> good = {{Diagnostic::Severity::Error, {"f.scene", 2, 3}, "x"},
+                                    {Diagnostic::Severity::Error, {"f.scene", 0, 0}, "y"}};
+    EXPECT_EQ(caustica::fuzz::checkDiagnostics(good, text, "f.scene"), "");
+    EXPECT_NE(caustica::fuzz::checkDiagnostics({{Diagnostic::Severity::Error, {"f.scene", 4, 1}, "x"}}, text, "f.scene"), "");
+    EXPECT_NE(caustica::fuzz::checkDiagnostics({{Diagnostic::Severity::Error, {"f.scene", 1, 0}, "x"}}, text, "f.scene"), "");
+    EXPECT_NE(caustica::fuzz::checkDiagnostics({{Diagnostic::Severity::Error, {"f.scene", 1, 5}, "x"}}, text, "f.scene"), "");
+    EXPECT_NE(caustica::fuzz::checkDiagnostics({{Diagnostic::Severity::Error, {"g.scene", 1, 1}, "x"}}, text, "f.scene"), "");
+    EXPECT_NE(caustica::fuzz::checkDiagnostics({{Diagnostic::Severity::Error, {"f.scene", 1, 1}, "a\nb"}}, text, "f.scene"), "");
+    EXPECT_NE(caustica::fuzz::checkDiagnostics({{Diagnostic::Severity::Error, {"f.scene", 2, 1}, "x"},
+                                                {Diagnostic::Severity::Error, {"f.scene", 1, 1}, "x"}},
+                                               text, "f.scene"),
+              "");
+}
+
+// ---- regressions (each input is also in tests/fuzz/corpus) ------------------------------------
+
+// formatSyntax moves an item that needs the next token (`perturb` without its shape, `material`
+// without its name) in front of other items, where it takes the next word: the second format
+// differs from the first. Only invalid scenes have such an item (dsl/src/format.cpp).
+TEST(CorpusRegression, FormatterKeepsAnOpenEndedPerturbLast) {
+    const std::string text = "object o { sphere { translate 1 0 0 perturb 0.5 } }\n";
+    const caustica::SyntaxTree tree = caustica::parseSyntax(text, "t.scene");
+    ASSERT_TRUE(tree.ok());
+    const std::string once = caustica::formatSyntax(tree);
+    EXPECT_EQ(caustica::formatSyntax(caustica::parseSyntax(once, "t.scene")), once);
+    expectProperties(text, "open-ended-perturb");
+}
+
+TEST(CorpusRegression, FormatterKeepsAnOpenEndedNameLast) {
+    const std::string text = "object o { sphere { center 0 0 0 radius 1 } material }\n";
+    const caustica::SyntaxTree tree = caustica::parseSyntax(text, "t.scene");
+    ASSERT_TRUE(tree.ok());
+    const std::string once = caustica::formatSyntax(tree);
+    EXPECT_EQ(caustica::formatSyntax(caustica::parseSyntax(once, "t.scene")), once);
+    expectProperties(text, "open-ended-name");
+}
+
+}  // namespace
