@@ -98,6 +98,8 @@ inline constexpr int kMaxImageSize = 8192;
 inline constexpr int kMaxSlices = 8192;
 inline constexpr int kMaxLights = 8;
 inline constexpr double kMaxFilter = 8.0;
+inline constexpr double kMaxLightScale = 4.0;  // render.lightScale in (0, kMaxLightScale]
+inline constexpr double kMaxGain = 1e6;        // render.maxGain in (0, kMaxGain]
 
 struct RenderSettings {
     int width = 640;

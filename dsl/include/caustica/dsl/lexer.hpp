@@ -1,0 +1,41 @@
+// Stage 1 of the scene language: bytes -> tokens with locations.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "caustica/dsl/diagnostics.hpp"
+
+namespace caustica {
+
+enum class TokenKind { Word, Number, LBrace, RBrace, End };
+
+struct Token {
+    TokenKind kind = TokenKind::End;
+    std::string text;     // the spelling as written
+    double number = 0.0;  // for numbers
+    FileLoc loc;
+};
+
+struct TokenList {
+    std::vector<Token> tokens;  // always ends with one End token
+    std::vector<Diagnostic> diagnostics;
+};
+
+// Checks that `text` is text: no NUL bytes and valid UTF-8. Returns the location of the first
+// offending byte and why, or nothing when it is text.
+struct TextProblem {
+    FileLoc loc;
+    std::string message;  // "not a text file (NUL byte)" / "not a text file (invalid UTF-8)"
+};
+std::optional<TextProblem> checkText(std::string_view text, const std::string& filename);
+
+// Words are [A-Za-z_][A-Za-z0-9_-]*; numbers are decimal with an optional sign, fraction and
+// exponent; `#` starts a comment that runs to the end of the line. Columns count characters.
+TokenList tokenize(std::string_view text, const std::string& filename);
+
+const char* tokenKindName(TokenKind kind);
+
+}  // namespace caustica

@@ -1,0 +1,131 @@
+#include "caustica/dsl/format.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "caustica/dsl/parser.hpp"
+
+namespace caustica {
+
+std::string formatNumber(double value) {
+    if (value == 0.0) return std::signbit(value) ? "-0" : "0";
+    return fmt::format("{}", value);  // shortest spelling that reads back exactly
+}
+
+namespace {
+
+// Canonical order of the parameters in each kind of block; anything else keeps its written order
+// after them (shapes, trees and perturbations), then come the transforms in their written order.
+const std::map<std::string, std::vector<std::string>>& parameterOrder() {
+    static const std::map<std::string, std::vector<std::string>> order = {
+        {"render", {"width", "height", "slices", "filter", "light_scale", "max_gain"}},
+        {"camera", {"eye", "target", "up", "fov"}},
+        {"light", {"direction", "irradiance", "frame"}},
+        {"environment", {"radiance"}},
+        {"bounds", {"min", "max"}},
+        {"material", {"ior", "absorption", "roughness", "albedo", "schlick"}},
+        {"object", {"material"}},
+        {"sphere", {"center", "radius"}},
+        {"ellipsoid", {"center", "radii"}},
+        {"cylinder", {"center", "axis", "radius"}},
+        {"cone", {"apex", "axis", "angle"}},
+        {"paraboloid", {"vertex", "axis", "focal"}},
+        {"plane", {"point", "normal"}},
+        {"quadric", {"xx", "yy", "zz", "xy", "yz", "xz", "x", "y", "z", "c"}},
+    };
+    return order;
+}
+
+int rank(const std::string& block, const std::string& keyword) {
+    if (keyword == "translate" || keyword == "rotate" || keyword == "scale") return 2000;
+    auto& order = parameterOrder();
+    if (auto it = order.find(block); it != order.end()) {
+        auto& names = it->second;
+        auto at = std::find(names.begin(), names.end(), keyword);
+        if (at != names.end()) return static_cast<int>(at - names.begin());
+    }
+    return 1000;
+}
+
+int topRank(const std::string& keyword) {
+    static const std::vector<std::string> order = {"render", "camera", "light", "environment", "bounds", "material", "object"};
+    auto at = std::find(order.begin(), order.end(), keyword);
+    return static_cast<int>(at - order.begin());
+}
+
+bool multiLine(const SyntaxItem& item) {
+    return std::any_of(item.children.begin(), item.children.end(),
+                       [](const SyntaxItem& c) { return c.hasBlock || !c.nested.empty(); });
+}
+
+void formatItem(const SyntaxItem& item, int indent, std::string& out) {
+    out += item.keyword;
+    for (auto& a : item.args) {
+        out += ' ';
+        out += a.isWord ? a.text : formatNumber(a.number);
+    }
+    for (auto& n : item.nested) {
+        out += ' ';
+        formatItem(n, indent, out);
+    }
+    if (!item.hasBlock) return;
+    std::vector<const SyntaxItem*> children;
+    for (auto& c : item.children) children.push_back(&c);
+    std::stable_sort(children.begin(), children.end(), [&](const SyntaxItem* a, const SyntaxItem* b) {
+        return rank(item.keyword, a->keyword) < rank(item.keyword, b->keyword);
+    });
+    if (children.empty()) {
+        out += " { }";
+        return;
+    }
+    if (!multiLine(item)) {
+        out += " {";
+        for (auto* c : children) {
+            out += ' ';
+            formatItem(*c, indent, out);
+        }
+        out += " }";
+        return;
+    }
+    out += " {\n";
+    for (auto* c : children) {
+        out.append(static_cast<std::size_t>(indent + 2), ' ');
+        formatItem(*c, indent + 2, out);
+        out += '\n';
+    }
+    out.append(static_cast<std::size_t>(indent), ' ');
+    out += '}';
+}
+
+}  // namespace
+
+std::string formatSyntax(const SyntaxTree& tree) {
+    std::vector<const SyntaxItem*> items;
+    for (auto& i : tree.items) items.push_back(&i);
+    std::stable_sort(items.begin(), items.end(),
+                     [](const SyntaxItem* a, const SyntaxItem* b) { return topRank(a->keyword) < topRank(b->keyword); });
+    std::string out;
+    int previous = -1;
+    for (auto* item : items) {
+        int r = topRank(item->keyword);
+        // A blank line before the materials, and around each object.
+        bool objectLike = r >= topRank("object");
+        if (previous >= 0 && ((r != previous && r >= topRank("material")) || objectLike)) out += '\n';
+        formatItem(*item, 0, out);
+        out += '\n';
+        previous = r;
+    }
+    return out;
+}
+
+std::string formatSceneText(std::string_view text, const std::string& filename) {
+    SyntaxTree tree = parseSyntax(text, filename);
+    LoadResult result = buildScene(tree);
+    if (!result.ok()) throw SceneError(std::move(result.diagnostics));
+    return formatSyntax(tree);
+}
+
+}  // namespace caustica

@@ -1,0 +1,782 @@
+// Stage 3: syntax tree -> validated scene model.
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <filesystem>
+#include <map>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "caustica/dsl/format.hpp"
+#include "caustica/dsl/overrides.hpp"
+#include "caustica/dsl/parser.hpp"
+#include "caustica/dsl/quadrics.hpp"
+#include "validate_util.hpp"
+
+namespace caustica {
+
+namespace {
+
+using detail::ParamSpec;
+
+const std::vector<std::string> kTopKeywords = {"render", "camera", "light", "environment", "bounds", "material", "object"};
+const std::vector<std::string> kShapeKeywords = {"sphere", "ellipsoid", "cylinder", "cone", "paraboloid", "plane", "quadric"};
+const std::vector<std::string> kTreeKeywords = {"union", "intersect", "subtract"};
+const std::vector<std::string> kTransformKeywords = {"translate", "rotate", "scale"};
+const std::vector<std::string> kMaterialKeyword = {"material"};
+
+bool contains(const std::vector<std::string>& v, const std::string& s) {
+    return std::find(v.begin(), v.end(), s) != v.end();
+}
+
+std::vector<std::string> concat(std::initializer_list<const std::vector<std::string>*> lists) {
+    std::vector<std::string> out;
+    for (auto* l : lists) out.insert(out.end(), l->begin(), l->end());
+    return out;
+}
+
+std::string where(const FileLoc& loc) { return fmt::format("{}:{}", loc.line, loc.column); }
+
+// The parameters of one block, checked against a table.
+class Params {
+public:
+    Params(const SyntaxItem& owner, std::vector<ParamSpec> specs, DiagnosticSink& sink)
+        : owner_(owner), specs_(std::move(specs)), sink_(sink) {}
+
+    // Records `item` if it is one of the table's parameters; returns false when it is not.
+    bool take(const SyntaxItem& item) {
+        const ParamSpec* spec = find(item.keyword);
+        if (!spec) return false;
+        auto [it, fresh] = seen_.emplace(item.keyword, &item);
+        if (!fresh) {
+            sink_.error(item.loc, fmt::format("duplicate parameter '{}' (first given at {})", item.keyword,
+                                              where(it->second->loc)));
+            return true;
+        }
+        if (item.hasBlock || !item.nested.empty()) {
+            sink_.error(item.hasBlock ? item.blockLoc : item.nested.front().loc,
+                        fmt::format("'{}' does not take a block", item.keyword));
+        }
+        if (spec->isName) {
+            bool good = item.args.size() == 1 && item.args[0].isWord;
+            if (!good) {
+                sink_.error(item.loc, fmt::format("'{}' takes one name", item.keyword));
+                bad_.insert(item.keyword);
+            }
+            return true;
+        }
+        int n = static_cast<int>(item.args.size());
+        for (auto& a : item.args) {
+            if (a.isWord) {
+                sink_.error(a.loc, fmt::format("'{}' takes numbers, got the name '{}'", item.keyword, a.text));
+                bad_.insert(item.keyword);
+                return true;
+            }
+        }
+        if (n != spec->count && n != spec->altCount) {
+            std::string takes = spec->altCount >= 0 ? fmt::format("{} or {}", spec->count, spec->altCount)
+                                                    : fmt::format("{}", spec->count);
+            sink_.error(item.loc, fmt::format("'{}' takes {} number{}, got {}", item.keyword, takes,
+                                              (spec->count == 1 && spec->altCount < 0) ? "" : "s", n));
+            bad_.insert(item.keyword);
+        }
+        return true;
+    }
+
+    // Reports the required parameters that were not given.
+    void requireAll(const std::string& what) {
+        for (auto& s : specs_) {
+            if (s.required && !seen_.count(s.name))
+                sink_.error(owner_.loc, fmt::format("{} is missing '{}'", what, s.name));
+        }
+    }
+
+    bool given(const std::string& name) const { return seen_.count(name) > 0; }
+    const SyntaxItem* item(const std::string& name) const {
+        auto it = seen_.find(name);
+        return it == seen_.end() ? nullptr : it->second;
+    }
+    // The item when it was given with the right form.
+    const SyntaxItem* good(const std::string& name) const {
+        if (bad_.count(name)) return nullptr;
+        return item(name);
+    }
+
+    std::vector<std::string> names() const {
+        std::vector<std::string> n;
+        for (auto& s : specs_) n.push_back(s.name);
+        return n;
+    }
+
+private:
+    const ParamSpec* find(const std::string& name) const {
+        for (auto& s : specs_)
+            if (name == s.name) return &s;
+        return nullptr;
+    }
+
+    const SyntaxItem& owner_;
+    std::vector<ParamSpec> specs_;
+    DiagnosticSink& sink_;
+    std::map<std::string, const SyntaxItem*> seen_;
+    std::set<std::string> bad_;
+};
+
+class Builder {
+public:
+    Builder(const SyntaxTree& tree, DiagnosticSink& sink) : tree_(tree), sink_(sink) {}
+
+    std::optional<Scene> run() {
+        scene_.name = std::filesystem::path(tree_.filename).stem().string();
+        // Materials first, so that objects may name materials defined after them.
+        for (auto& item : tree_.items)
+            if (item.keyword == "material") material(item);
+        for (auto& item : tree_.items) {
+            const std::string& k = item.keyword;
+            if (k == "material") continue;
+            if (k == "render") once(item, renderSeen_) && (render(item), true);
+            else if (k == "camera") once(item, cameraSeen_) && (camera(item), true);
+            else if (k == "light") light(item);
+            else if (k == "environment") once(item, environmentSeen_) && (environment(item), true);
+            else if (k == "bounds") once(item, boundsSeen_) && (bounds(item), true);
+            else if (k == "object") object(item);
+            else unknown(item, kTopKeywords, "at the top level");
+        }
+        checkLights();
+        for (std::size_t i = 0; i < scene_.materials.size(); ++i) {
+            if (!materialUsed_[i])
+                sink_.warning(scene_.materials[i].loc,
+                              fmt::format("material '{}' is not used", scene_.materials[i].name));
+        }
+        if (sink_.hasErrors()) return std::nullopt;
+        return scene_;
+    }
+
+private:
+    // ---- helpers -------------------------------------------------------------------------------
+
+    void unknown(const SyntaxItem& item, const std::vector<std::string>& known, const std::string& context) {
+        if (item.keyword.empty()) return;  // reported by the parser
+        sink_.error(item.loc, fmt::format("unknown keyword '{}' {}{}", item.keyword, context,
+                                          didYouMean(item.keyword, known)));
+    }
+
+    bool once(const SyntaxItem& item, const SyntaxItem*& first) {
+        if (first) {
+            sink_.error(item.loc, fmt::format("duplicate '{}' statement (first at {})", item.keyword, where(first->loc)));
+            return false;
+        }
+        first = &item;
+        return true;
+    }
+
+    // Checks `keyword [name] { ... }` and returns the name ("" when there is none or it is not wanted).
+    std::string statementForm(const SyntaxItem& item, bool wantsName) {
+        std::string name;
+        std::size_t i = 0;
+        if (wantsName) {
+            if (!item.args.empty() && item.args[0].isWord) {
+                name = item.args[0].text;
+                i = 1;
+            } else {
+                sink_.error(item.loc, fmt::format("'{}' needs a name", item.keyword));
+            }
+        }
+        if (i < item.args.size()) {
+            sink_.error(item.args[i].loc, fmt::format("unexpected {} '{}' after '{}'",
+                                                      item.args[i].isWord ? "name" : "number",
+                                                      item.args[i].text, item.keyword));
+        }
+        if (!item.nested.empty()) sink_.error(item.nested.front().loc, "unexpected shape here");
+        if (!item.hasBlock) sink_.error(item.loc, fmt::format("'{}' needs a block '{{ ... }}'", item.keyword));
+        return name;
+    }
+
+    static double num(const SyntaxItem& item, std::size_t i = 0) { return item.args[i].number; }
+    static glm::dvec3 vec(const SyntaxItem& item, std::size_t first = 0) {
+        return {item.args[first].number, item.args[first + 1].number, item.args[first + 2].number};
+    }
+
+    // Value checks: report at the number's own location.
+    bool positive(const SyntaxItem* it, std::size_t i = 0) {
+        if (it->args[i].number > 0.0) return true;
+        sink_.error(it->args[i].loc, fmt::format("'{}' must be positive, got {}", it->keyword, it->args[i].text));
+        return false;
+    }
+    bool nonNegative(const SyntaxItem* it) {
+        bool ok = true;
+        for (auto& a : it->args)
+            if (!(a.number >= 0.0)) {
+                sink_.error(a.loc, fmt::format("'{}' must not be negative, got {}", it->keyword, a.text));
+                ok = false;
+            }
+        return ok;
+    }
+    bool inRange(const SyntaxItem* it, double lo, bool loOpen, double hi, bool hiOpen, const char* unit = "") {
+        bool ok = true;
+        for (auto& a : it->args) {
+            double v = a.number;
+            bool good = (loOpen ? v > lo : v >= lo) && (hiOpen ? v < hi : v <= hi);
+            if (!good) {
+                sink_.error(a.loc, fmt::format("'{}' must be in {}{}, {}{}{}, got {}", it->keyword, loOpen ? '(' : '[',
+                                               formatNumber(lo), formatNumber(hi), hiOpen ? ')' : ']', unit, a.text));
+                ok = false;
+            }
+        }
+        return ok;
+    }
+    std::optional<glm::dvec3> direction(const SyntaxItem* it) {
+        glm::dvec3 v = vec(*it);
+        double len = glm::length(v);
+        if (!(len > 0.0) || !std::isfinite(len)) {
+            sink_.error(it->loc, fmt::format("'{}' must not be zero-length", it->keyword));
+            return std::nullopt;
+        }
+        return v / len;
+    }
+
+    // ---- top-level statements ------------------------------------------------------------------
+
+    void render(const SyntaxItem& item) {
+        statementForm(item, false);
+        Params p(item, detail::renderSpecs(), sink_);
+        for (auto& c : item.children)
+            if (!p.take(c)) unknown(c, p.names(), "in 'render'");
+        auto& r = scene_.render;
+        for (auto& key : overrideKeys()) {
+            if (auto* it = p.good(key)) {
+                std::string problem = detail::applyRenderValue(r, key, it->args[0].number, it->args[0].text);
+                if (!problem.empty()) sink_.error(it->args[0].loc, problem);
+            }
+        }
+    }
+
+    void camera(const SyntaxItem& item) {
+        statementForm(item, false);
+        Params p(item, {{"eye", 3, -1, true}, {"target", 3, -1, true}, {"up", 3, -1, false}, {"fov", 1, -1, false}}, sink_);
+        for (auto& c : item.children)
+            if (!p.take(c)) unknown(c, p.names(), "in 'camera'");
+        p.requireAll("'camera'");
+        auto& cam = scene_.camera;
+        cam.loc = item.loc;
+        bool ok = p.good("eye") && p.good("target");
+        if (auto* it = p.good("eye")) cam.eye = vec(*it);
+        if (auto* it = p.good("target")) cam.target = vec(*it);
+        if (auto* it = p.good("fov")) {
+            if (inRange(it, 0.0, true, 180.0, true, " degrees")) cam.fov = num(*it);
+        }
+        if (auto* it = p.good("up")) {
+            if (auto u = direction(it)) cam.up = *u;
+            else ok = false;
+        } else if (p.given("up")) {
+            ok = false;
+        }
+        if (!ok) return;
+        glm::dvec3 view = cam.target - cam.eye;
+        if (!(glm::length(view) > 0.0)) {
+            sink_.error(p.item("target")->loc, "camera 'eye' and 'target' are the same point");
+            return;
+        }
+        glm::dvec3 f = glm::normalize(view);
+        glm::dvec3 c = glm::cross(f, glm::normalize(cam.up));
+        if (!(glm::length(c) > 1e-9)) {
+            sink_.error(p.given("up") ? p.item("up")->loc : item.loc, "camera 'up' is parallel to the view direction");
+            return;
+        }
+        cameraValid_ = true;
+    }
+
+    void light(const SyntaxItem& item) {
+        statementForm(item, false);
+        Params p(item, {{"direction", 3, -1, true}, {"irradiance", 3, -1, true}, {"frame", 1, -1, false, true}}, sink_);
+        for (auto& c : item.children)
+            if (!p.take(c)) unknown(c, p.names(), "in 'light'");
+        p.requireAll("'light'");
+        if (static_cast<int>(scene_.lights.size()) == kMaxLights) {
+            sink_.error(item.loc, fmt::format("too many lights: at most {} are supported", kMaxLights));
+            ++extraLights_;
+            return;
+        }
+        Light l;
+        l.loc = item.loc;
+        bool ok = true;
+        if (auto* it = p.good("direction")) {
+            if (auto d = direction(it)) l.direction = *d;
+            else ok = false;
+        } else {
+            ok = false;
+        }
+        if (auto* it = p.good("irradiance")) {
+            if (nonNegative(it)) l.irradiance = vec(*it);
+        }
+        if (auto* it = p.good("frame")) {
+            const std::string& f = it->args[0].text;
+            if (f == "camera") l.frame = LightFrame::Camera;
+            else if (f == "world") l.frame = LightFrame::World;
+            else
+                sink_.error(it->args[0].loc, fmt::format("'frame' must be 'camera' or 'world', got '{}'{}", f,
+                                                         didYouMean(f, {"camera", "world"})));
+        }
+        scene_.lights.push_back(l);
+        lightDirectionOk_.push_back(ok);
+        lightDirectionLoc_.push_back(p.item("direction") ? p.item("direction")->loc : item.loc);
+    }
+
+    void checkLights() {
+        if (scene_.lights.empty() && extraLights_ == 0) {
+            sink_.error({tree_.filename, 0, 0}, "scene has no light");
+            return;
+        }
+        if (!cameraValid_ && cameraSeen_) return;  // the camera's own error says enough
+        const Camera& cam = scene_.camera;
+        glm::dvec3 forward = glm::normalize(cam.target - cam.eye);
+        glm::dvec3 right = glm::normalize(glm::cross(forward, cam.up));
+        glm::dvec3 up = glm::cross(right, forward);
+        for (std::size_t i = 0; i < scene_.lights.size(); ++i) {
+            if (!lightDirectionOk_[i]) continue;
+            const Light& l = scene_.lights[i];
+            glm::dvec3 d = l.direction;
+            if (l.frame == LightFrame::Camera) d = d.x * right + d.y * up + d.z * forward;
+            double c = glm::dot(d, forward);
+            if (std::abs(c) <= 1e-12) {
+                sink_.error(lightDirectionLoc_[i],
+                            "light travels across the view direction (dot(direction, forward) = 0); the plane "
+                            "sweep needs light from the viewer's hemisphere");
+            } else if (c < 0.0) {
+                sink_.error(lightDirectionLoc_[i],
+                            fmt::format("light travels towards the camera (dot(direction, forward) = {:.3g}); the "
+                                        "plane sweep needs light from the viewer's hemisphere",
+                                        c));
+            }
+        }
+    }
+
+    void environment(const SyntaxItem& item) {
+        statementForm(item, false);
+        Params p(item, {{"radiance", 3, -1, true}}, sink_);
+        for (auto& c : item.children)
+            if (!p.take(c)) unknown(c, p.names(), "in 'environment'");
+        p.requireAll("'environment'");
+        if (auto* it = p.good("radiance"))
+            if (nonNegative(it)) scene_.environment = vec(*it);
+    }
+
+    void bounds(const SyntaxItem& item) {
+        statementForm(item, false);
+        Params p(item, {{"min", 3, -1, true}, {"max", 3, -1, true}}, sink_);
+        for (auto& c : item.children)
+            if (!p.take(c)) unknown(c, p.names(), "in 'bounds'");
+        p.requireAll("'bounds'");
+        auto* lo = p.good("min");
+        auto* hi = p.good("max");
+        if (!lo || !hi) return;
+        for (int i = 0; i < 3; ++i) {
+            if (!(lo->args[i].number < hi->args[i].number)) {
+                sink_.error(hi->loc, fmt::format("bounds 'min' must be less than 'max' on every axis ({}: {} >= {})",
+                                                 "xyz"[i], lo->args[i].text, hi->args[i].text));
+                return;
+            }
+        }
+        scene_.bounds.min = vec(*lo);
+        scene_.bounds.max = vec(*hi);
+        scene_.bounds.given = true;
+    }
+
+    void material(const SyntaxItem& item) {
+        std::string name = statementForm(item, true);
+        Params p(item, {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
+                        {"albedo", 3, -1, false}, {"schlick", 1, -1, false}}, sink_);
+        for (auto& c : item.children)
+            if (!p.take(c)) unknown(c, p.names(), "in 'material'");
+        Material m;
+        m.name = name;
+        m.loc = item.loc;
+        m.transparent = p.given("ior");
+        if (auto* it = p.good("ior"))
+            if (positive(it)) m.ior = num(*it);
+        if (auto* it = p.good("roughness"))
+            if (inRange(it, 0.0, true, 1.0, false)) m.roughness = num(*it);
+        if (m.transparent) {
+            for (const char* k : {"albedo", "schlick"})
+                if (auto* it = p.item(k))
+                    sink_.error(it->loc, fmt::format("parameter '{}' is not used by a transparent material "
+                                                     "(one with 'ior')", k));
+            if (auto* it = p.good("absorption"))
+                if (nonNegative(it)) m.absorption = vec(*it);
+        } else {
+            if (auto* it = p.item("absorption"))
+                sink_.error(it->loc, "parameter 'absorption' is not used by an opaque material (one without 'ior')");
+            if (auto* it = p.good("albedo"))
+                if (inRange(it, 0.0, false, 1.0, false)) m.albedo = vec(*it);
+            if (auto* it = p.good("schlick"))
+                if (inRange(it, 0.0, false, 1.0, false)) m.schlick = num(*it);
+        }
+        if (name.empty()) return;
+        if (auto found = materialIndex_.find(name); found != materialIndex_.end()) {
+            sink_.error(item.args[0].loc, fmt::format("duplicate material '{}' (first defined at {})", name,
+                                                      where(scene_.materials[found->second].loc)));
+            return;
+        }
+        materialIndex_[name] = static_cast<int>(scene_.materials.size());
+        scene_.materials.push_back(m);
+        materialUsed_.push_back(false);
+    }
+
+    // ---- objects, trees and shapes -------------------------------------------------------------
+
+    void object(const SyntaxItem& item) {
+        std::string name = statementForm(item, true);
+        Object obj;
+        obj.name = name;
+        obj.loc = item.loc;
+        Params p(item, {{"material", 1, -1, true, true}}, sink_);
+        const SyntaxItem* shapeItem = nullptr;
+        quadrics::Transform transform;
+        bool transformOk = true;
+        for (auto& c : item.children) {
+            if (p.take(c)) continue;
+            if (contains(kShapeKeywords, c.keyword) || contains(kTreeKeywords, c.keyword)) {
+                if (shapeItem) {
+                    sink_.error(c.loc, fmt::format("object '{}' has more than one shape; combine them with "
+                                                   "union, intersect or subtract", name));
+                    continue;
+                }
+                shapeItem = &c;
+            } else if (contains(kTransformKeywords, c.keyword)) {
+                transformOk &= applyTransform(c, transform);
+            } else {
+                unknown(c, concat({&kShapeKeywords, &kTreeKeywords, &kTransformKeywords, &kMaterialKeyword}),
+                        "in 'object'");
+            }
+        }
+        p.requireAll(fmt::format("object '{}'", name));
+        if (auto* it = p.good("material")) {
+            const std::string& m = it->args[0].text;
+            auto found = materialIndex_.find(m);
+            if (found == materialIndex_.end()) {
+                std::vector<std::string> known;
+                for (auto& mat : scene_.materials) known.push_back(mat.name);
+                sink_.error(it->args[0].loc, fmt::format("undefined material '{}'{}", m, didYouMean(m, known)));
+            } else {
+                obj.material = found->second;
+                materialUsed_[found->second] = true;
+            }
+        }
+        if (!shapeItem) {
+            sink_.error(item.loc, fmt::format("object '{}' has no shape", name));
+        } else if (transformOk) {
+            obj.root = node(*shapeItem, transform);
+        }
+        if (name.empty()) return;
+        if (auto found = objectLoc_.find(name); found != objectLoc_.end()) {
+            sink_.error(item.args[0].loc, fmt::format("duplicate object '{}' (first defined at {})", name,
+                                                      where(found->second)));
+            return;
+        }
+        objectLoc_[name] = item.loc;
+        scene_.objects.push_back(std::move(obj));
+    }
+
+    // Applies one translate/rotate/scale item after `t`; false when it was invalid.
+    bool applyTransform(const SyntaxItem& c, quadrics::Transform& t) {
+        ParamSpec spec = c.keyword == "translate" ? ParamSpec{"translate", 3, -1, false}
+                         : c.keyword == "rotate"  ? ParamSpec{"rotate", 4, -1, false}
+                                                  : ParamSpec{"scale", 1, 3, false};
+        // A fresh table per item: transforms may repeat.
+        SyntaxItem owner;
+        Params p(owner, {spec}, sink_);
+        p.take(c);
+        if (!p.good(c.keyword)) return false;
+        if (c.keyword == "translate") {
+            t.translate(vec(c));
+        } else if (c.keyword == "rotate") {
+            glm::dvec3 axis = vec(c);
+            double len = glm::length(axis);
+            if (!(len > 0.0) || !std::isfinite(len)) {
+                sink_.error(c.loc, "'rotate' axis must not be zero-length");
+                return false;
+            }
+            t.rotate(axis / len, num(c, 3));
+        } else {
+            glm::dvec3 s = c.args.size() == 1 ? glm::dvec3(num(c)) : vec(c);
+            for (auto& a : c.args)
+                if (a.number == 0.0) {
+                    sink_.error(a.loc, fmt::format("'scale' must not be zero, got {}", a.text));
+                    return false;
+                }
+            t.scale(s);
+        }
+        return true;
+    }
+
+    // Transforms inside a shape or tree block apply to it before the enclosing ones.
+    quadrics::Transform localTransform(const SyntaxItem& item, const quadrics::Transform& outer, bool& ok) {
+        quadrics::Transform local;
+        for (auto& c : item.children)
+            if (contains(kTransformKeywords, c.keyword)) ok &= applyTransform(c, local);
+        return local.then(outer);
+    }
+
+    // (Depth is bounded by the parser's nesting limit.)
+    Node node(const SyntaxItem& item, const quadrics::Transform& outer) {
+        Node n;
+        n.loc = item.loc;
+        if (item.skipped) return n;  // the parser reported it
+        if (contains(kShapeKeywords, item.keyword)) {
+            n.op = NodeOp::Shape;
+            n.shape = shape(item, outer, true);
+            return n;
+        }
+        n.op = item.keyword == "union" ? NodeOp::Union : item.keyword == "intersect" ? NodeOp::Intersect : NodeOp::Subtract;
+        statementForm(item, false);
+        bool ok = true;
+        quadrics::Transform t = localTransform(item, outer, ok);
+        for (auto& c : item.children) {
+            if (contains(kTransformKeywords, c.keyword)) continue;
+            if (contains(kShapeKeywords, c.keyword) || contains(kTreeKeywords, c.keyword)) {
+                if (ok) n.children.push_back(node(c, t));
+                else n.children.emplace_back();
+            } else {
+                unknown(c, concat({&kShapeKeywords, &kTreeKeywords, &kTransformKeywords}),
+                        fmt::format("in '{}'", item.keyword));
+            }
+        }
+        if (n.children.empty() && item.hasBlock)
+            sink_.error(item.loc, fmt::format("'{}' has no shapes", item.keyword));
+        else if (n.op == NodeOp::Subtract && n.children.size() == 1)
+            sink_.error(item.loc, "'subtract' needs at least two parts: what to keep, then what to cut away");
+        return n;
+    }
+
+    static ShapeKind kindOf(const std::string& k) {
+        if (k == "sphere") return ShapeKind::Sphere;
+        if (k == "ellipsoid") return ShapeKind::Ellipsoid;
+        if (k == "cylinder") return ShapeKind::Cylinder;
+        if (k == "cone") return ShapeKind::Cone;
+        if (k == "paraboloid") return ShapeKind::Paraboloid;
+        if (k == "plane") return ShapeKind::Plane;
+        return ShapeKind::General;
+    }
+
+    static std::vector<ParamSpec> shapeSpecs(ShapeKind kind) {
+        switch (kind) {
+            case ShapeKind::Sphere: return {{"center", 3, -1, true}, {"radius", 1, -1, true}};
+            case ShapeKind::Ellipsoid: return {{"center", 3, -1, true}, {"radii", 3, -1, true}};
+            case ShapeKind::Cylinder: return {{"center", 3, -1, true}, {"axis", 3, -1, true}, {"radius", 1, -1, true}};
+            case ShapeKind::Cone: return {{"apex", 3, -1, true}, {"axis", 3, -1, true}, {"angle", 1, -1, true}};
+            case ShapeKind::Paraboloid: return {{"vertex", 3, -1, true}, {"axis", 3, -1, true}, {"focal", 1, -1, true}};
+            case ShapeKind::Plane: return {{"point", 3, -1, true}, {"normal", 3, -1, true}};
+            case ShapeKind::General: {
+                std::vector<ParamSpec> s;
+                for (auto* k : {"xx", "yy", "zz", "xy", "yz", "xz", "x", "y", "z", "c"}) s.push_back({k, 1, -1, false});
+                return s;
+            }
+        }
+        return {};
+    }
+
+    // The object-space quadric of a shape item; nullopt when a value was invalid.
+    std::optional<Quadric> baseQuadric(ShapeKind kind, const Params& p, glm::dvec3& center, glm::dvec3& radii) {
+        bool ok = true;
+        auto v3 = [&](const char* k) -> glm::dvec3 {
+            auto* it = p.good(k);
+            if (!it) { ok = false; return glm::dvec3(0.0); }
+            return vec(*it);
+        };
+        auto pos = [&](const char* k) -> double {
+            auto* it = p.good(k);
+            if (!it) { ok = false; return 1.0; }
+            for (std::size_t i = 0; i < it->args.size(); ++i)
+                if (!positive(it, i)) ok = false;
+            return num(*it);
+        };
+        auto dir = [&](const char* k) -> glm::dvec3 {
+            auto* it = p.good(k);
+            if (!it) { ok = false; return glm::dvec3(0.0, 0.0, 1.0); }
+            auto d = direction(it);
+            if (!d) { ok = false; return glm::dvec3(0.0, 0.0, 1.0); }
+            return *d;
+        };
+        switch (kind) {
+            case ShapeKind::Sphere: {
+                center = v3("center");
+                double r = pos("radius");
+                radii = glm::dvec3(r);
+                if (!ok) return std::nullopt;
+                return quadrics::sphere(center, r);
+            }
+            case ShapeKind::Ellipsoid: {
+                center = v3("center");
+                pos("radii");
+                if (auto* it = p.good("radii")) radii = vec(*it);
+                if (!ok) return std::nullopt;
+                return quadrics::ellipsoid(center, radii);
+            }
+            case ShapeKind::Cylinder: {
+                glm::dvec3 c = v3("center"), a = dir("axis");
+                double r = pos("radius");
+                if (!ok) return std::nullopt;
+                return quadrics::cylinder(c, a, r);
+            }
+            case ShapeKind::Cone: {
+                glm::dvec3 c = v3("apex"), a = dir("axis");
+                double angle = 45.0;
+                if (auto* it = p.good("angle")) {
+                    if (inRange(it, 0.0, true, 90.0, true, " degrees")) angle = num(*it);
+                    else ok = false;
+                } else {
+                    ok = false;
+                }
+                if (!ok) return std::nullopt;
+                return quadrics::cone(c, a, angle);
+            }
+            case ShapeKind::Paraboloid: {
+                glm::dvec3 c = v3("vertex"), a = dir("axis");
+                double f = pos("focal");
+                if (!ok) return std::nullopt;
+                return quadrics::paraboloid(c, a, f);
+            }
+            case ShapeKind::Plane: {
+                glm::dvec3 c = v3("point"), n = dir("normal");
+                if (!ok) return std::nullopt;
+                return quadrics::plane(c, n);
+            }
+            case ShapeKind::General: {
+                double k[10];
+                const char* names[10] = {"xx", "yy", "zz", "xy", "yz", "xz", "x", "y", "z", "c"};
+                bool nonConstant = false;
+                for (int i = 0; i < 10; ++i) {
+                    auto* it = p.good(names[i]);
+                    k[i] = it ? num(*it) : 0.0;
+                    if (p.given(names[i]) && !it) ok = false;
+                    if (i < 9 && k[i] != 0.0) nonConstant = true;
+                }
+                if (!ok) return std::nullopt;
+                if (!nonConstant) {
+                    sink_.error(currentShapeLoc_, "'quadric' is constant: give at least one of xx yy zz xy yz xz x y z");
+                    return std::nullopt;
+                }
+                return quadrics::general(k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9]);
+            }
+        }
+        return std::nullopt;
+    }
+
+    bool finite(const Quadric& q) {
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j)
+                if (!std::isfinite(q.m[i][j])) return false;
+        return true;
+    }
+
+    static void unite(glm::dvec3& lo, glm::dvec3& hi, const glm::dvec3& lo2, const glm::dvec3& hi2) {
+        lo = glm::min(lo, lo2);
+        hi = glm::max(hi, hi2);
+    }
+
+    Shape shape(const SyntaxItem& item, const quadrics::Transform& outer, bool allowPerturb) {
+        Shape s;
+        s.kind = kindOf(item.keyword);
+        s.loc = item.loc;
+        if (item.skipped) return s;  // the parser reported it
+        statementForm(item, false);
+        Params p(item, shapeSpecs(s.kind), sink_);
+        std::vector<const SyntaxItem*> perturbs;
+        bool ok = true;
+        quadrics::Transform t = localTransform(item, outer, ok);
+        for (auto& c : item.children) {
+            if (p.take(c) || contains(kTransformKeywords, c.keyword)) continue;
+            if (c.keyword == "perturb") {
+                if (allowPerturb) perturbs.push_back(&c);
+                else sink_.error(c.loc, "a perturbation cannot itself be perturbed");
+                continue;
+            }
+            std::vector<std::string> known = p.names();
+            known.insert(known.end(), kTransformKeywords.begin(), kTransformKeywords.end());
+            if (allowPerturb) known.push_back("perturb");
+            unknown(c, known, fmt::format("in '{}'", item.keyword));
+        }
+        p.requireAll(fmt::format("'{}'", item.keyword));
+        glm::dvec3 center(0.0), radii(1.0);
+        currentShapeLoc_ = item.loc;
+        std::optional<Quadric> q = baseQuadric(s.kind, p, center, radii);
+        if (q && ok) {
+            s.q = quadrics::transformed(*q, t.inverse);
+            if (s.kind == ShapeKind::Sphere || s.kind == ShapeKind::Ellipsoid) {
+                s.bounded = true;
+                quadrics::ellipsoidBox(center, radii, t.forward, s.boxMin, s.boxMax);
+            }
+            if (!finite(s.q)) {
+                sink_.error(item.loc, fmt::format("'{}' is not finite after its transforms (values too large or too small)",
+                                                  item.keyword));
+            }
+        }
+        for (auto* pi : perturbs) {
+            Perturbation pert;
+            pert.loc = pi->loc;
+            bool pok = true;
+            if (pi->args.size() != 1 || pi->args[0].isWord) {
+                sink_.error(pi->loc, fmt::format("'perturb' takes 1 number (the form factor) before its shape, got {}",
+                                                 pi->args.size()));
+                pok = false;
+            } else {
+                pert.factor = pi->args[0].number;
+            }
+            if (pi->hasBlock) sink_.error(pi->blockLoc, "'perturb' needs a shape before its block");
+            if (pi->nested.empty()) {
+                sink_.error(pi->loc, "'perturb' needs a shape, e.g. 'perturb 0.5 sphere { center 0 0 0 radius 1 }'");
+                continue;
+            }
+            const SyntaxItem& ps = pi->nested.front();
+            if (!contains(kShapeKeywords, ps.keyword)) {
+                unknown(ps, kShapeKeywords, "in 'perturb'");
+                continue;
+            }
+            Shape inner = shape(ps, t, false);
+            if (!pok) continue;
+            pert.kind = inner.kind;
+            pert.q = inner.q;
+            if (pert.factor > 0.0) {
+                if (inner.bounded) unite(s.boxMin, s.boxMax, inner.boxMin, inner.boxMax);
+                else s.bounded = false;
+            }
+            s.perturbations.push_back(pert);
+        }
+        if (s.kind != ShapeKind::Sphere && s.kind != ShapeKind::Ellipsoid) s.bounded = false;
+        if (!s.bounded) s.boxMin = s.boxMax = glm::dvec3(0.0);
+        return s;
+    }
+
+    const SyntaxTree& tree_;
+    DiagnosticSink& sink_;
+    Scene scene_;
+    const SyntaxItem* renderSeen_ = nullptr;
+    const SyntaxItem* cameraSeen_ = nullptr;
+    const SyntaxItem* environmentSeen_ = nullptr;
+    const SyntaxItem* boundsSeen_ = nullptr;
+    bool cameraValid_ = false;
+    int extraLights_ = 0;
+    std::vector<bool> lightDirectionOk_;
+    std::vector<FileLoc> lightDirectionLoc_;
+    std::map<std::string, int> materialIndex_;
+    std::vector<bool> materialUsed_;
+    std::map<std::string, FileLoc> objectLoc_;
+    FileLoc currentShapeLoc_;
+};
+
+}  // namespace
+
+LoadResult buildScene(const SyntaxTree& tree) {
+    DiagnosticSink sink;
+    for (auto& d : tree.diagnostics) sink.add(d);
+    std::optional<Scene> scene;
+    // Input that is not text has nothing further worth saying about it.
+    if (tree.isText) scene = Builder(tree, sink).run();
+    LoadResult result;
+    result.diagnostics = sink.finish();
+    if (!sink.hasErrors()) result.scene = std::move(scene);
+    return result;
+}
+
+}  // namespace caustica

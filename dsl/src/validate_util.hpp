@@ -1,0 +1,25 @@
+// Shared by the validator and the --set overrides (not installed).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "caustica/dsl/scene.hpp"
+
+namespace caustica::detail {
+
+struct ParamSpec {
+    const char* name;
+    int count;          // how many numbers
+    int altCount = -1;  // another accepted count, or -1
+    bool required = false;
+    bool isName = false;  // takes one name instead of numbers
+};
+
+std::vector<ParamSpec> renderSpecs();
+
+// Sets render parameter `key` (one of overrideKeys()) to `value` when it is in range and returns "";
+// otherwise returns the message "'width' must be ..., got <spelling>" and leaves `r` unchanged.
+std::string applyRenderValue(RenderSettings& r, const std::string& key, double value, const std::string& spelling);
+
+}  // namespace caustica::detail
