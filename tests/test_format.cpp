@@ -225,3 +225,18 @@ TEST(Overrides, RejectBadValuesWithTheKeyAndRange) {
     EXPECT_EQ(s.render.width, RenderSettings{}.width);  // unchanged by the failures
     EXPECT_THROW(applyOverride(s, "width"), std::invalid_argument);
 }
+
+TEST(Format, ItemsThatTakeTheNextTokenStayLast) {
+    // `perturb` without its shape and a name keyword without its name would take the following
+    // word if the formatter moved them in front of it.
+    for (const char* text : {"object o { sphere { translate 1 0 0 perturb 0.5 } }\n",
+                             "object o { sphere { center 0 0 0 radius 1 } material }\n",
+                             "bogus { } object\n"}) {
+        SyntaxTree t = parseSyntax(text, "t.scene");
+        ASSERT_TRUE(t.ok()) << text;
+        std::string once = formatSyntax(t);
+        EXPECT_EQ(formatSyntax(parseSyntax(once, "t.scene")), once) << text;
+    }
+    EXPECT_EQ(formatSyntax(parseSyntax("object o { sphere { translate 1 0 0 perturb 0.5 } }", "t.scene")),
+              "object o {\n  sphere { translate 1 0 0 perturb 0.5 }\n}\n");
+}

@@ -39,7 +39,20 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
     return order;
 }
 
-int rank(const std::string& block, const std::string& keyword) {
+// An item that would take the next token if one followed it: a keyword that takes a name given
+// none, or a `perturb` without its shape. The parser only leaves one at the end of a block, and it
+// must stay there, or formatting it again would read the following word as its name or shape.
+bool isOpenEnded(const SyntaxItem& item) {
+    bool takesName = item.keyword == "object" || item.keyword == "material" || item.keyword == "frame";
+    if (takesName && item.args.empty() && !item.hasBlock) return true;
+    return item.keyword == "perturb" && item.nested.empty();
+}
+
+constexpr int kLast = 1 << 20;
+
+int rank(const std::string& block, const SyntaxItem& item) {
+    const std::string& keyword = item.keyword;
+    if (isOpenEnded(item)) return kLast;
     if (keyword == "translate" || keyword == "rotate" || keyword == "scale") return 2000;
     auto& order = parameterOrder();
     if (auto it = order.find(block); it != order.end()) {
@@ -54,6 +67,11 @@ int topRank(const std::string& keyword) {
     static const std::vector<std::string> order = {"render", "camera", "light", "environment", "bounds", "material", "object"};
     auto at = std::find(order.begin(), order.end(), keyword);
     return static_cast<int>(at - order.begin());
+}
+
+int topRank(const SyntaxItem& item) {
+    if (isOpenEnded(item)) return kLast;
+    return topRank(item.keyword);
 }
 
 bool multiLine(const SyntaxItem& item) {
@@ -75,7 +93,7 @@ void formatItem(const SyntaxItem& item, int indent, std::string& out) {
     std::vector<const SyntaxItem*> children;
     for (auto& c : item.children) children.push_back(&c);
     std::stable_sort(children.begin(), children.end(), [&](const SyntaxItem* a, const SyntaxItem* b) {
-        return rank(item.keyword, a->keyword) < rank(item.keyword, b->keyword);
+        return rank(item.keyword, *a) < rank(item.keyword, *b);
     });
     if (children.empty()) {
         out += " { }";
@@ -106,11 +124,11 @@ std::string formatSyntax(const SyntaxTree& tree) {
     std::vector<const SyntaxItem*> items;
     for (auto& i : tree.items) items.push_back(&i);
     std::stable_sort(items.begin(), items.end(),
-                     [](const SyntaxItem* a, const SyntaxItem* b) { return topRank(a->keyword) < topRank(b->keyword); });
+                     [](const SyntaxItem* a, const SyntaxItem* b) { return topRank(*a) < topRank(*b); });
     std::string out;
     int previous = -1;
     for (auto* item : items) {
-        int r = topRank(item->keyword);
+        int r = topRank(*item);
         // A blank line before the materials, and around each object.
         bool objectLike = r >= topRank("object");
         if (previous >= 0 && ((r != previous && r >= topRank("material")) || objectLike)) out += '\n';
