@@ -121,6 +121,39 @@ void Recorder::imagesToGeneral(std::span<const VkImage> images) {
     barriers_++;
 }
 
+void Recorder::imageBarrier(VkImage image, VkImageLayout oldLayout, VkImageLayout newLayout,
+                            VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
+                            VkAccessFlags2 dstAccess) {
+    auto b = make<VkImageMemoryBarrier2>(VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2);
+    b.srcStageMask = srcStage;
+    b.srcAccessMask = srcAccess;
+    b.dstStageMask = dstStage;
+    b.dstAccessMask = dstAccess;
+    b.oldLayout = oldLayout;
+    b.newLayout = newLayout;
+    b.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    b.image = image;
+    b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, VK_REMAINING_MIP_LEVELS, 0, VK_REMAINING_ARRAY_LAYERS};
+    auto dep = make<VkDependencyInfo>(VK_STRUCTURE_TYPE_DEPENDENCY_INFO);
+    dep.imageMemoryBarrierCount = 1;
+    dep.pImageMemoryBarriers = &b;
+    vkCmdPipelineBarrier2(commands_, &dep);
+    barriers_++;
+}
+
+void Recorder::computeToCopySource(VkImage image) {
+    imageBarrier(image, VK_IMAGE_LAYOUT_GENERAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                 VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+}
+
+void Recorder::copySourceToCompute(VkImage image) {
+    imageBarrier(image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COPY_BIT,
+                 VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                 VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+}
+
 // ---------------------------------------------------------------------------------------------
 
 void upload(CommandStream& stream, Buffer& destination, const void* data, VkDeviceSize bytes, bool forceStaging) {
@@ -163,11 +196,12 @@ std::vector<float> downloadImage(CommandStream& stream, const Image& image, std:
     Buffer readback(stream.context(), bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::Readback,
                     image.name() + " readback");
     Recorder rec(stream.begin());
-    rec.computeToTransfer();
+    rec.computeToCopySource(image.get());
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, layer, 1};
     region.imageExtent = {image.width(), image.height(), 1};
-    vkCmdCopyImageToBuffer(rec.commands(), image.get(), VK_IMAGE_LAYOUT_GENERAL, readback.get(), 1, &region);
+    vkCmdCopyImageToBuffer(rec.commands(), image.get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback.get(), 1, &region);
+    rec.copySourceToCompute(image.get());  // left as it was found: GENERAL, for shaders
     rec.transferToHost();
     stream.submit();
     std::vector<float> out(std::size_t(bytes / sizeof(float)));

@@ -56,11 +56,18 @@ public:
     // Discards the contents of `images` and makes them GENERAL for compute-shader storage access
     // and copies (all in one barrier).
     void imagesToGeneral(std::span<const VkImage> images);
+    // Compute-shader storage writes to `image` (GENERAL) -> copies from it in
+    // TRANSFER_SRC_OPTIMAL, the layout copies want.
+    void computeToCopySource(VkImage image);
+    // Copies from `image` (TRANSFER_SRC_OPTIMAL) -> compute-shader storage access in GENERAL.
+    void copySourceToCompute(VkImage image);
 
     std::uint64_t dispatches() const noexcept { return dispatches_; }
     std::uint64_t barriers() const noexcept { return barriers_; }
 
 private:
+    void imageBarrier(VkImage image, VkImageLayout oldLayout, VkImageLayout newLayout, VkPipelineStageFlags2 srcStage,
+                      VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
     void memoryBarrier(VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                        VkAccessFlags2 dstAccess);
     VkCommandBuffer commands_;

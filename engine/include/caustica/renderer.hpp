@@ -1,0 +1,106 @@
+// The plane sweep on the GPU: a scene model in, a linear RGBA image out.
+//
+//   vk::Context context({.validate = false});
+//   Renderer renderer(context);
+//   RenderResult r = renderer.render(scene);   // r.image, r.gpuMs, r.wallMs
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <caustica/dsl/scene.hpp>
+#include <caustica/image.hpp>
+#include <caustica/pack.hpp>
+
+namespace caustica {
+
+namespace vk {
+class Context;
+}
+
+// A render asks for more than the device has (image dimension, array layers, buffer range,
+// allocation size or memory). `setting()` names the render setting to lower (a --set key:
+// "width", "height", "light_scale", ...).
+class ResourceError : public std::runtime_error {
+public:
+    ResourceError(std::string setting, const std::string& message)
+        : std::runtime_error(message), setting_(std::move(setting)) {}
+    const std::string& setting() const noexcept { return setting_; }
+
+private:
+    std::string setting_;
+};
+
+// Sizes of one sweep, as the shaders see them (FrameParams.image, .counts, .sweep).
+struct SweepSize {
+    std::uint32_t width = 0, height = 0;            // view rays
+    std::uint32_t lightWidth = 0, lightHeight = 0;  // light grid
+    std::uint32_t lights = 0;
+    std::uint32_t planes = 0;
+    std::uint64_t bufferBytes[6] = {};  // bindings 0-5 as uploaded (each at least 16 bytes)
+};
+
+SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed);
+
+// Memory a sweep needs, computed before anything is allocated.
+struct MemoryEstimate {
+    std::uint64_t viewImages = 0;   // 4 x width x height x 16
+    std::uint64_t lightImages = 0;  // 2 x lightWidth x lightHeight x (2 x lights) x 16
+    std::uint64_t buffers = 0;      // the scene's storage buffers
+    std::uint64_t readback = 0;     // host-visible copy of the radiance, width x height x 16
+    std::uint64_t deviceBytes() const { return viewImages + lightImages + buffers; }
+    std::uint64_t totalBytes() const { return deviceBytes() + readback; }
+};
+
+MemoryEstimate estimateMemory(const SweepSize& size);
+
+// Throws ResourceError unless the sweep fits the device's limits (maxImageDimension2D,
+// maxImageArrayLayers, maxStorageBufferRange, maxMemoryAllocationSize) and its memory heaps
+// (VK_EXT_memory_budget where present).
+void checkResources(const vk::Context& context, const SweepSize& size);
+
+struct RenderOptions {
+    // Called after each submission with the planes done so far and the plane count.
+    std::function<void(int planesDone, int planes)> progress;
+    // Target GPU time of one submission; the planes per submission adapt to it, so no
+    // submission runs long enough to trip a GPU watchdog.
+    double submissionTargetMs = 100.0;
+    // Planes in the first submission, before any timing is known.
+    int firstSubmissionPlanes = 4;
+};
+
+struct RenderResult {
+    ImageRGBA image;                // linear radiance, row 0 = top row
+    double gpuMs = -1.0;            // GPU time of the sweep (sum over submissions); < 0: no timestamps
+    double wallMs = 0.0;            // host time of render(), upload and readback included
+    std::uint64_t dispatches = 0;
+    std::uint64_t barriers = 0;
+    std::uint64_t submissions = 0;
+    int planes = 0;
+    MemoryEstimate memory;
+    bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
+};
+
+// Renders scene models with one context. Pipelines persist across renders; images and buffers
+// are kept while the sizes stay the same (interactive re-renders allocate nothing).
+class Renderer {
+public:
+    explicit Renderer(vk::Context& context);
+    ~Renderer();
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+
+    RenderResult render(const Scene& scene, const RenderOptions& options = {});
+
+    vk::Context& context() const noexcept { return *context_; }
+
+private:
+    struct Impl;
+    vk::Context* context_;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace caustica

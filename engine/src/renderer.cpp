@@ -1,0 +1,347 @@
+// The plane sweep (docs: method.md section 3): per plane a light pass for every light, a
+// barrier, the view pass, a barrier; light images ping-pong between two layers per light.
+#include <caustica/renderer.hpp>
+#include "vk_struct.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include <caustica/vk/commands.hpp>
+#include <caustica/vk/context.hpp>
+#include <caustica/vk/memory.hpp>
+#include <caustica/vk/pipeline.hpp>
+
+#include <caustica/shaders/light_init.h>
+#include <caustica/shaders/light_step.h>
+#include <caustica/shaders/view_finish.h>
+#include <caustica/shaders/view_init.h>
+#include <caustica/shaders/view_step.h>
+
+namespace caustica {
+
+namespace {
+
+constexpr std::uint64_t kTexel = vk::Image::kTexelBytes;
+constexpr std::uint64_t kMinBuffer = 16;  // empty arrays still bind a valid buffer
+
+template <class T>
+std::uint64_t arrayBytes(const std::vector<T>& v) {
+    return std::max<std::uint64_t>(kMinBuffer, std::uint64_t(v.size()) * sizeof(T));
+}
+
+std::string gib(std::uint64_t bytes) { return fmt::format("{:.2f} GiB", double(bytes) / double(1ull << 30)); }
+
+}  // namespace
+
+SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
+    SweepSize s;
+    s.width = frame.image.x;
+    s.height = frame.image.y;
+    s.lightWidth = frame.image.z;
+    s.lightHeight = frame.image.w;
+    s.lights = frame.counts.y;
+    s.planes = std::uint32_t(std::max(1.0f, std::round(frame.sweep.z)));
+    s.bufferBytes[gpu::BINDING_FRAME] = sizeof(gpu::FrameParams);
+    s.bufferBytes[gpu::BINDING_SHAPES] = arrayBytes(packed.shapes);
+    s.bufferBytes[gpu::BINDING_PERTURBATIONS] = arrayBytes(packed.perturbations);
+    s.bufferBytes[gpu::BINDING_NODES] = arrayBytes(packed.nodes);
+    s.bufferBytes[gpu::BINDING_OBJECTS] = arrayBytes(packed.objects);
+    s.bufferBytes[gpu::BINDING_MATERIALS] = arrayBytes(packed.materials);
+    return s;
+}
+
+MemoryEstimate estimateMemory(const SweepSize& s) {
+    MemoryEstimate m;
+    const std::uint64_t pixels = std::uint64_t(s.width) * s.height;
+    const std::uint64_t lightLayers = 2ull * std::max<std::uint32_t>(1, s.lights);
+    m.viewImages = 4 * pixels * kTexel;
+    m.lightImages = 2 * std::uint64_t(s.lightWidth) * s.lightHeight * lightLayers * kTexel;
+    for (auto b : s.bufferBytes) m.buffers += b;
+    m.readback = pixels * kTexel;
+    return m;
+}
+
+void checkResources(const vk::Context& context, const SweepSize& s) {
+    const VkPhysicalDeviceLimits& limits = context.limits();
+    const std::string device = context.deviceInfo().name;
+    const std::uint32_t maxDim = limits.maxImageDimension2D;
+    const char* howTo = "(--set KEY=VALUE on the command line, or the scene's render block)";
+
+    if (s.width == 0 || s.height == 0)
+        throw ResourceError(s.width == 0 ? "width" : "height", "the image is empty: width and height must be positive");
+    if (s.width > maxDim)
+        throw ResourceError("width", fmt::format("image width {} exceeds {}'s maxImageDimension2D ({}); lower `width` {}",
+                                                 s.width, device, maxDim, howTo));
+    if (s.height > maxDim)
+        throw ResourceError("height", fmt::format("image height {} exceeds {}'s maxImageDimension2D ({}); lower `height` {}",
+                                                  s.height, device, maxDim, howTo));
+    if (s.lightWidth > maxDim || s.lightHeight > maxDim)
+        throw ResourceError("light_scale",
+                            fmt::format("light grid {}x{} exceeds {}'s maxImageDimension2D ({}); lower `light_scale` {}",
+                                        s.lightWidth, s.lightHeight, device, maxDim, howTo));
+    const std::uint32_t layers = 2 * std::max<std::uint32_t>(1, s.lights);
+    if (layers > limits.maxImageArrayLayers)
+        throw ResourceError("lights", fmt::format("{} lights need {} image layers, {} allows {}; use fewer lights",
+                                                  s.lights, layers, device, limits.maxImageArrayLayers));
+    static const char* bufferSetting[6] = {"scene", "objects", "perturbations", "objects", "objects", "materials"};
+    for (int b = 0; b < 6; ++b)
+        if (s.bufferBytes[b] > limits.maxStorageBufferRange)
+            throw ResourceError(bufferSetting[b],
+                                fmt::format("storage buffer {} needs {} bytes, {} allows {} (maxStorageBufferRange); "
+                                            "simplify the scene",
+                                            b, s.bufferBytes[b], device, limits.maxStorageBufferRange));
+
+    const std::string bigSide = s.width >= s.height ? "width" : "height";
+    const std::uint64_t viewImage = std::uint64_t(s.width) * s.height * kTexel;
+    const std::uint64_t lightImage = std::uint64_t(s.lightWidth) * s.lightHeight * layers * kTexel;
+    const std::uint64_t maxAlloc = context.maxMemoryAllocationSize();
+    if (maxAlloc > 0 && viewImage > maxAlloc)
+        throw ResourceError(bigSide, fmt::format("one view image of {}x{} needs {}, more than {}'s largest allocation ({}); "
+                                                 "lower `{}` {}",
+                                                 s.width, s.height, gib(viewImage), device, gib(maxAlloc), bigSide, howTo));
+    if (maxAlloc > 0 && lightImage > maxAlloc)
+        throw ResourceError("light_scale",
+                            fmt::format("one light image of {}x{}x{} needs {}, more than {}'s largest allocation ({}); "
+                                        "lower `light_scale` {}",
+                                        s.lightWidth, s.lightHeight, layers, gib(lightImage), device, gib(maxAlloc), howTo));
+
+    // Memory per heap: device-local for images and buffers, the readback heap for the copy (the
+    // same heap on devices with unified memory).
+    const MemoryEstimate m = estimateMemory(s);
+    const auto& memory = context.memoryProperties();
+    const std::uint32_t deviceType = vk::Allocator::chooseMemoryType(memory, ~0u, vk::MemoryUse::DeviceLocal);
+    const std::uint32_t readbackType = vk::Allocator::chooseMemoryType(memory, ~0u, vk::MemoryUse::Readback);
+    const std::uint32_t deviceHeap = memory.memoryTypes[deviceType].heapIndex;
+    const std::uint32_t readbackHeap = memory.memoryTypes[readbackType].heapIndex;
+    std::uint64_t onDeviceHeap = m.deviceBytes() + (deviceHeap == readbackHeap ? m.readback : 0);
+    const double usable = 0.9;  // leave room for the driver and other programs
+    const auto budget = std::uint64_t(usable * double(context.heapBudget(deviceHeap)));
+    if (onDeviceHeap > budget) {
+        const std::string setting = m.viewImages >= m.lightImages ? bigSide : "light_scale";
+        throw ResourceError(setting,
+                            fmt::format("the sweep needs {} (view images {}, light images {}, buffers {}), but {} has "
+                                        "{} available in memory heap {}; lower `{}` {}",
+                                        gib(onDeviceHeap), gib(m.viewImages), gib(m.lightImages), gib(m.buffers), device,
+                                        gib(budget), deviceHeap, setting, howTo));
+    }
+    if (readbackHeap != deviceHeap) {
+        const auto readBudget = std::uint64_t(usable * double(context.heapBudget(readbackHeap)));
+        if (m.readback > readBudget)
+            throw ResourceError(bigSide, fmt::format("the readback of the image needs {}, host-visible heap {} has {}; "
+                                                     "lower `{}` {}",
+                                                     gib(m.readback), readbackHeap, gib(readBudget), bigSide, howTo));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct Renderer::Impl {
+    vk::Context& context;
+    vk::SweepLayout layout;
+    vk::PipelineCache pipelines;
+    vk::CommandStream stream;
+    vk::UniqueQueryPool queries;
+
+    // Kept across renders while the sizes stay the same.
+    std::optional<vk::Image> lightIntensity, lightDirection;
+    std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
+    std::array<std::optional<vk::Buffer>, 6> buffers;
+    std::optional<vk::Buffer> readback;
+
+    explicit Impl(vk::Context& c)
+        : context(c), layout(c), pipelines(c, layout.pipelineLayout()), stream(c, "sweep commands") {
+        if (c.timestampsSupported()) {
+            auto info = vk::make<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
+            info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+            info.queryCount = 2;
+            VkQueryPool pool = VK_NULL_HANDLE;
+            VK_CHECK(vkCreateQueryPool(c.device(), &info, nullptr, &pool));
+            queries = vk::UniqueQueryPool(c.device(), pool);
+            c.name(pool, VK_OBJECT_TYPE_QUERY_POOL, "sweep timestamps");
+        }
+    }
+
+    void ensureResources(const SweepSize& s) {
+        const std::uint32_t layers = 2 * std::max<std::uint32_t>(1, s.lights);
+        if (!lightIntensity || lightIntensity->width() != s.lightWidth || lightIntensity->height() != s.lightHeight ||
+            lightIntensity->layers() != layers) {
+            lightIntensity.reset();
+            lightDirection.reset();
+            lightIntensity.emplace(context, s.lightWidth, s.lightHeight, layers, true, "light intensity");
+            lightDirection.emplace(context, s.lightWidth, s.lightHeight, layers, true, "light direction");
+            layout.bind(gpu::BINDING_LIGHT_INTENSITY, *lightIntensity);
+            layout.bind(gpu::BINDING_LIGHT_DIRECTION, *lightDirection);
+        }
+        if (!viewPosition || viewPosition->width() != s.width || viewPosition->height() != s.height) {
+            viewPosition.reset();
+            viewDirection.reset();
+            viewRadiance.reset();
+            viewThroughput.reset();
+            readback.reset();
+            viewPosition.emplace(context, s.width, s.height, 1, false, "view position");
+            viewDirection.emplace(context, s.width, s.height, 1, false, "view direction");
+            viewRadiance.emplace(context, s.width, s.height, 1, false, "view radiance");
+            viewThroughput.emplace(context, s.width, s.height, 1, false, "view throughput");
+            readback.emplace(context, VkDeviceSize(s.width) * s.height * kTexel, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                             vk::MemoryUse::Readback, "radiance readback");
+            layout.bind(gpu::BINDING_VIEW_POSITION, *viewPosition);
+            layout.bind(gpu::BINDING_VIEW_DIRECTION, *viewDirection);
+            layout.bind(gpu::BINDING_VIEW_RADIANCE, *viewRadiance);
+            layout.bind(gpu::BINDING_VIEW_THROUGHPUT, *viewThroughput);
+        }
+        static const char* names[6] = {"frame params", "shapes", "perturbations", "nodes", "objects", "materials"};
+        for (int b = 0; b < 6; ++b) {
+            if (buffers[b] && buffers[b]->size() >= s.bufferBytes[b]) continue;
+            buffers[b].reset();
+            // Grow with headroom so that editing a scene rarely reallocates.
+            const VkDeviceSize size = b == 0 ? s.bufferBytes[b] : std::max<VkDeviceSize>(s.bufferBytes[b], 2 * s.bufferBytes[b]);
+            buffers[b].emplace(context, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                               vk::MemoryUse::DeviceLocal, names[b]);
+            layout.bind(std::uint32_t(b), *buffers[b]);
+        }
+    }
+
+    template <class T>
+    void uploadArray(std::uint32_t binding, const std::vector<T>& data) {
+        if (data.empty()) {
+            const std::array<std::uint8_t, kMinBuffer> zeros{};
+            vk::upload(stream, *buffers[binding], zeros.data(), zeros.size());
+        } else {
+            vk::upload(stream, *buffers[binding], data.data(), data.size() * sizeof(T));
+        }
+    }
+};
+
+Renderer::Renderer(vk::Context& context) : context_(&context), impl_(std::make_unique<Impl>(context)) {}
+Renderer::~Renderer() = default;
+
+RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) {
+    using Clock = std::chrono::steady_clock;
+    const auto start = Clock::now();
+    Impl& r = *impl_;
+    vk::Context& ctx = *context_;
+
+    const PackedScene packed = packScene(scene);
+    const gpu::FrameParams frame = makeFrameParams(scene);
+    const SweepSize size = sweepSize(frame, packed);
+    checkResources(ctx, size);  // before anything is allocated
+
+    RenderResult result;
+    result.memory = estimateMemory(size);
+    result.planes = int(size.planes);
+
+    r.ensureResources(size);
+    vk::upload(r.stream, *r.buffers[gpu::BINDING_FRAME], &frame, sizeof frame);
+    r.uploadArray(gpu::BINDING_SHAPES, packed.shapes);
+    r.uploadArray(gpu::BINDING_PERTURBATIONS, packed.perturbations);
+    r.uploadArray(gpu::BINDING_NODES, packed.nodes);
+    r.uploadArray(gpu::BINDING_OBJECTS, packed.objects);
+    r.uploadArray(gpu::BINDING_MATERIALS, packed.materials);
+
+    const VkPipeline lightInit = r.pipelines.get(CAUSTICA_SHADER(light_init));
+    const VkPipeline lightStep = r.pipelines.get(CAUSTICA_SHADER(light_step));
+    const VkPipeline viewInit = r.pipelines.get(CAUSTICA_SHADER(view_init));
+    const VkPipeline viewStep = r.pipelines.get(CAUSTICA_SHADER(view_step));
+    const VkPipeline viewFinish = r.pipelines.get(CAUSTICA_SHADER(view_finish));
+    const VkPipelineLayout pipelineLayout = r.layout.pipelineLayout();
+
+    const int planes = int(size.planes);
+    const bool timed = bool(r.queries);
+    const std::uint64_t timestampMask =
+        ctx.timestampValidBits() >= 64 ? ~0ull : ((1ull << ctx.timestampValidBits()) - 1);
+    double gpuNs = 0.0;
+    int planesPerSubmission = std::max(1, options.firstSubmissionPlanes);
+    int next = 0;  // the next plane to record
+
+    while (next < planes || next == 0) {
+        const int first = next;
+        const int last = std::min(planes, first + planesPerSubmission);  // exclusive
+        vk::Recorder rec(r.stream.begin());
+        if (timed) {
+            vkCmdResetQueryPool(rec.commands(), r.queries.get(), 0, 2);
+            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, r.queries.get(), 0);
+        }
+        rec.bindDescriptorSet(pipelineLayout, r.layout.set());
+        auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
+                            std::uint32_t h) {
+            rec.bindPipeline(pipeline);
+            const gpu::SweepPush push{plane, light, 0, 0};
+            rec.push(pipelineLayout, &push, sizeof push);
+            rec.dispatchCovering(w, h, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+        };
+
+        int plane = first;
+        if (plane == 0) {
+            const std::array<VkImage, 6> images{r.lightIntensity->get(), r.lightDirection->get(),
+                                                r.viewPosition->get(),   r.viewDirection->get(),
+                                                r.viewRadiance->get(),   r.viewThroughput->get()};
+            rec.imagesToGeneral(images);
+            for (std::uint32_t l = 0; l < size.lights; ++l)
+                dispatch(lightInit, 0, l, size.lightWidth, size.lightHeight);
+            dispatch(viewInit, 0, 0, size.width, size.height);
+            rec.computeToCompute();
+            plane = 1;
+        }
+        for (; plane < last; ++plane) {
+            for (std::uint32_t l = 0; l < size.lights; ++l)
+                dispatch(lightStep, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+            rec.computeToCompute();  // light of plane j -> view pass of plane j
+            dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);
+            rec.computeToCompute();  // view and light of plane j -> plane j + 1
+        }
+        const bool finished = std::max(plane, last) >= planes;
+        if (finished) dispatch(viewFinish, std::uint32_t(planes - 1), 0, size.width, size.height);
+        if (timed) vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, r.queries.get(), 1);
+        if (finished) {
+            // The next render discards it again (imagesToGeneral from UNDEFINED).
+            rec.computeToCopySource(r.viewRadiance->get());
+            VkBufferImageCopy region{};
+            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            region.imageExtent = {size.width, size.height, 1};
+            vkCmdCopyImageToBuffer(rec.commands(), r.viewRadiance->get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                                   r.readback->get(), 1, &region);
+            rec.transferToHost();
+        }
+
+        const auto submitted = Clock::now();
+        r.stream.submit();
+        const double wallChunkMs = std::chrono::duration<double, std::milli>(Clock::now() - submitted).count();
+        result.dispatches += rec.dispatches();
+        result.barriers += rec.barriers();
+        result.submissions++;
+
+        double chunkMs = wallChunkMs;
+        if (timed) {
+            std::array<std::uint64_t, 2> ticks{};
+            VK_CHECK(vkGetQueryPoolResults(ctx.device(), r.queries.get(), 0, 2, sizeof ticks, ticks.data(),
+                                           sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+            const std::uint64_t delta = ((ticks[1] & timestampMask) - (ticks[0] & timestampMask)) & timestampMask;
+            const double ns = double(delta) * ctx.timestampPeriodNs();
+            gpuNs += ns;
+            chunkMs = ns * 1e-6;
+        }
+        next = std::max(plane, last);
+        if (options.progress) options.progress(next, planes);
+        if (finished) break;
+
+        // Planes per submission from the measured cost per plane, so that one submission stays
+        // near the target (well below the watchdogs' seconds).
+        const int done = std::max(1, last - first);
+        const double perPlaneMs = std::max(1e-3, chunkMs / double(done));
+        planesPerSubmission = std::clamp(int(options.submissionTargetMs / perPlaneMs), 1, 4096);
+    }
+
+    result.gpuMs = timed ? gpuNs * 1e-6 : -1.0;
+    result.image = ImageRGBA(int(size.width), int(size.height));
+    r.readback->read(result.image.pixels.data(), result.image.pixels.size() * sizeof(float));
+    result.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+    return result;
+}
+
+}  // namespace caustica
