@@ -1,0 +1,424 @@
+// Plumbing of the Vulkan engine: context, errors, dispatch and readback, specialization
+// constants, the pipeline cache, staged transfers, resource checks, and a tiny sweep.
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <caustica/dsl/parser.hpp>
+#include <caustica/renderer.hpp>
+#include <caustica/vk/commands.hpp>
+#include <caustica/vk/pipeline.hpp>
+#include <caustica/shaders/selftest_fill.h>
+#include <caustica_shared.h>
+
+#include "vk_test.hpp"
+
+namespace caustica {
+namespace {
+
+using test::VulkanTest;
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+
+VkResult fails(VkResult r) { return r; }
+
+TEST(VulkanError, ResultNames) {
+    EXPECT_EQ(vk::resultName(VK_SUCCESS), "VK_SUCCESS");
+    EXPECT_EQ(vk::resultName(VK_ERROR_DEVICE_LOST), "VK_ERROR_DEVICE_LOST");
+    EXPECT_EQ(vk::resultName(VK_ERROR_OUT_OF_DEVICE_MEMORY), "VK_ERROR_OUT_OF_DEVICE_MEMORY");
+    EXPECT_EQ(vk::resultName(VK_TIMEOUT), "VK_TIMEOUT");
+    EXPECT_EQ(vk::resultName(static_cast<VkResult>(-424242)), "VkResult(-424242)");
+}
+
+TEST(VulkanError, VkCheckCarriesExpressionFileLineAndName) {
+    int line = 0;
+    try {
+        line = __LINE__ + 1;
+        VK_CHECK(fails(VK_ERROR_OUT_OF_DEVICE_MEMORY));
+        FAIL() << "VK_CHECK did not throw";
+    } catch (const vk::VulkanError& e) {
+        EXPECT_EQ(e.result(), VK_ERROR_OUT_OF_DEVICE_MEMORY);
+        EXPECT_EQ(e.expression(), "fails(VK_ERROR_OUT_OF_DEVICE_MEMORY)");
+        EXPECT_EQ(e.line(), line);
+        EXPECT_NE(e.file().find("test_vulkan.cpp"), std::string::npos);
+        const std::string what = e.what();
+        EXPECT_NE(what.find("fails(VK_ERROR_OUT_OF_DEVICE_MEMORY) failed with VK_ERROR_OUT_OF_DEVICE_MEMORY"),
+                  std::string::npos)
+            << what;
+        EXPECT_NE(what.find("test_vulkan.cpp:" + std::to_string(line)), std::string::npos) << what;
+        EXPECT_FALSE(e.deviceLost());
+    }
+    EXPECT_NO_THROW(VK_CHECK(fails(VK_SUCCESS)));
+    // Positive codes are not success either: a fence wait that times out must not pass.
+    EXPECT_THROW(VK_CHECK(fails(VK_TIMEOUT)), vk::VulkanError);
+}
+
+TEST(VulkanError, DeviceLostSaysSo) {
+    try {
+        VK_CHECK(fails(VK_ERROR_DEVICE_LOST));
+        FAIL();
+    } catch (const vk::VulkanError& e) {
+        EXPECT_TRUE(e.deviceLost());
+        EXPECT_NE(std::string(e.what()).find("device was lost"), std::string::npos) << e.what();
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Context
+
+TEST_F(VulkanTest, ContextHasValidationAndTheFeaturesTheSweepNeeds) {
+    EXPECT_TRUE(context().validationEnabled());
+    EXPECT_TRUE(context().synchronizationValidationEnabled());
+    EXPECT_TRUE(context().deviceInfo().suitable);
+    EXPECT_GE(context().properties().apiVersion, VK_API_VERSION_1_3);
+    EXPECT_NE(context().device(), VK_NULL_HANDLE);
+    EXPECT_NE(context().queue(), VK_NULL_HANDLE);
+    EXPECT_GT(context().maxMemoryAllocationSize(), 0u);
+    if (context().timestampsSupported()) {
+        EXPECT_GT(context().timestampPeriodNs(), 0.0);
+    }
+}
+
+TEST_F(VulkanTest, ListDevicesFindsTheContextsDevice) {
+    auto devices = vk::listDevices();
+    ASSERT_FALSE(devices.empty());
+    bool found = false;
+    for (auto& d : devices) found |= d.name == context().deviceInfo().name;
+    EXPECT_TRUE(found);
+    EXPECT_NE(vk::describe(devices[0]).find(devices[0].name), std::string::npos);
+}
+
+TEST_F(VulkanTest, UnknownDeviceNameListsTheDevices) {
+    vk::ContextOptions options;
+    options.device = "no-such-device-anywhere";
+    try {
+        vk::Context other(options);
+        FAIL() << "a device was found";
+    } catch (const vk::DeviceSelectionError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("no-such-device-anywhere"), std::string::npos) << what;
+        EXPECT_NE(what.find(context().deviceInfo().name), std::string::npos) << what;
+    }
+    options.device = "999";
+    EXPECT_THROW(vk::Context{options}, vk::DeviceSelectionError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dispatch and readback with glsl/selftest_fill.comp
+
+struct FillRig {
+    static constexpr std::uint32_t W = 13, H = 7, Layers = 4;  // not multiples of the workgroup
+    vk::Context& ctx;
+    vk::SweepLayout layout;
+    vk::PipelineCache cache;
+    vk::CommandStream stream;
+    vk::Image target, layers;
+    vk::Buffer values;
+
+    explicit FillRig(vk::Context& c)
+        : ctx(c),
+          layout(c),
+          cache(c, layout.pipelineLayout()),
+          stream(c, "selftest commands"),
+          target(c, W, H, 1, false, "selftest target"),
+          layers(c, W, H, Layers, true, "selftest layers"),
+          values(c, W * H * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                 vk::MemoryUse::DeviceLocal, "selftest values") {
+        layout.bind(gpu::BINDING_SHAPES, values);
+        layout.bind(gpu::BINDING_LIGHT_INTENSITY, layers);
+        layout.bind(gpu::BINDING_VIEW_RADIANCE, target);
+    }
+
+    // Runs the fill once with {plane, light} and waits.
+    vk::Recorder fill(VkPipeline pipeline, std::uint32_t plane, std::uint32_t light) {
+        vk::Recorder rec(stream.begin());
+        const VkImage images[] = {target.get(), layers.get()};
+        rec.imagesToGeneral(images);
+        rec.bindDescriptorSet(layout.pipelineLayout(), layout.set());
+        rec.bindPipeline(pipeline);
+        gpu::SweepPush push{plane, light, 0, 0};
+        rec.push(layout.pipelineLayout(), &push, sizeof push);
+        rec.dispatchCovering(W, H, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+        stream.submit();
+        return rec;
+    }
+
+    std::vector<float> readValues() {
+        std::vector<float> out(W * H * 4);
+        vk::download(stream, values, out.data(), out.size() * sizeof(float));
+        return out;
+    }
+};
+
+void expectPattern(const std::vector<float>& texels, float scale, float offset, float plane, float light, float add) {
+    ASSERT_EQ(texels.size(), std::size_t(FillRig::W * FillRig::H * 4));
+    for (std::uint32_t y = 0; y < FillRig::H; ++y)
+        for (std::uint32_t x = 0; x < FillRig::W; ++x) {
+            const float* t = &texels[(y * FillRig::W + x) * 4];
+            const float want[4] = {float(x), float(y), plane, light};
+            for (int c = 0; c < 4; ++c)
+                ASSERT_FLOAT_EQ(t[c], want[c] * scale + offset + add) << "texel " << x << "," << y << " channel " << c;
+        }
+}
+
+TEST_F(VulkanTest, FillWritesKnownValuesIntoImagesAndBuffer) {
+    FillRig rig(context());
+    VkPipeline pipeline = rig.cache.get(CAUSTICA_SHADER(selftest_fill));
+    vk::Recorder rec = rig.fill(pipeline, 3, 2);
+    EXPECT_EQ(rec.dispatches(), 1u);
+    EXPECT_EQ(rec.barriers(), 1u);
+
+    expectPattern(vk::downloadImage(rig.stream, rig.target), 1.0f, 0.0f, 3, 2, 0.0f);
+    expectPattern(vk::downloadImage(rig.stream, rig.layers, 2), 1.0f, 0.0f, 3, 2, 1000.0f);
+    expectPattern(rig.readValues(), 1.0f, 0.0f, 3, 2, 0.5f);
+}
+
+TEST_F(VulkanTest, SpecializationConstantsChangeTheOutput) {
+    FillRig rig(context());
+    vk::SpecConstants constants;
+    constants.set(0, 2.0f).set(1, std::uint32_t(5));
+    VkPipeline pipeline = rig.cache.get(CAUSTICA_SHADER(selftest_fill), constants);
+    rig.fill(pipeline, 1, 0);
+    expectPattern(vk::downloadImage(rig.stream, rig.target), 2.0f, 5.0f, 1, 0, 0.0f);
+    expectPattern(rig.readValues(), 2.0f, 5.0f, 1, 0, 0.5f);
+}
+
+TEST_F(VulkanTest, PipelineCacheReturnsTheSamePipelineForTheSameConstants) {
+    vk::SweepLayout layout(context());
+    vk::PipelineCache cache(context(), layout.pipelineLayout());
+    const auto shader = CAUSTICA_SHADER(selftest_fill);
+    VkPipeline plain = cache.get(shader);
+    EXPECT_EQ(cache.get(shader), plain);
+    EXPECT_EQ(cache.created(), 1u);
+
+    vk::SpecConstants a, b, c;
+    a.set(0, 2.0f).set(1, std::uint32_t(5));
+    b.set(1, std::uint32_t(5)).set(0, 2.0f);  // same values, other order
+    c.set(0, 3.0f);
+    VkPipeline pa = cache.get(shader, a);
+    EXPECT_NE(pa, plain);
+    EXPECT_EQ(cache.get(shader, b), pa);
+    EXPECT_EQ(a.key(), b.key());
+    VkPipeline pc = cache.get(shader, c);
+    EXPECT_NE(pc, pa);
+    EXPECT_NE(pc, plain);
+    EXPECT_EQ(cache.created(), 3u);
+    EXPECT_EQ(cache.size(), 3u);
+}
+
+TEST(SpecConstants, InfoLaysOutFourByteEntriesSortedById) {
+    vk::SpecConstants constants;
+    constants.set(7, true).set(2, -3).set(4, 1.5f);
+    const VkSpecializationInfo* info = constants.info();
+    ASSERT_NE(info, nullptr);
+    ASSERT_EQ(info->mapEntryCount, 3u);
+    EXPECT_EQ(info->dataSize, 12u);
+    EXPECT_EQ(info->pMapEntries[0].constantID, 2u);
+    EXPECT_EQ(info->pMapEntries[1].constantID, 4u);
+    EXPECT_EQ(info->pMapEntries[2].constantID, 7u);
+    EXPECT_EQ(info->pMapEntries[1].offset, 4u);
+    const auto* words = static_cast<const std::uint32_t*>(info->pData);
+    EXPECT_EQ(static_cast<std::int32_t>(words[0]), -3);
+    float f;
+    std::memcpy(&f, &words[1], 4);
+    EXPECT_EQ(f, 1.5f);
+    EXPECT_EQ(words[2], std::uint32_t(VK_TRUE));
+    EXPECT_EQ(vk::SpecConstants().info(), nullptr);
+}
+
+TEST_F(VulkanTest, StagedUploadReachesTheBuffer) {
+    vk::CommandStream stream(context(), "upload test");
+    vk::Buffer buffer(context(), 4096, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                                           VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                      vk::MemoryUse::DeviceLocal, "upload test buffer");
+    std::vector<std::uint32_t> data(1024);
+    for (std::uint32_t i = 0; i < data.size(); ++i) data[i] = i * 2654435761u;
+    vk::upload(stream, buffer, data.data(), data.size() * 4, /*forceStaging=*/true);
+    std::vector<std::uint32_t> back(data.size(), 0);
+    vk::download(stream, buffer, back.data(), back.size() * 4);
+    EXPECT_EQ(back, data);
+}
+
+TEST_F(VulkanTest, SynchronizationValidationReportsAMissingBarrier) {
+    // A dispatch writes the image and a copy reads it with no barrier between them: a
+    // read-after-write hazard that synchronization validation must report, which proves the
+    // fixture would catch one. (The layer of Debian 12, 1.3.239, reports this one but not a
+    // write-after-write between two dispatches.)
+    FillRig rig(context());
+    VkPipeline pipeline = rig.cache.get(CAUSTICA_SHADER(selftest_fill));
+    vk::Buffer readback(context(), FillRig::W * FillRig::H * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                        vk::MemoryUse::Readback, "hazard readback");
+    vk::Recorder rec(rig.stream.begin());
+    const VkImage images[] = {rig.target.get(), rig.layers.get()};
+    rec.imagesToGeneral(images);
+    rec.bindDescriptorSet(rig.layout.pipelineLayout(), rig.layout.set());
+    rec.bindPipeline(pipeline);
+    gpu::SweepPush push{0, 0, 0, 0};
+    rec.push(rig.layout.pipelineLayout(), &push, sizeof push);
+    rec.dispatchCovering(FillRig::W, FillRig::H, 8, 8);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {FillRig::W, FillRig::H, 1};
+    // No barrier on purpose.
+    vkCmdCopyImageToBuffer(rec.commands(), rig.target.get(), VK_IMAGE_LAYOUT_GENERAL, readback.get(), 1, &region);
+    rig.stream.submit();
+    auto messages = takeValidationMessages();
+    bool hazard = false;
+    for (auto& m : messages) hazard |= m.id == "SYNC-HAZARD-READ-AFTER-WRITE";
+    EXPECT_TRUE(hazard) << "no SYNC-HAZARD-READ-AFTER-WRITE among " << messages.size() << " messages:\n"
+                        << test::formatMessages(messages);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resource checks
+
+Scene emptyScene(int width, int height, int slices) {
+    Scene scene;
+    scene.name = "empty";
+    scene.render.width = width;
+    scene.render.height = height;
+    scene.render.slices = slices;
+    return scene;
+}
+
+TEST_F(VulkanTest, TooLargeRenderThrowsAResourceErrorNamingTheSetting) {
+    Renderer renderer(context());
+    const auto before = context().allocator().stats().bytes;
+    try {
+        renderer.render(emptyScene(100000, 100000, 4));
+        FAIL() << "rendered 100000 x 100000";
+    } catch (const ResourceError& e) {
+        EXPECT_EQ(e.setting(), "width");
+        EXPECT_NE(std::string(e.what()).find("maxImageDimension2D"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("`width`"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(context().allocator().stats().bytes, before) << "memory was allocated before the check";
+
+    try {
+        renderer.render(emptyScene(64, 100000, 4));
+        FAIL();
+    } catch (const ResourceError& e) {
+        EXPECT_EQ(e.setting(), "height");
+    }
+}
+
+TEST_F(VulkanTest, CheckResourcesNamesTheLightGridAndTheMemory) {
+    SweepSize s;
+    s.width = 64;
+    s.height = 48;
+    s.lights = 1;
+    s.planes = 8;
+    s.lightWidth = context().limits().maxImageDimension2D + 1;
+    s.lightHeight = 4;
+    try {
+        checkResources(context(), s);
+        FAIL();
+    } catch (const ResourceError& e) {
+        EXPECT_EQ(e.setting(), "light_scale");
+    }
+    s.lightWidth = 64;
+    EXPECT_NO_THROW(checkResources(context(), s));
+
+    // Within the dimension limit but far beyond any memory heap: 16 Ki x 16 Ki view images with
+    // a light grid of the same size and 8 lights is 4 x 4 GiB + 2 x 64 GiB.
+    const std::uint32_t d = std::min<std::uint32_t>(context().limits().maxImageDimension2D, 16384);
+    s.width = s.height = s.lightWidth = s.lightHeight = d;
+    s.lights = 8;
+    const MemoryEstimate m = estimateMemory(s);
+    std::uint64_t heaps = 0;
+    for (std::uint32_t h = 0; h < context().memoryProperties().memoryHeapCount; ++h)
+        heaps += context().memoryProperties().memoryHeaps[h].size;
+    if (m.deviceBytes() > heaps && std::uint64_t(d) * d * 16 <= context().maxMemoryAllocationSize()) {
+        EXPECT_THROW(checkResources(context(), s), ResourceError);
+    }
+}
+
+TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
+    SweepSize s;
+    s.width = 640;
+    s.height = 480;
+    s.lightWidth = 320;
+    s.lightHeight = 200;
+    s.lights = 3;
+    for (auto& b : s.bufferBytes) b = 16;
+    s.bufferBytes[0] = sizeof(gpu::FrameParams);
+    const MemoryEstimate m = estimateMemory(s);
+    EXPECT_EQ(m.viewImages, 4ull * 640 * 480 * 16);
+    EXPECT_EQ(m.lightImages, 2ull * 320 * 200 * 6 * 16);
+    EXPECT_EQ(m.buffers, sizeof(gpu::FrameParams) + 5 * 16);
+    EXPECT_EQ(m.readback, 640ull * 480 * 16);
+    EXPECT_EQ(m.totalBytes(), m.viewImages + m.lightImages + m.buffers + m.readback);
+}
+
+// ---------------------------------------------------------------------------------------------
+// A tiny sweep through the real shaders
+
+Scene sampleScene(int width, int height, int slices) {
+    Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/fig4-ellipsoid.scene");
+    scene.render.width = width;
+    scene.render.height = height;
+    scene.render.slices = slices;
+    return scene;
+}
+
+TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
+    Scene scene = sampleScene(32, 24, 12);
+    const std::uint64_t L = scene.lights.size(), N = 12;
+    ASSERT_GE(L, 1u);
+    Renderer renderer(context());
+    std::vector<std::pair<int, int>> progress;
+    RenderOptions options;
+    options.progress = [&](int done, int planes) { progress.emplace_back(done, planes); };
+    options.firstSubmissionPlanes = 2;
+    options.submissionTargetMs = 1e-6;  // forces one plane per later submission
+    RenderResult r = renderer.render(scene, options);
+
+    EXPECT_EQ(r.image.width, 32);
+    EXPECT_EQ(r.image.height, 24);
+    EXPECT_EQ(r.planes, int(N));
+    // light_init per light + view_init, (light_step per light + view_step) per later plane, view_finish.
+    EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (L + 1) + 1);
+    // layout transition, after init, two per later plane, before and after the readback copy.
+    EXPECT_EQ(r.barriers, 1 + 1 + 2 * (N - 1) + 2);
+    // planes 0-1 in the first submission, then one plane each.
+    EXPECT_EQ(r.submissions, 1 + (N - 2));
+    ASSERT_EQ(progress.size(), r.submissions);
+    for (std::size_t i = 1; i < progress.size(); ++i) EXPECT_GT(progress[i].first, progress[i - 1].first);
+    EXPECT_EQ(progress.back(), std::make_pair(int(N), int(N)));
+    if (context().timestampsSupported()) {
+        EXPECT_TRUE(r.gpuTimeAvailable());
+        EXPECT_GT(r.gpuMs, 0.0);
+    }
+    EXPECT_GE(r.wallMs, 0.0);
+
+    std::size_t finite = 0;
+    for (float v : r.image.pixels) finite += std::isfinite(v) ? 1 : 0;
+    EXPECT_EQ(finite, r.image.pixels.size());
+}
+
+TEST_F(VulkanTest, RepeatedRendersReuseResourcesAndAgree) {
+    Scene scene = sampleScene(24, 16, 6);
+    Renderer renderer(context());
+    RenderResult a = renderer.render(scene);
+    const auto allocations = context().allocator().stats().allocations;
+    RenderResult b = renderer.render(scene);
+    EXPECT_EQ(context().allocator().stats().allocations, allocations) << "the second render allocated";
+    ASSERT_EQ(a.image.pixels.size(), b.image.pixels.size());
+    EXPECT_EQ(a.image.pixels, b.image.pixels);
+    // Not all black: the sample has a lit floor and an environment.
+    float sum = 0;
+    for (std::size_t i = 0; i < a.image.pixels.size(); i += 4) sum += a.image.pixels[i];
+    EXPECT_GT(sum, 0.0f);
+
+    // A different size re-creates the images and still renders.
+    scene.render.width = 16;
+    RenderResult c = renderer.render(scene);
+    EXPECT_EQ(c.image.width, 16);
+}
+
+}  // namespace
+}  // namespace caustica
