@@ -397,3 +397,18 @@ TEST(Model, SceneErrorCarriesTheDiagnostics) {
         EXPECT_EQ(e.diagnostics()[0].loc.line, 3);
     }
 }
+
+TEST(Model, HugeDirectionComponentsNormaliseWithoutOverflow) {
+    Scene s = parseScene("light { direction 0 -1e300 -1e300 irradiance 1 1 1 }\nmaterial m { }\n"
+                         "object o { material m sphere { center 0 0 0 radius 1 } rotate 1e300 0 0 90 }\n",
+                         "t.scene");
+    EXPECT_NEAR(s.lights[0].direction.y, -std::sqrt(0.5), 1e-15);
+    EXPECT_NEAR(s.lights[0].direction.z, -std::sqrt(0.5), 1e-15);
+}
+
+TEST(Validate, HugeValuesAreErrorsNotInfinities) {
+    EXPECT_EQ(diagnostics(object("sphere { center 1e300 0 0 radius 1 }")),
+              Lines{"t.scene:3:23: error: 'sphere' is not finite after its transforms (values too large or too small)"});
+    EXPECT_EQ(diagnostics(object("ellipsoid { center 0 0 0 radii 1e200 1 1 } scale 1e200")),
+              Lines{"t.scene:3:23: error: 'ellipsoid' is not finite after its transforms (values too large or too small)"});
+}

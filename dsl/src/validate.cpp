@@ -228,12 +228,13 @@ private:
     }
     std::optional<glm::dvec3> direction(const SyntaxItem* it) {
         glm::dvec3 v = vec(*it);
-        double len = glm::length(v);
-        if (!(len > 0.0) || !std::isfinite(len)) {
+        // Scale by the largest component first so that huge components do not overflow the length.
+        double largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+        if (!(largest > 0.0)) {
             sink_.error(it->loc, fmt::format("'{}' must not be zero-length", it->keyword));
             return std::nullopt;
         }
-        return v / len;
+        return glm::normalize(v / largest);
     }
 
     // ---- top-level statements ------------------------------------------------------------------
@@ -492,12 +493,12 @@ private:
             t.translate(vec(c));
         } else if (c.keyword == "rotate") {
             glm::dvec3 axis = vec(c);
-            double len = glm::length(axis);
-            if (!(len > 0.0) || !std::isfinite(len)) {
+            double largest = std::max({std::abs(axis.x), std::abs(axis.y), std::abs(axis.z)});
+            if (!(largest > 0.0)) {
                 sink_.error(c.loc, "'rotate' axis must not be zero-length");
                 return false;
             }
-            t.rotate(axis / len, num(c, 3));
+            t.rotate(axis / largest, num(c, 3));
         } else {
             glm::dvec3 s = c.args.size() == 1 ? glm::dvec3(num(c)) : vec(c);
             for (auto& a : c.args)
@@ -707,7 +708,7 @@ private:
                 s.bounded = true;
                 quadrics::ellipsoidBox(center, radii, t.forward, s.boxMin, s.boxMax);
             }
-            if (!finite(s.q)) {
+            if (!finite(s.q) || !std::isfinite(s.boxMin.x + s.boxMin.y + s.boxMin.z + s.boxMax.x + s.boxMax.y + s.boxMax.z)) {
                 sink_.error(item.loc, fmt::format("'{}' is not finite after its transforms (values too large or too small)",
                                                   item.keyword));
             }
