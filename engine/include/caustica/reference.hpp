@@ -1,0 +1,104 @@
+// The physically based reference renderer: slow, unbiased where docs/reference.md says so, and
+// converging to the image of the same scene physics the sweep approximates (same scene model,
+// same F', same Fresnel, GGX and Schlick receiver BRDFs, same units), so that the sweep's error
+// can be measured.
+//
+//   vk::Context context({.validate = false});
+//   ReferenceRenderer reference(context);
+//   ReferenceOptions options;
+//   options.spp = 64;
+//   ImageRGBA image = reference.render(scene, options);
+//
+// Two estimators run on the GPU, pass after pass: camera paths with next-event estimation to the
+// lights (through unoccluded shadow rays only) and BRDF sampling (which finds the environment),
+// and light tracing from the directional lights through specular interfaces, splatted into the
+// pixels it reaches from receivers. Every light path is counted by exactly one of them.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include <caustica/dsl/scene.hpp>
+#include <caustica/image.hpp>
+
+namespace caustica {
+
+namespace vk {
+class Context;
+}
+
+struct ReferenceProgress {
+    int passes = 0;              // complete passes (samples per pixel) so far
+    int targetPasses = 0;        // the spp asked for; 0 when running for a time
+    double elapsedSeconds = 0.0;
+    double estimatedSeconds = 0.0;  // estimated total time of the render
+    std::uint64_t cameraPaths = 0;
+    std::uint64_t lightPaths = 0;
+    std::uint64_t submissions = 0;
+};
+
+struct ReferenceOptions {
+    // Passes to run: each pass traces one camera path per pixel and `lightPathsPerPixel` light
+    // paths per pixel. When `timeSeconds` > 0 the render runs for that long instead (and `spp`,
+    // when > 0, still caps the passes).
+    int spp = 16;
+    double timeSeconds = 0.0;
+    std::uint64_t seed = 1;
+    // Image size; 0 takes the scene's render.width / render.height.
+    int width = 0;
+    int height = 0;
+    double lightPathsPerPixel = 1.0;
+    int maxDepth = 16;          // interactions per path
+    int rouletteDepth = 4;      // Russian roulette from this depth on
+    // Width of the smallest interval the ray-surface search splits down to, and the offset of
+    // new rays from a surface, as fractions of the bounds' diagonal. Features thinner than
+    // searchLeaf * diagonal can be missed.
+    double searchLeaf = 1e-5;
+    double surfaceOffset = 1e-5;
+    // Target wall time of one submission (each is one dispatch): the work per submission adapts.
+    double submissionTargetMs = 100.0;
+    // Estimators, for tests and for measuring them separately.
+    bool cameraPass = true;
+    bool lightPass = true;
+    // Light paths splat direct light too and camera paths skip the next-event estimation to the
+    // lights: the same image by light tracing alone (tests of the light pass's pixel weights).
+    bool lightTraceDirect = false;
+    // Called after every submission.
+    std::function<void(const ReferenceProgress&)> progress;
+    // Set to stop: the submission in flight finishes and what has been accumulated is returned.
+    const std::atomic<bool>* cancel = nullptr;
+};
+
+struct ReferenceStats {
+    int passes = 0;              // complete passes
+    std::uint64_t cameraPaths = 0;
+    std::uint64_t lightPaths = 0;
+    std::uint64_t submissions = 0;
+    double seconds = 0.0;
+    bool cancelled = false;
+};
+
+class ReferenceRenderer {
+public:
+    explicit ReferenceRenderer(vk::Context& context);
+    ~ReferenceRenderer();
+    ReferenceRenderer(const ReferenceRenderer&) = delete;
+    ReferenceRenderer& operator=(const ReferenceRenderer&) = delete;
+
+    // Linear radiance, row 0 = top row, alpha 1. Throws std::invalid_argument for scenes the
+    // reference cannot evaluate (a shape with more than 16 perturbations, a too deep tree) and
+    // vk::VulkanError for device failures.
+    ImageRGBA render(const Scene& scene, const ReferenceOptions& options = {});
+
+    const ReferenceStats& lastStats() const noexcept { return stats_; }
+
+private:
+    struct Impl;
+    vk::Context* context_;
+    std::unique_ptr<Impl> impl_;
+    ReferenceStats stats_;
+};
+
+}  // namespace caustica

@@ -1,0 +1,99 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// Reference camera pass: one path per pixel and pass, from the eye through a uniformly jittered
+// point of the pixel. Receivers: next-event estimation to every directional light through an
+// unoccluded shadow ray (a shadow ray that meets any object is blocked: light that reaches a
+// receiver through glass is the light pass's), then the BRDF is sampled, which is also how the
+// constant environment is found. Dielectric interfaces: the lights' Cook-Torrance highlight (as
+// the sweep shades it), then Fresnel-weighted choice of reflection or refraction (Snell; total
+// internal reflection), radiance scaled by (n1/n2)^2 on refraction. Media absorb by
+// Beer-Lambert. The radiance is added to the pixel's sum; the pixel owns its sum, so no atomics.
+#include "reference.glsl"
+
+void main() {
+    uint item = gl_GlobalInvocationID.x;
+    if (item >= push.count) return;
+    uint pixel = push.offset + item;
+    uint width = frame.image.x, height = frame.image.y;
+    if (pixel >= width * height) return;
+    rngInit(pixel, 0u);
+    uint px = pixel % width, py = pixel / width;
+
+    vec2 jitter = vec2(rand(), rand());
+    vec2 ndc = (vec2(px, py) + jitter) / vec2(width, height) * 2.0 - 1.0;
+    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
+    vec3 x = frame.eye.xyz;
+    int medium = eyeMedium();
+    vec3 env = frame.environment.rgb;
+    vec3 radiance = vec3(0.0);
+    vec3 beta = vec3(1.0);
+    float offset = surfaceOffset();
+    uint flags = ref.config.z;
+    bool lightNee = (flags & (REF_FLAG_LIGHT_TRACE_DIRECT | REF_FLAG_NO_LIGHT_NEE)) == 0u;
+
+    bool entering;
+    if (isOpaque(medium)) {
+        beta = vec3(0.0);  // the eye is inside an opaque object: it sees nothing
+    } else if (!enterBounds(x, d, entering)) {
+        radiance = env;
+        beta = vec3(0.0);
+    }
+
+    for (int depth = 0; depth < int(ref.config.x) && any(greaterThan(beta, vec3(0.0))); ++depth) {
+        Event e = traceEvent(x, d, medium, INF, entering);
+        entering = false;
+        if (!e.hit) {
+            radiance += beta * env;
+            break;
+        }
+        beta *= exp(-absorptionOf(medium) * e.t);
+        vec3 n = e.normal;
+        vec3 v = -d;
+        vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
+
+        if (isOpaque(e.owner)) {
+            GpuMaterial m = materials[materialOf(e.owner)];
+            vec3 origin = before + n * offset;
+            if (lightNee && medium < 0) {
+                for (uint l = 0u; l < frame.counts.y; ++l) {
+                    vec3 toLight = -frame.lights[l].direction.xyz;
+                    if (dot(n, toLight) <= 0.0) continue;
+                    vec3 f = receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, toLight);
+                    if (all(equal(f, vec3(0.0)))) continue;
+                    if (unoccluded(origin, toLight, -1, INF)) radiance += beta * frame.lights[l].irradiance.rgb * f;
+                }
+            }
+            vec3 l;
+            beta *= sampleReceiver(m.albedo.rgb, m.albedo.w, n, v, l);
+            d = l;
+            x = origin;
+        } else {
+            int surface = interfaceObject(medium, e.owner);
+            float n1 = iorOf(medium), n2 = iorOf(e.owner);
+            if (lightNee && medium < 0) {
+                float alpha = materials[materialOf(surface)].surface.x;
+                vec3 origin = before + n * offset;
+                for (uint l = 0u; l < frame.counts.y; ++l) {
+                    vec3 toLight = -frame.lights[l].direction.xyz;
+                    float ct = cookTorrance(n, v, toLight, alpha, n1, n2);
+                    if (ct <= 0.0) continue;
+                    if (unoccluded(origin, toLight, -1, INF)) radiance += beta * frame.lights[l].irradiance.rgb * ct;
+                }
+            }
+            float fr = fresnelDielectric(dot(n, v), n1, n2);
+            if (rand() < fr) {
+                d = reflect(d, n);
+                x = before + n * offset;
+            } else {
+                d = refract(d, n, n1 / n2);
+                beta *= (n1 / n2) * (n1 / n2);  // radiance / n^2 is what a ray carries unchanged
+                x = after - n * offset;
+                medium = e.owner;
+            }
+        }
+        if (!survive(beta, depth)) break;
+    }
+
+    cameraSum[pixel] += vec4(radiance, 1.0);
+}

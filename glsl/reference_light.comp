@@ -1,0 +1,118 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// Reference light pass (light tracing): photons of the directional lights start uniformly over
+// a rectangle perpendicular to the light whose projection covers the bounds, each carrying the
+// flux E * area * lights (photon k belongs to light k mod lights; the host divides by the photons
+// traced). They refract, reflect (Fresnel-weighted choice, total internal reflection) and are
+// absorbed (Beer-Lambert) like camera paths. Only photons whose first interaction is a dielectric
+// interface count (the camera pass's next-event estimation has every path whose first vertex is a
+// directly lit receiver): at each receiver they meet, their contribution is connected to the
+// eye through an unoccluded segment and added to the pixel it projects into, then the BRDF is
+// sampled and the photon goes on.
+//
+// Pixel value = average radiance over the pixel's area A on the image plane at distance 1. A
+// photon of flux P at x from direction l, seen from the eye along v at distance r and angle
+// theta to the camera axis, adds P f(l, v) cos(theta_x) / (r^2 cos^3(theta) A): the image-plane
+// area ds maps to solid angle ds cos^3(theta), and solid angle to surface area cos(theta_x)/r^2.
+#include "reference.glsl"
+
+// Adds value (>= 0, already scaled to fixed point) to 64-bit sums held as (lo, hi) uint pairs,
+// rounding stochastically so that the fixed point is unbiased; integer addition is associative,
+// so the result does not depend on the order in which photons arrive.
+void splatChannel(uint base, uint channel, float value) {
+    if (!(value > 0.0)) return;
+    value = min(value, 1e18);
+    float hiF = floor(value * (1.0 / 4294967296.0));
+    float loF = value - hiF * 4294967296.0;
+    uint lo = uint(min(floor(loF + rand()), 4294967295.0));
+    uint hi = uint(hiF);
+    uint old = atomicAdd(splatSum[base][channel], lo);
+    if (old + lo < old) hi += 1u;  // carry out of the low word
+    if (hi != 0u) atomicAdd(splatSum[base + 1u][channel], hi);
+}
+
+// Connects a photon at a receiver to the eye and adds its contribution.
+void splatToEye(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3 flux) {
+    if (medium != eyeMedium()) return;
+    vec3 eye = frame.eye.xyz;
+    vec3 w = p - eye;
+    float cz = dot(w, frame.forward.xyz);
+    if (cz <= 0.0) return;
+    float r = length(w);
+    vec3 v = -w / r;  // towards the eye
+    float nv = dot(n, v), nl = dot(n, toLight);
+    if (nv <= 0.0 || nl <= 0.0) return;
+    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    vec2 ndc = vec2(dot(w, frame.right.xyz) / (cz * tanHalf * aspect), -dot(w, frame.up.xyz) / (cz * tanHalf));
+    vec2 pix = (ndc * 0.5 + 0.5) * vec2(frame.image.xy);
+    if (any(lessThan(pix, vec2(0.0))) || any(greaterThanEqual(pix, vec2(frame.image.xy)))) return;
+    uvec2 px = min(uvec2(pix), frame.image.xy - 1u);
+    vec3 f = receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, toLight) / nl;
+    if (all(equal(f, vec3(0.0)))) return;
+    float offset = surfaceOffset();
+    vec3 origin = p + n * offset;
+    // The eye may lie outside the bounds: the segment then only needs to be clear inside them.
+    if (!unoccluded(origin, v, medium, max(r - offset, 0.0))) return;
+    float cosTheta = cz / r;
+    vec3 value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.trace.w));
+    uint base = 2u * (px.y * frame.image.x + px.x);
+    float scale = ref.trace.z;
+    splatChannel(base, 0u, value.r * scale);
+    splatChannel(base, 1u, value.g * scale);
+    splatChannel(base, 2u, value.b * scale);
+}
+
+void main() {
+    uint item = gl_GlobalInvocationID.x;
+    if (item >= push.count) return;
+    uint photon = push.offset + item;
+    if (photon >= push.items) return;
+    rngInit(photon, 1u);
+    uint lights = max(ref.config.w, 1u);
+    uint light = photon % lights;
+    ReferenceLaunch launch = ref.launch[light];
+    vec3 d = frame.lights[light].direction.xyz;
+    vec3 x = launch.origin.xyz + rand() * launch.edgeU.xyz + rand() * launch.edgeV.xyz;
+    vec3 flux0 = frame.lights[light].irradiance.rgb * (launch.origin.w * float(lights));
+    vec3 beta = vec3(1.0);  // throughput: the photon's flux is flux0 * beta
+    float offset = surfaceOffset();
+    bool splatDirect = (ref.config.z & REF_FLAG_LIGHT_TRACE_DIRECT) != 0u;
+
+    bool entering;
+    if (!enterBounds(x, d, entering)) return;
+    int medium = -1;
+    bool counts = splatDirect;  // the path's first interaction was a dielectric interface
+
+    for (int depth = 0; depth < int(ref.config.x); ++depth) {
+        Event e = traceEvent(x, d, medium, INF, entering);
+        entering = false;
+        if (!e.hit) return;
+        beta *= exp(-absorptionOf(medium) * e.t);
+        vec3 n = e.normal;
+        vec3 toLight = -d;
+        vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
+
+        if (isOpaque(e.owner)) {
+            if (!counts) return;  // a directly lit receiver: the camera pass's
+            GpuMaterial m = materials[materialOf(e.owner)];
+            splatToEye(before, n, toLight, medium, m, flux0 * beta);
+            vec3 l;
+            beta *= sampleReceiver(m.albedo.rgb, m.albedo.w, n, toLight, l);
+            d = l;
+            x = before + n * offset;
+        } else {
+            counts = true;
+            float n1 = iorOf(medium), n2 = iorOf(e.owner);
+            float fr = fresnelDielectric(dot(n, toLight), n1, n2);
+            if (rand() < fr) {
+                d = reflect(d, n);
+                x = before + n * offset;
+            } else {
+                d = refract(d, n, n1 / n2);  // flux is not scaled by the index: only radiance is
+                x = after - n * offset;
+                medium = e.owner;
+            }
+        }
+        if (!survive(beta, depth + 1)) return;
+    }
+}
