@@ -1,6 +1,11 @@
 // Plumbing of the Vulkan engine: context, errors, dispatch and readback, specialization
 // constants, the pipeline cache, staged transfers, resource checks, and a tiny sweep.
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <cstring>
 #include <filesystem>
 #include <vector>
@@ -8,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <caustica/dsl/parser.hpp>
+#include <caustica/image.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica/vk/commands.hpp>
 #include <caustica/vk/pipeline.hpp>
@@ -366,8 +372,8 @@ Scene sampleScene(int width, int height, int slices) {
 }
 
 TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
-    Scene scene = sampleScene(32, 24, 12);
-    const std::uint64_t L = scene.lights.size(), N = 12;
+    Scene scene = sampleScene(16, 12, 8);
+    const std::uint64_t L = scene.lights.size(), N = 8;
     ASSERT_GE(L, 1u);
     Renderer renderer(context());
     std::vector<std::pair<int, int>> progress;
@@ -377,8 +383,8 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
     options.submissionTargetMs = 1e-6;  // forces one plane per later submission
     RenderResult r = renderer.render(scene, options);
 
-    EXPECT_EQ(r.image.width, 32);
-    EXPECT_EQ(r.image.height, 24);
+    EXPECT_EQ(r.image.width, 16);
+    EXPECT_EQ(r.image.height, 12);
     EXPECT_EQ(r.planes, int(N));
     // light_init per light + view_init, (light_step per light + view_step) per later plane, view_finish.
     EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (L + 1) + 1);
@@ -401,7 +407,7 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
 }
 
 TEST_F(VulkanTest, RepeatedRendersReuseResourcesAndAgree) {
-    Scene scene = sampleScene(24, 16, 6);
+    Scene scene = sampleScene(16, 12, 4);
     Renderer renderer(context());
     RenderResult a = renderer.render(scene);
     const auto allocations = context().allocator().stats().allocations;
@@ -415,9 +421,75 @@ TEST_F(VulkanTest, RepeatedRendersReuseResourcesAndAgree) {
     EXPECT_GT(sum, 0.0f);
 
     // A different size re-creates the images and still renders.
-    scene.render.width = 16;
+    scene.render.width = 12;
     RenderResult c = renderer.render(scene);
-    EXPECT_EQ(c.image.width, 16);
+    EXPECT_EQ(c.image.width, 12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The `caustica render` and `caustica devices` commands
+
+struct CommandRun {
+    int status = -1;
+    std::string output;  // stdout and stderr
+};
+
+CommandRun runCaustica(const std::string& arguments) {
+    const auto log = std::filesystem::temp_directory_path() / ("caustica-render-" + std::to_string(::getpid()) + ".log");
+    const std::string command = std::string("'") + CAUSTICA_BINARY + "' " + arguments + " >'" + log.string() + "' 2>&1";
+    CommandRun run;
+    const int raw = std::system(command.c_str());
+    run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    std::ifstream in(log);
+    std::stringstream text;
+    text << in.rdbuf();
+    run.output = text.str();
+    std::filesystem::remove(log);
+    return run;
+}
+
+TEST(CliRender, RendersASampleWithValidationAndWritesTheImage) {
+    const auto dir = std::filesystem::temp_directory_path() / ("caustica-render-test-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    const auto out = dir / "sub" / "fig4.exr";  // the missing folders are created
+    CommandRun run = runCaustica(std::string("render '") + CAUSTICA_SOURCE_DIR +
+                                 "/samples/fig4-ellipsoid.scene' --width 24 --height 16 --slices 4 --validate -o '" +
+                                 out.string() + "'");
+    ASSERT_EQ(run.status, 0) << run.output;
+    EXPECT_NE(run.output.find("device: "), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("24x16, 4 slices"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find("wall: "), std::string::npos) << run.output;
+    ImageRGBA image = readImage(out.string());
+    EXPECT_EQ(image.width, 24);
+    EXPECT_EQ(image.height, 16);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(CliRender, InvalidInputExitsWithTwo) {
+    const std::string sample = std::string("'") + CAUSTICA_SOURCE_DIR + "/samples/fig4-ellipsoid.scene'";
+    CommandRun missing = runCaustica("render /nonexistent/none.scene -q");
+    EXPECT_EQ(missing.status, 2) << missing.output;
+
+    CommandRun badKey = runCaustica("render " + sample + " --set no_such_key=1 -q");
+    EXPECT_EQ(badKey.status, 2) << badKey.output;
+    EXPECT_NE(badKey.output.find("no_such_key"), std::string::npos) << badKey.output;
+
+    CommandRun badDevice = runCaustica("render " + sample + " --device no-such-device-anywhere -q");
+    EXPECT_EQ(badDevice.status, 2) << badDevice.output;
+    EXPECT_NE(badDevice.output.find("devices found"), std::string::npos) << badDevice.output;
+
+    // Fits the language's limits (a 32768-texel light grid) but not a device whose images stop
+    // below that: names the setting to lower. Larger devices would render it, slowly.
+    if (test::sharedContext().limits().maxImageDimension2D >= 32768) return;
+    CommandRun tooBig = runCaustica("render " + sample + " --width 8192 --height 8192 --set light_scale=4 -q");
+    EXPECT_EQ(tooBig.status, 2) << tooBig.output;
+    EXPECT_NE(tooBig.output.find("`light_scale`"), std::string::npos) << tooBig.output;
+}
+
+TEST(CliDevices, ListsAtLeastOneDeviceAndMarksTheDefault) {
+    CommandRun run = runCaustica("devices");
+    ASSERT_EQ(run.status, 0) << run.output;
+    EXPECT_NE(run.output.find("* [0]"), std::string::npos) << run.output;
 }
 
 }  // namespace

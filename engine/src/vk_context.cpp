@@ -226,11 +226,11 @@ std::string deviceList(const std::vector<Candidate>& all) {
 
 const Candidate& chooseDevice(const std::vector<Candidate>& all, const std::string& request) {
     if (request.empty()) {
-        const Candidate* best = nullptr;
-        for (auto& c : all)
-            if (c.info.suitable && (!best || typeRank(c.info.type) > typeRank(best->info.type))) best = &c;
-        if (!best) throw DeviceSelectionError("no Vulkan device is suitable; " + deviceList(all));
-        return *best;
+        std::vector<DeviceInfo> infos;
+        for (auto& c : all) infos.push_back(c.info);
+        const int best = preferredDevice(infos);
+        if (best < 0) throw DeviceSelectionError("no Vulkan device is suitable; " + deviceList(all));
+        return all[std::size_t(best)];
     }
     const Candidate* found = nullptr;
     bool digits = std::all_of(request.begin(), request.end(), [](char ch) { return std::isdigit((unsigned char)ch); });
@@ -295,6 +295,12 @@ VkDebugUtilsMessengerCreateInfoEXT messengerInfo(Context* context) {
     return info;
 }
 
+// Without relying on volk's globals, which may belong to another instance or none yet.
+void destroyInstance(VkInstance instance) {
+    auto destroy = reinterpret_cast<PFN_vkDestroyInstance>(vkGetInstanceProcAddr(instance, "vkDestroyInstance"));
+    if (destroy) destroy(instance, nullptr);
+}
+
 // A bare instance for listing devices.
 struct BareInstance {
     VkInstance instance = VK_NULL_HANDLE;
@@ -313,13 +319,18 @@ struct BareInstance {
         }
         VK_CHECK(vkCreateInstance(&info, nullptr, &instance));
     }
-    ~BareInstance() {
-        auto destroy = reinterpret_cast<PFN_vkDestroyInstance>(vkGetInstanceProcAddr(instance, "vkDestroyInstance"));
-        if (destroy) destroy(instance, nullptr);
-    }
+    ~BareInstance() { destroyInstance(instance); }
 };
 
 }  // namespace
+
+int preferredDevice(const std::vector<DeviceInfo>& devices) {
+    int best = -1;
+    for (std::size_t i = 0; i < devices.size(); ++i)
+        if (devices[i].suitable && (best < 0 || typeRank(devices[i].type) > typeRank(devices[std::size_t(best)].type)))
+            best = int(i);
+    return best;
+}
 
 std::vector<DeviceInfo> listDevices() {
     BareInstance bare;
@@ -394,21 +405,24 @@ Context::Context(const ContextOptions& options) {
     }
     instanceInfo.pNext = chain;
     VK_CHECK(vkCreateInstance(&instanceInfo, nullptr, &instance_));
-    volkLoadInstanceOnly(instance_);
 
     try {
+        // Physical device: chosen through entry points fetched for this instance alone, so that
+        // a failed choice leaves the globals volk loaded for another context untouched.
+        auto candidates = enumerateDevices(instance_);
+        const Candidate& chosen = chooseDevice(candidates, options.device);
+        physical_ = chosen.physical;
+        info_ = chosen.info;
+
+        // Device-level functions go through the loader's dispatch (volkLoadInstance rather than
+        // volkLoadDevice), which stays correct with several contexts in one process.
+        volkLoadInstance(instance_);
         if (validation_ && debugUtils_) {
             VkDebugUtilsMessengerCreateInfoEXT info = messengerInfo(this);
             VkDebugUtilsMessengerEXT handle = VK_NULL_HANDLE;
             VK_CHECK(vkCreateDebugUtilsMessengerEXT(instance_, &info, nullptr, &handle));
             messenger_ = UniqueMessenger(instance_, handle);
         }
-
-        // Physical device -------------------------------------------------------------------
-        auto candidates = enumerateDevices(instance_);
-        const Candidate& chosen = chooseDevice(candidates, options.device);
-        physical_ = chosen.physical;
-        info_ = chosen.info;
 
         auto m3 = make<VkPhysicalDeviceMaintenance3Properties>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES);
         auto props2 = make<VkPhysicalDeviceProperties2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3);
@@ -442,11 +456,22 @@ Context::Context(const ContextOptions& options) {
         // Required wherever it is offered (MoltenVK and other layered drivers).
         if (hasExtension(deviceExtensions, "VK_KHR_portability_subset")) enabled.push_back("VK_KHR_portability_subset");
 
-        auto supported13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES);
+        // Float atomic adds on storage buffers carry the forward (splat) light transport.
+        const bool atomicFloatExtension = hasExtension(deviceExtensions, VK_EXT_SHADER_ATOMIC_FLOAT_EXTENSION_NAME);
+        auto supportedAtomics =
+            make<VkPhysicalDeviceShaderAtomicFloatFeaturesEXT>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_FLOAT_FEATURES_EXT);
+        auto supported13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES,
+                                                                  atomicFloatExtension ? &supportedAtomics : nullptr);
         auto supported = make<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &supported13);
         vkGetPhysicalDeviceFeatures2(physical_, &supported);
+        atomicFloatAdd_ = atomicFloatExtension && supportedAtomics.shaderBufferFloat32AtomicAdd;
+        auto wantAtomics =
+            make<VkPhysicalDeviceShaderAtomicFloatFeaturesEXT>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_FLOAT_FEATURES_EXT);
+        wantAtomics.shaderBufferFloat32AtomicAdd = VK_TRUE;
+        if (atomicFloatAdd_) enabled.push_back(VK_EXT_SHADER_ATOMIC_FLOAT_EXTENSION_NAME);
 
-        auto want13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES);
+        auto want13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES,
+                                                             atomicFloatAdd_ ? &wantAtomics : nullptr);
         want13.maintenance4 = VK_TRUE;      // LocalSizeId, which glslang emits for vulkan1.3
         want13.synchronization2 = VK_TRUE;  // vkCmdPipelineBarrier2, vkQueueSubmit2
         auto want = make<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &want13);
@@ -466,7 +491,6 @@ Context::Context(const ContextOptions& options) {
         deviceInfo.enabledExtensionCount = std::uint32_t(enabled.size());
         deviceInfo.ppEnabledExtensionNames = enabled.data();
         VK_CHECK(vkCreateDevice(physical_, &deviceInfo, nullptr, &device_));
-        volkLoadDevice(device_);
         vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
         name(device_, VK_OBJECT_TYPE_DEVICE, "caustica device");
         name(queue_, VK_OBJECT_TYPE_QUEUE, "caustica compute queue");
@@ -476,7 +500,7 @@ Context::Context(const ContextOptions& options) {
         allocator_.reset();
         if (device_) vkDestroyDevice(device_, nullptr);
         messenger_.reset();
-        vkDestroyInstance(instance_, nullptr);
+        destroyInstance(instance_);
         throw;
     }
 }
@@ -486,7 +510,7 @@ Context::~Context() {
     allocator_.reset();
     if (device_) vkDestroyDevice(device_, nullptr);
     messenger_.reset();
-    if (instance_) vkDestroyInstance(instance_, nullptr);
+    if (instance_) destroyInstance(instance_);
 }
 
 VkDeviceSize Context::heapBudget(std::uint32_t heap) const {

@@ -47,6 +47,10 @@ std::string describe(const DeviceInfo& device);
 // Every Vulkan physical device the loader finds, with a bare instance (no validation).
 std::vector<DeviceInfo> listDevices();
 
+// Position in `devices` of the one chosen automatically (the first suitable of the best type:
+// discrete GPU > integrated > virtual > CPU), or -1 when none is suitable.
+int preferredDevice(const std::vector<DeviceInfo>& devices);
+
 // Warnings and errors reported through VK_EXT_debug_utils while validation is on.
 struct ValidationMessage {
     VkDebugUtilsMessageSeverityFlagBitsEXT severity;
@@ -84,6 +88,8 @@ public:
     bool memoryBudgetSupported() const noexcept { return memoryBudget_; }
     VkDeviceSize heapBudget(std::uint32_t heap) const;
 
+    // VK_EXT_shader_atomic_float's shaderBufferFloat32AtomicAdd (the forward light transport).
+    bool atomicFloatAddSupported() const noexcept { return atomicFloatAdd_; }
     bool validationEnabled() const noexcept { return validation_; }
     bool synchronizationValidationEnabled() const noexcept { return syncValidation_; }
     std::vector<ValidationMessage> validationMessages() const;
@@ -112,6 +118,7 @@ private:
     bool syncValidation_ = false;
     bool debugUtils_ = false;
     bool memoryBudget_ = false;
+    bool atomicFloatAdd_ = false;
     VkInstance instance_ = VK_NULL_HANDLE;
     UniqueMessenger messenger_;
     VkPhysicalDevice physical_ = VK_NULL_HANDLE;

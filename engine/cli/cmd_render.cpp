@@ -1,0 +1,168 @@
+// `caustica render SCENE [-o FILE] [--width W --height H --slices N] [--set key=value]...
+//  [--device D] [--validate] [--quiet]`: renders a scene file with the GPU plane sweep and writes
+// the image (EXR: linear floats; PNG and others: 8-bit sRGB). Exit codes: 0 rendered; 2 the scene,
+// an option or the requested size is invalid for this device; 1 the device or the file failed, or
+// validation (--validate, CAUSTICA_VALIDATE=1) reported anything.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <caustica/dsl/overrides.hpp>
+#include <caustica/dsl/parser.hpp>
+#include <caustica/image.hpp>
+#include <caustica/renderer.hpp>
+#include <caustica/vk/context.hpp>
+
+#include "command.hpp"
+
+namespace caustica::cli {
+
+namespace {
+
+struct RenderCliOptions {
+    std::string scene;
+    std::string output;
+    std::optional<int> width, height, slices;
+    std::vector<std::string> sets;
+    std::string device;
+    bool validate = false;
+    bool quiet = false;
+};
+
+// "[##########..........]  123/256 planes" redrawn in place on a terminal.
+class ProgressBar {
+public:
+    explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+    ~ProgressBar() { finish(); }
+    void update(int done, int total) {
+        if (!enabled_ || total <= 0) return;
+        constexpr int kWidth = 30;
+        const int filled = int(double(kWidth) * done / total);
+        fmt::print(stderr, "\r[{}{}] {:>5}/{} planes", std::string(std::size_t(filled), '#'),
+                   std::string(std::size_t(kWidth - filled), '.'), done, total);
+        std::fflush(stderr);
+        drawn_ = true;
+    }
+    void finish() {
+        if (drawn_) fmt::print(stderr, "\r{}\r", std::string(60, ' '));
+        drawn_ = false;
+    }
+
+private:
+    bool enabled_;
+    bool drawn_ = false;
+};
+
+int printValidation(const vk::Context& context) {
+    const auto messages = context.validationMessages();
+    if (messages.empty()) return kExitOk;
+    fmt::print(stderr, "caustica render: error: validation reported {} message(s):\n", messages.size());
+    for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
+    return kExitFailure;
+}
+
+int runRender(const RenderCliOptions& options) {
+    // Scene and overrides: anything wrong here is the input's fault (exit 2).
+    LoadResult loaded = loadSceneFile(options.scene);
+    for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
+    if (!loaded.ok()) return kExitInvalid;
+    Scene scene = std::move(*loaded.scene);
+    try {
+        if (options.width) applyOverride(scene, "width", std::to_string(*options.width));
+        if (options.height) applyOverride(scene, "height", std::to_string(*options.height));
+        if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
+        for (const auto& s : options.sets) applyOverride(scene, s);
+    } catch (const std::invalid_argument& e) {
+        fmt::print(stderr, "caustica render: error: {}\n", e.what());
+        return kExitInvalid;
+    }
+
+    std::string output = options.output;
+    if (output.empty()) output = "out/" + (scene.name.empty() ? std::string("render") : scene.name) + ".png";
+
+    vk::ContextOptions contextOptions;
+    contextOptions.validate = options.validate;
+    contextOptions.device = options.device;
+    std::unique_ptr<vk::Context> context;
+    try {
+        context = std::make_unique<vk::Context>(contextOptions);
+    } catch (const vk::DeviceSelectionError& e) {
+        fmt::print(stderr, "caustica render: error: {}\n", e.what());
+        return options.device.empty() ? kExitFailure : kExitInvalid;
+    }
+    const vk::DeviceInfo& device = context->deviceInfo();
+    if (!options.quiet)
+        fmt::print("device: {} ({}, {}){}\n", device.name, vk::deviceTypeName(device.type), device.driver,
+                   context->validationEnabled() ? ", validation on" : "");
+
+    RenderResult result;
+    try {
+        Renderer renderer(*context);
+        ProgressBar bar(!options.quiet && isatty(STDERR_FILENO));
+        RenderOptions renderOptions;
+        renderOptions.progress = [&bar](int done, int total) { bar.update(done, total); };
+        result = renderer.render(scene, renderOptions);
+        bar.finish();
+    } catch (const ResourceError& e) {
+        fmt::print(stderr, "caustica render: error: {}\n", e.what());
+        printValidation(*context);
+        return kExitInvalid;
+    }
+
+    try {
+        const std::filesystem::path parent = std::filesystem::path(output).parent_path();
+        if (!parent.empty()) std::filesystem::create_directories(parent);
+        writeImage(output, result.image);
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica render: error: {}\n", e.what());
+        return kExitFailure;
+    }
+
+    if (!options.quiet) {
+        fmt::print("size: {}x{}, {} slices, {} light{}\n", result.image.width, result.image.height, result.planes,
+                   scene.lights.size(), scene.lights.size() == 1 ? "" : "s");
+        if (result.gpuTimeAvailable())
+            fmt::print("gpu: {:.2f} ms sweep ({} dispatches, {} barriers, {} submissions)\n", result.gpuMs,
+                       result.dispatches, result.barriers, result.submissions);
+        else
+            fmt::print("gpu: time unavailable (no timestamps on this queue) ({} dispatches, {} barriers, {} "
+                       "submissions)\n",
+                       result.dispatches, result.barriers, result.submissions);
+        fmt::print("wall: {:.2f} ms\n", result.wallMs);
+        fmt::print("wrote {}\n", output);
+    }
+    std::fflush(stdout);
+    return context->validationEnabled() ? printValidation(*context) : kExitOk;
+}
+
+const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int()> {
+    auto options = std::make_shared<RenderCliOptions>();
+    CLI::App* sub = app.add_subcommand("render", "Render a scene file with the GPU plane sweep");
+    sub->add_option("scene", options->scene, "Scene file")->required();
+    sub->add_option("-o,--output", options->output,
+                    "Image to write: .exr keeps linear floats, .png is 8-bit sRGB (default out/<scene>.png)");
+    sub->add_option("--width", options->width, "Image width in pixels (overrides the scene)");
+    sub->add_option("--height", options->height, "Image height in pixels (overrides the scene)");
+    sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");
+    sub->add_option("--set", options->sets,
+                    "Override a render setting, key=value (width, height, slices, filter, light_scale, max_gain)")
+        ->take_all();
+    sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
+    sub->add_flag("--validate", options->validate,
+                  "Run with the Vulkan validation layer; any message fails the command (also CAUSTICA_VALIDATE=1)");
+    sub->add_flag("-q,--quiet", options->quiet, "Print nothing but errors");
+    return [sub, options]() { return sub->parsed() ? runRender(*options) : -1; };
+});
+
+}  // namespace
+
+}  // namespace caustica::cli
