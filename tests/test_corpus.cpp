@@ -104,7 +104,8 @@ TEST(CorpusProperties, DiagnosticChecksRejectBadLocations) {
 
 // formatSyntax moves an item that needs the next token (`perturb` without its shape, `material`
 // without its name) in front of other items, where it takes the next word: the second format
-// differs from the first. Only invalid scenes have such an item (dsl/src/format.cpp).
+// differs from the first. Only invalid scenes have such an item. (Fixed in dsl/src/format.cpp:
+// such an item now stays at the end of its block.)
 TEST(CorpusRegression, FormatterKeepsAnOpenEndedPerturbLast) {
     const std::string text = "object o { sphere { translate 1 0 0 perturb 0.5 } }\n";
     const caustica::SyntaxTree tree = caustica::parseSyntax(text, "t.scene");
@@ -121,6 +122,29 @@ TEST(CorpusRegression, FormatterKeepsAnOpenEndedNameLast) {
     const std::string once = caustica::formatSyntax(tree);
     EXPECT_EQ(caustica::formatSyntax(caustica::parseSyntax(once, "t.scene")), once);
     expectProperties(text, "open-ended-name");
+}
+
+// Bounds whose extent overflows a double (every value finite, max - min = inf) pass validation;
+// makeFrameParams then divides inf by inf and converts the NaN to int (undefined behaviour, which
+// clang's UBSan reports at engine/src/pack.cpp:155), and hands the GPU an infinite light texel.
+TEST(CorpusRegression, BoundsWithAnOverflowingExtent) {
+    const std::string text = readBytes(kCorpus / "huge-bounds.scene");
+    const caustica::LoadResult r = caustica::parseSceneText(text, "huge-bounds.scene");
+    if (!r.ok()) SUCCEED() << "rejected by validation: fixed there";
+    else {
+        const caustica::gpu::FrameParams f = caustica::makeFrameParams(*r.scene);
+        EXPECT_TRUE(caustica::fuzz::finite(f.lightGrid) && caustica::fuzz::finite(f.sweep))
+            << "light grid " << f.lightGrid.x << " " << f.lightGrid.z << ", sweep " << f.sweep.x << " " << f.sweep.y;
+    }
+}
+
+// Values that are finite doubles but overflow float pass validation, and the packed buffers hand
+// the shaders inf: an irradiance of 1e300, or a sphere of radius 1e-30 (1/r^2 = 1e60).
+TEST(CorpusRegression, ValidatedScenesPackToFiniteFloats) {
+    for (const char* name : {"huge-irradiance.scene", "tiny-radius.scene"}) {
+        const fs::path path = kCorpus / name;
+        EXPECT_EQ(caustica::fuzz::checkFile(path.string(), readBytes(path), /*strictFloat=*/true), "") << name;
+    }
 }
 
 }  // namespace

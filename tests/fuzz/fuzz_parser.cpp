@@ -1,7 +1,5 @@
 // libFuzzer target: the scene language from bytes to a validated scene, then the canonical
-// formatter and a second parse (see properties.hpp for what must hold). The known formatter issue
-// with open-ended items is left out here, so that the fuzzer keeps looking for others; the corpus
-// replay (tests/test_corpus.cpp) still checks it.
+// formatter and a second parse (see properties.hpp for what must hold).
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -10,7 +8,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     std::string_view text(reinterpret_cast<const char*>(data), size);
-    std::string failure = caustica::fuzz::checkParse(text, "fuzz.scene", /*skipKnownIssues=*/true);
+    std::string failure = caustica::fuzz::checkParse(text, "fuzz.scene");
     if (!failure.empty()) {
         std::fprintf(stderr, "fuzz_parser: property violated: %s\n", failure.c_str());
         __builtin_trap();

@@ -194,25 +194,10 @@ inline std::string checkSceneValid(const Scene& s) {
 
 inline std::string describe(const std::exception& e) { return fmt::format("threw '{}'", e.what()); }
 
-// An item whose meaning depends on the token after it: a keyword that takes a name (object,
-// material, frame) given nothing at all, or a `perturb` without its shape. It can only be the last
-// item of its block; the formatter moves it in front of other items, where it takes the next word
-// (known issue, see docs/reliability.md). Only invalid scenes have one.
-inline bool isOpenEnded(const SyntaxItem& item) {
-    const bool takesName = item.keyword == "object" || item.keyword == "material" || item.keyword == "frame";
-    if (takesName && item.args.empty() && !item.hasBlock) return true;
-    return item.keyword == "perturb" && item.nested.empty();
-}
-inline bool hasOpenEndedItem(const std::vector<SyntaxItem>& items) {
-    for (auto& i : items)
-        if (isOpenEnded(i) || hasOpenEndedItem(i.nested) || hasOpenEndedItem(i.children)) return true;
-    return false;
-}
-
 // parseSceneText, then for a valid scene: formatSceneText, re-parse, same scene, format idempotent.
 // For any syntactically well-formed input: formatSyntax re-parses without syntax errors and is
-// idempotent (`skipKnownIssues`: not checked for trees with an open-ended item).
-inline std::string checkParse(std::string_view text, const std::string& filename, bool skipKnownIssues = false) {
+// idempotent.
+inline std::string checkParse(std::string_view text, const std::string& filename) {
     LoadResult r;
     try {
         r = parseSceneText(text, filename);
@@ -230,7 +215,7 @@ inline std::string checkParse(std::string_view text, const std::string& filename
             std::string once = formatSyntax(tree);
             SyntaxTree again = parseSyntax(once, filename);
             if (!again.ok()) return "formatSyntax output has syntax errors: " + again.diagnostics.front().str();
-            if (formatSyntax(again) != once && !(skipKnownIssues && hasOpenEndedItem(tree.items)))
+            if (formatSyntax(again) != once)
                 return "formatSyntax is not idempotent:\n--- once ---\n" + once + "--- twice ---\n" + formatSyntax(again);
         }
     } catch (const std::exception& e) {
