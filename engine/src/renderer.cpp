@@ -200,7 +200,10 @@ struct Renderer::Impl {
             if (buffers[b] && buffers[b]->size() >= s.bufferBytes[b]) continue;
             buffers[b].reset();
             // Grow with headroom so that editing a scene rarely reallocates.
-            const VkDeviceSize size = b == 0 ? s.bufferBytes[b] : std::max<VkDeviceSize>(s.bufferBytes[b], 2 * s.bufferBytes[b]);
+            // The headroom stays within maxStorageBufferRange, since the whole buffer is bound.
+            const VkDeviceSize limit = context.limits().maxStorageBufferRange;
+            const VkDeviceSize size =
+                b == 0 ? s.bufferBytes[b] : std::max<VkDeviceSize>(s.bufferBytes[b], std::min(limit, 2 * s.bufferBytes[b]));
             buffers[b].emplace(context, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                vk::MemoryUse::DeviceLocal, names[b]);
             layout.bind(std::uint32_t(b), *buffers[b]);
