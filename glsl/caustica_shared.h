@@ -30,11 +30,17 @@ CAUSTICA_CONST BINDING_VIEW_POSITION = 8;    // image2D rgba32f: xyz position, w
 CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, w = medium (material index + 1, 0 = outside)
 CAUSTICA_CONST BINDING_VIEW_RADIANCE = 10;   // image2D rgba32f: rgb accumulated radiance, a = opacity
 CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path
+CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;
 
 CAUSTICA_CONST MAX_LIGHTS = 8;
+CAUSTICA_CONST LIGHT_FLUX_CHANNELS = 6;  // rgb flux, then the flux-weighted direction xyz
+
+// How light is carried from plane to plane (FrameParams.shading.w).
+CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: each texel's flux is splatted onto the next plane (conserves energy)
+CAUSTICA_CONST LIGHT_GATHER = 1;  // backward: the paper's back-trace and per-plane area ratio
 CAUSTICA_CONST CSG_STACK = 8;   // deepest postfix stack an object program may need
 
 // Node opcodes of an object's postfix program.
@@ -79,6 +85,10 @@ struct GpuMaterial {
 struct GpuLight {
     vec4 direction;   // world space, unit, the direction of travel; w = 0
     vec4 irradiance;  // rgb; w = 0
+    // The light's grid: texel (u, v) of plane j lies at camera-space x, y = grid.xy + (u, v) *
+    // texel + j * grid.zw. The shear grid.zw follows the light, so light that is not refracted
+    // stays on its texel from plane to plane (no resampling blur).
+    vec4 grid;
 };
 
 struct FrameParams {
@@ -88,8 +98,8 @@ struct FrameParams {
     vec4 forward;      // camera z axis (into the scene)
     vec4 environment;  // rgb radiance of the surroundings
     vec4 sweep;        // x = depth of plane 0, y = plane spacing, z = plane count, w = index smoothing width (m)
-    vec4 lightGrid;    // camera-space x0, y0 of texel (0,0) and texel size dx, dy
-    vec4 shading;      // x = filter width (texels), y = max caustic gain per plane, z = bisection steps, w = 0
+    vec4 lightGrid;    // xy = 0 (each light has its own origin and shear), zw = texel size dx, dy
+    vec4 shading;      // x = filter width (texels), y = max caustic gain, z = bisection steps, w = LIGHT_SPLAT or LIGHT_GATHER
     vec4 boundsMin;
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
@@ -110,10 +120,10 @@ static_assert(sizeof(GpuPerturbation) == 80);
 static_assert(sizeof(GpuNode) == 16);
 static_assert(sizeof(GpuObject) == 48);
 static_assert(sizeof(GpuMaterial) == 48);
-static_assert(sizeof(GpuLight) == 32);
+static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, image) == 160);
 static_assert(offsetof(FrameParams, lights) == 192);
-static_assert(sizeof(FrameParams) == 192 + 32 * MAX_LIGHTS);
+static_assert(sizeof(FrameParams) == 192 + 48 * MAX_LIGHTS);
 static_assert(sizeof(SweepPush) == 16);
 }  // namespace caustica::gpu
 #endif

@@ -5,9 +5,9 @@
 
 void main() {
     ivec2 t = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(t, lightGridSize()))) return;
+    if (!inLightGrid(t)) return;
     uint light = push.light;
-    vec3 p = lightTexelPoint(t, 0u);
+    vec3 p = lightTexelPoint(t, 0u, light);
     int o = classify(p);
     float valid = isOpaque(o) ? 0.0 : 1.0;
     int layer = lightLayer(light, 0u);

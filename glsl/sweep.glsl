@@ -17,24 +17,40 @@ layout(set = 0, binding = BINDING_VIEW_THROUGHPUT, rgba32f) uniform image2D view
 
 layout(push_constant) uniform PushConstants { SweepPush push; };
 
+// Whether the box around segment a-b, grown by `margin`, meets the box of a transparent object:
+// away from them light travels straight and unabsorbed, and the medium need not be sampled.
+bool nearTransparent(vec3 a, vec3 b, float margin) {
+    vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
+    for (uint o = 0u; o < frame.counts.x; ++o) {
+        if (materials[objects[o].info.z].absorption.w <= 0.0) continue;
+        if (all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo)))
+            return true;
+    }
+    return false;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Planes and the light grid.
 
 float planeDepth(uint j) { return frame.sweep.x + float(j) * frame.sweep.y; }
 float depthOf(vec3 p) { return dot(p - frame.eye.xyz, frame.forward.xyz); }
 
-vec3 lightTexelPoint(ivec2 t, uint j) {
-    vec2 c = frame.lightGrid.xy + vec2(t) * frame.lightGrid.zw;
+// Centre of texel t of light `light`'s grid on plane j (see GpuLight.grid).
+vec3 lightTexelPoint(ivec2 t, uint j, uint light) {
+    vec4 g = frame.lights[light].grid;
+    vec2 c = g.xy + vec2(t) * frame.lightGrid.zw + float(j) * g.zw;
     return frame.eye.xyz + c.x * frame.right.xyz + c.y * frame.up.xyz + planeDepth(j) * frame.forward.xyz;
 }
 
-// Continuous light-grid coordinates of p (texel centres at integers).
-vec2 lightTexelCoord(vec3 p) {
+// Continuous grid coordinates of p on plane j (texel centres at integers).
+vec2 lightTexelCoord(vec3 p, uint j, uint light) {
+    vec4 g = frame.lights[light].grid;
     vec3 d = p - frame.eye.xyz;
-    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - frame.lightGrid.xy) / frame.lightGrid.zw;
+    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - float(j) * g.zw) / frame.lightGrid.zw;
 }
 
 ivec2 lightGridSize() { return ivec2(frame.image.zw); }
+bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, lightGridSize())); }
 int lightLayer(uint light, uint j) { return int(2u * light + (j & 1u)); }
 
 struct LightSample {
@@ -43,14 +59,14 @@ struct LightSample {
     float weight;    // how much of the footprint lies outside opaque objects
 };
 
-// Bilinear lookup that ignores texels inside opaque objects (their validity, alpha, is 0), so
-// that light next to a receiver is not darkened by the receiver's inside. Outside the grid lies
-// outside the bounds, where the light arrives unobstructed.
-LightSample lookupLight(vec2 f, uint light, int layer) {
+// Bilinear lookup on plane `plane` that ignores texels inside opaque objects (their validity,
+// alpha, is 0), so that light next to a receiver is not darkened by the receiver's inside.
+// Outside the grid lies outside the bounds, where the light arrives unobstructed.
+LightSample lookupLight(vec2 f, uint light, uint plane) {
     vec2 b = floor(f);
     vec2 w = f - b;
     ivec2 base = ivec2(b);
-    ivec2 size = lightGridSize();
+    int layer = lightLayer(light, plane);
     vec3 sumI = vec3(0.0), sumD = vec3(0.0);
     float sumW = 0.0;
     for (int k = 0; k < 4; ++k) {
@@ -58,7 +74,7 @@ LightSample lookupLight(vec2 f, uint light, int layer) {
         ivec2 t = base + o;
         float bw = (o.x == 1 ? w.x : 1.0 - w.x) * (o.y == 1 ? w.y : 1.0 - w.y);
         vec4 I, D;
-        if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) {
+        if (!inLightGrid(t)) {
             I = vec4(frame.lights[light].irradiance.rgb, 1.0);
             D = vec4(frame.lights[light].direction.xyz, 1.0);
         } else {
@@ -82,18 +98,94 @@ LightSample lookupLight(vec2 f, uint light, int layer) {
     return s;
 }
 
+// The lookup filtered by four bilinear taps at (+-width/2, +-width/2) texels: for width 1 this
+// is exactly the 3x3 tent [1 2 1] x [1 2 1] / 16 (width 0: one bilinear lookup). This is the
+// paper's filter kernel: it softens shadows and caustics by about `width` texels.
+LightSample filteredLight(vec2 f, uint light, uint plane, float width) {
+    if (width <= 0.0) return lookupLight(f, light, plane);
+    vec3 sumI = vec3(0.0), sumD = vec3(0.0);
+    float sumW = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        vec2 offset = 0.5 * width * vec2((k & 1) == 0 ? -1.0 : 1.0, (k & 2) == 0 ? -1.0 : 1.0);
+        LightSample s = lookupLight(f + offset, light, plane);
+        sumI += s.weight * s.intensity;
+        sumD += s.weight * s.direction;
+        sumW += s.weight;
+    }
+    LightSample r;
+    r.weight = 0.25 * sumW;
+    r.intensity = sumW > 1e-6 ? sumI / sumW : vec3(0.0);
+    r.direction = length(sumD) > 0.0 ? normalize(sumD) : frame.lights[light].direction.xyz;
+    return r;
+}
+
 // The light arriving at point p (between plane j-1 and plane j) from plane j-1: p is traced back
-// along the local light direction onto plane j-1 and looked up there.
+// along the local light direction onto plane j-1 and looked up there. With the forward (splat)
+// transport the filter is applied here, once, rather than on every plane.
 LightSample lightAt(vec3 p, uint light, uint j) {
-    int layer = lightLayer(light, j - 1u);
-    float back = depthOf(p) - planeDepth(j - 1u);
-    LightSample s = lookupLight(lightTexelCoord(p), light, layer);
+    uint plane = j - 1u;
+    float back = depthOf(p) - planeDepth(plane);
+    LightSample s = lookupLight(lightTexelCoord(p, plane, light), light, plane);
     for (int it = 0; it < 2; ++it) {
         float df = max(dot(s.direction, frame.forward.xyz), 1e-3);
-        vec3 q = p - s.direction * (back / df);
-        s = lookupLight(lightTexelCoord(q), light, layer);
+        vec2 f = lightTexelCoord(p - s.direction * (back / df), plane, light);
+        s = frame.shading.w == float(LIGHT_SPLAT) && it == 1 ? filteredLight(f, light, plane, frame.shading.x)
+                                                           : lookupLight(f, light, plane);
     }
     return s;
+}
+
+// Bends direction d over one step of the light pass through the smoothed index field and
+// returns the Beer-Lambert and Fresnel transmittance of the straight segment a -> b.
+// The optical direction v = n d is advanced by the integrated index gradient and renormalised
+// so that |v| = n at the end of the step: the component of n d across the gradient is kept
+// exactly, which is Snell's law for a planar interface; where no real direction keeps it, the
+// ray is reflected (total internal reflection).
+vec3 bend(vec3 d, float nStart, vec3 kick, float nEnd) {
+    float kl = length(kick);
+    if (kl < 1e-12) return d;
+    vec3 g = kick / kl;
+    float dn = dot(d, g);
+    vec3 dt = nStart * (d - dn * g) / nEnd;  // the tangential part of n d is unchanged by the kick
+    float dt2 = dot(dt, dt);
+    if (dt2 >= 1.0) return d - 2.0 * dn * g;
+    return dt + (dn >= 0.0 ? 1.0 : -1.0) * sqrt(1.0 - dt2) * g;
+}
+
+vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
+    vec3 transmittance = vec3(1.0);
+    float width = frame.sweep.w;
+    if (!nearTransparent(a, b, width)) return transmittance;
+    vec3 seg = b - a;
+    float len = length(seg);
+    vec3 d0 = d;
+    vec4 n0 = indexField(a, width), n1 = indexField(a + 0.5 * seg, width), n2 = indexField(b, width);
+    bool bends = n0.w != n1.w || n1.w != n2.w ||
+                 dot(n0.xyz, n0.xyz) + dot(n1.xyz, n1.xyz) + dot(n2.xyz, n2.xyz) > 0.0;
+    vec3 tau = vec3(0.0);
+    if (bends) {
+        const int steps = 8;
+        float h = len / float(steps);
+        vec3 kick = vec3(0.0);  // integral of grad n along the segment
+        for (int k = 0; k < steps; ++k) {
+            vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
+            kick += indexField(x, width).xyz * h;
+            tau += absorptionOf(classify(x)) * h;
+        }
+        d = bend(d, n0.w, kick, n2.w);
+    } else {
+        tau = absorptionOf(classify(a + 0.5 * seg)) * len;
+    }
+    transmittance *= exp(-tau);
+    // Fresnel transmission where the segment crosses into another medium (light reflected there
+    // leaves the light sweep; at total internal reflection the bent direction carries it all).
+    int oa = classify(a), ob = classify(b);
+    if (oa != ob && !isOpaque(oa) && !isOpaque(ob)) {
+        vec3 nrm = outwardNormal(interfaceObject(oa, ob), b);
+        float r = fresnelDielectric(abs(dot(nrm, d0)), iorOf(oa), iorOf(ob));
+        if (r < 1.0) transmittance *= 1.0 - r;
+    }
+    return transmittance;
 }
 
 #endif

@@ -2,6 +2,7 @@
 #include <caustica/pack.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -147,29 +148,94 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     const double spacing = slices > 1 ? (z1 - z0) / double(slices - 1) : (z1 - z0);
     f.sweep = gpu::vec4(float(z0), float(spacing), float(slices), 0.0f);
 
-    // Square light texels over the bounds' camera-space x/y extent: every point of the bounds has
-    // light on every plane, so shadows and caustics cast from outside the view do not vanish.
-    const double ex = std::max(hi.x - lo.x, 1e-9), ey = std::max(hi.y - lo.y, 1e-9);
-    const int longSide = lightGridSize(std::max(width, height), scene.render.lightScale);
-    const double texel = std::max(ex, ey) / double(longSide);
-    const int lw = std::max(1, int(std::ceil(ex / texel))), lh = std::max(1, int(std::ceil(ey / texel)));
-    f.lightGrid = gpu::vec4(float(lo.x + 0.5 * texel), float(lo.y + 0.5 * texel), float(texel), float(texel));
-    // The index is smoothed over a band a few planes and texels wide, so that the bend of a light
-    // beam at an oblique surface shows in the directions of neighbouring texels (and so in the
-    // Jacobian of the back-trace map) instead of happening within one step.
-    f.sweep.w = float(1.5 * std::max(spacing, texel));
-    f.image = gpu::uvec4(std::uint32_t(width), std::uint32_t(height), std::uint32_t(lw), std::uint32_t(lh));
+    // Camera-space bounds corners, for the cross-sections of the bounds with each plane.
+    std::array<glm::dvec3, 8> corners;
+    for (int i = 0; i < 8; ++i) {
+        const glm::dvec3 c((i & 1) ? scene.bounds.max.x : scene.bounds.min.x,
+                           (i & 2) ? scene.bounds.max.y : scene.bounds.min.y,
+                           (i & 4) ? scene.bounds.max.z : scene.bounds.min.z);
+        const glm::dvec3 d = c - cam.eye;
+        corners[std::size_t(i)] = {glm::dot(d, right), glm::dot(d, up), glm::dot(d, forward)};
+    }
+    // Box of the bounds' cross-section with the plane at depth z, in camera x/y (empty if none).
+    auto crossSection = [&](double z, glm::dvec2& lo2, glm::dvec2& hi2) {
+        bool any = false;
+        for (int a = 0; a < 8; ++a) {
+            for (int bit = 1; bit < 8; bit <<= 1) {
+                if (a & bit) continue;
+                const glm::dvec3& p = corners[std::size_t(a)];
+                const glm::dvec3& q = corners[std::size_t(a | bit)];
+                const double dz = q.z - p.z;
+                double t;
+                if (std::abs(dz) < 1e-12) {
+                    if (std::abs(p.z - z) > 1e-9) continue;
+                    t = 0.0;
+                } else {
+                    t = (z - p.z) / dz;
+                    if (t < 0.0 || t > 1.0) continue;
+                }
+                const glm::dvec2 x = glm::dvec2(p) + t * (glm::dvec2(q) - glm::dvec2(p));
+                lo2 = any ? glm::min(lo2, x) : x;
+                hi2 = any ? glm::max(hi2, x) : x;
+                any = true;
+            }
+        }
+        return any;
+    };
 
-    f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f, 0);
+    // One grid per light, sheared along the light so that unrefracted light keeps its texel from
+    // plane to plane; each covers the union over the planes of the bounds' cross-section, so that
+    // shadows and caustics cast from outside the view do not vanish. Texels are square and shared.
     const std::size_t lights = std::min<std::size_t>(scene.lights.size(), gpu::MAX_LIGHTS);
-    f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
+    std::vector<glm::dvec3> dirs(lights);
+    std::vector<glm::dvec2> shear(lights), gridLo(lights), gridHi(lights);
+    double texel = 0.0;
     for (std::size_t i = 0; i < lights; ++i) {
         const Light& l = scene.lights[i];
         glm::dvec3 d = l.frame == LightFrame::Camera ? right * l.direction.x + up * l.direction.y + forward * l.direction.z
                                                      : l.direction;
         d = glm::normalize(d);
-        f.lights[i].direction = gpu::vec4(glm::vec3(d), 0);
-        f.lights[i].irradiance = gpu::vec4(glm::vec3(l.irradiance), 0);
+        dirs[i] = d;
+        const glm::dvec3 dc(glm::dot(d, right), glm::dot(d, up), glm::dot(d, forward));
+        shear[i] = dc.z > 1e-9 ? glm::dvec2(dc.x, dc.y) * (spacing / dc.z) : glm::dvec2(0.0);
+        bool any = false;
+        for (int j = 0; j < slices; ++j) {
+            glm::dvec2 a, b;
+            if (!crossSection(z0 + spacing * j, a, b)) continue;
+            a -= double(j) * shear[i];
+            b -= double(j) * shear[i];
+            gridLo[i] = any ? glm::min(gridLo[i], a) : a;
+            gridHi[i] = any ? glm::max(gridHi[i], b) : b;
+            any = true;
+        }
+        if (!any) {
+            gridLo[i] = glm::dvec2(lo);
+            gridHi[i] = glm::dvec2(hi);
+        }
+        const glm::dvec2 ext = glm::max(gridHi[i] - gridLo[i], glm::dvec2(1e-9));
+        const int longSide = lightGridSize(std::max(width, height), scene.render.lightScale);
+        texel = std::max(texel, std::max(ext.x, ext.y) / double(longSide));
+    }
+    if (texel <= 0.0) texel = std::max(hi.x - lo.x, hi.y - lo.y) / double(std::max(width, height));
+    int lw = 1, lh = 1;
+    for (std::size_t i = 0; i < lights; ++i) {
+        const glm::dvec2 ext = gridHi[i] - gridLo[i];
+        lw = std::max(lw, int(std::ceil(ext.x / texel)) + 1);
+        lh = std::max(lh, int(std::ceil(ext.y / texel)) + 1);
+    }
+    f.lightGrid = gpu::vec4(0.0f, 0.0f, float(texel), float(texel));
+    // The index is smoothed over a band a few planes and texels wide, so that the bend of a light
+    // beam at an oblique surface is spread over several steps.
+    f.sweep.w = float(1.5 * std::max(spacing, texel));
+    f.image = gpu::uvec4(std::uint32_t(width), std::uint32_t(height), std::uint32_t(lw), std::uint32_t(lh));
+
+    f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f,
+                          float(gpu::LIGHT_SPLAT));
+    f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
+    for (std::size_t i = 0; i < lights; ++i) {
+        f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), 0);
+        f.lights[i].irradiance = gpu::vec4(glm::vec3(scene.lights[i].irradiance), 0);
+        f.lights[i].grid = gpu::vec4(float(gridLo[i].x), float(gridLo[i].y), float(shear[i].x), float(shear[i].y));
     }
     return f;
 }

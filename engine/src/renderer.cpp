@@ -18,6 +18,8 @@
 #include <caustica/vk/pipeline.hpp>
 
 #include <caustica/shaders/light_init.h>
+#include <caustica/shaders/light_resolve.h>
+#include <caustica/shaders/light_splat.h>
 #include <caustica/shaders/light_step.h>
 #include <caustica/shaders/view_finish.h>
 #include <caustica/shaders/view_init.h>
@@ -56,6 +58,12 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     return s;
 }
 
+// The splat targets of the forward light transport: LIGHT_FLUX_CHANNELS floats per texel and light.
+static VkDeviceSize lightFluxBytes(const SweepSize& s) {
+    return VkDeviceSize(gpu::LIGHT_FLUX_CHANNELS) * sizeof(float) * s.lightWidth * s.lightHeight *
+           std::max<std::uint32_t>(1, s.lights);
+}
+
 MemoryEstimate estimateMemory(const SweepSize& s) {
     MemoryEstimate m;
     const std::uint64_t pixels = std::uint64_t(s.width) * s.height;
@@ -64,6 +72,7 @@ MemoryEstimate estimateMemory(const SweepSize& s) {
     m.lightImages = 2 * std::uint64_t(s.lightWidth) * s.lightHeight * lightLayers * kTexel;
     for (auto b : s.bufferBytes) m.buffers += b;
     m.readback = pixels * kTexel;
+    m.buffers += lightFluxBytes(s);
     return m;
 }
 
@@ -153,6 +162,7 @@ struct Renderer::Impl {
     std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
     std::array<std::optional<vk::Buffer>, 6> buffers;
     std::optional<vk::Buffer> readback;
+    std::optional<vk::Buffer> lightFlux;
 
     explicit Impl(vk::Context& c)
         : context(c), layout(c), pipelines(c, layout.pipelineLayout()), stream(c, "sweep commands") {
@@ -177,6 +187,12 @@ struct Renderer::Impl {
             lightDirection.emplace(context, s.lightWidth, s.lightHeight, layers, true, "light direction");
             layout.bind(gpu::BINDING_LIGHT_INTENSITY, *lightIntensity);
             layout.bind(gpu::BINDING_LIGHT_DIRECTION, *lightDirection);
+        }
+        if (!lightFlux || lightFlux->size() != lightFluxBytes(s)) {
+            lightFlux.reset();
+            lightFlux.emplace(context, lightFluxBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                              vk::MemoryUse::DeviceLocal, "light flux");
+            layout.bind(gpu::BINDING_LIGHT_FLUX, *lightFlux);
         }
         if (!viewPosition || viewPosition->width() != s.width || viewPosition->height() != s.height) {
             viewPosition.reset();
@@ -231,7 +247,10 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     vk::Context& ctx = *context_;
 
     const PackedScene packed = packScene(scene);
-    const gpu::FrameParams frame = makeFrameParams(scene);
+    gpu::FrameParams frame = makeFrameParams(scene);
+    // Without float atomic adds the splat transport cannot run: the paper's gather takes over.
+    if (frame.shading.w == float(gpu::LIGHT_SPLAT) && !ctx.atomicFloatAddSupported())
+        frame.shading.w = float(gpu::LIGHT_GATHER);
     const SweepSize size = sweepSize(frame, packed);
     checkResources(ctx, size);  // before anything is allocated
 
@@ -248,7 +267,10 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     r.uploadArray(gpu::BINDING_MATERIALS, packed.materials);
 
     const VkPipeline lightInit = r.pipelines.get(CAUSTICA_SHADER(light_init));
+    const bool splat = frame.shading.w == float(gpu::LIGHT_SPLAT);
     const VkPipeline lightStep = r.pipelines.get(CAUSTICA_SHADER(light_step));
+    const VkPipeline lightSplat = splat ? r.pipelines.get(CAUSTICA_SHADER(light_splat)) : VK_NULL_HANDLE;
+    const VkPipeline lightResolve = splat ? r.pipelines.get(CAUSTICA_SHADER(light_resolve)) : VK_NULL_HANDLE;
     const VkPipeline viewInit = r.pipelines.get(CAUSTICA_SHADER(view_init));
     const VkPipeline viewStep = r.pipelines.get(CAUSTICA_SHADER(view_step));
     const VkPipeline viewFinish = r.pipelines.get(CAUSTICA_SHADER(view_finish));
@@ -285,6 +307,8 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
                                                 r.viewPosition->get(),   r.viewDirection->get(),
                                                 r.viewRadiance->get(),   r.viewThroughput->get()};
             rec.imagesToGeneral(images);
+            // The splat targets start empty; light_resolve empties them again after each plane.
+            if (splat) rec.zeroForCompute(r.lightFlux->get());
             for (std::uint32_t l = 0; l < size.lights; ++l)
                 dispatch(lightInit, 0, l, size.lightWidth, size.lightHeight);
             dispatch(viewInit, 0, 0, size.width, size.height);
@@ -292,8 +316,16 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             plane = 1;
         }
         for (; plane < last; ++plane) {
-            for (std::uint32_t l = 0; l < size.lights; ++l)
-                dispatch(lightStep, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+            if (splat) {
+                for (std::uint32_t l = 0; l < size.lights; ++l)
+                    dispatch(lightSplat, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+                rec.computeToCompute();  // flux splatted onto plane j -> its resolve
+                for (std::uint32_t l = 0; l < size.lights; ++l)
+                    dispatch(lightResolve, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+            } else {
+                for (std::uint32_t l = 0; l < size.lights; ++l)
+                    dispatch(lightStep, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+            }
             rec.computeToCompute();  // light of plane j -> view pass of plane j
             dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);
             rec.computeToCompute();  // view and light of plane j -> plane j + 1

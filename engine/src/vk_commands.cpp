@@ -89,6 +89,12 @@ void Recorder::transferToHost() {
                   VK_ACCESS_2_HOST_READ_BIT);
 }
 
+void Recorder::zeroForCompute(VkBuffer buffer) {
+    vkCmdFillBuffer(commands_, buffer, 0, VK_WHOLE_SIZE, 0);
+    memoryBarrier(VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                  VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+}
+
 void Recorder::transferToCompute() {
     memoryBarrier(VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                   VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);

@@ -46,9 +46,12 @@ std::string SpecConstants::key() const {
 std::uint32_t SweepLayout::pushBytes() { return sizeof(gpu::SweepPush); }
 
 namespace {
-bool isImageBinding(std::uint32_t binding) { return binding >= gpu::BINDING_LIGHT_INTENSITY; }
-constexpr std::uint32_t kBindingCount = gpu::BINDING_VIEW_THROUGHPUT + 1;
-static_assert(kBindingCount == 12);
+bool isImageBinding(std::uint32_t binding) {
+    return binding >= gpu::BINDING_LIGHT_INTENSITY && binding <= gpu::BINDING_VIEW_THROUGHPUT;
+}
+constexpr std::uint32_t kBindingCount = gpu::BINDING_LIGHT_FLUX + 1;
+constexpr std::uint32_t kImageBindings = gpu::BINDING_VIEW_THROUGHPUT + 1 - gpu::BINDING_LIGHT_INTENSITY;
+static_assert(kBindingCount == 13 && kImageBindings == 6);
 static_assert(gpu::BINDING_LIGHT_INTENSITY == 6 && gpu::BINDING_VIEW_POSITION == 8);
 }  // namespace
 
@@ -82,8 +85,8 @@ SweepLayout::SweepLayout(Context& context) : context_(&context) {
     context.name(pipelineLayout, VK_OBJECT_TYPE_PIPELINE_LAYOUT, "sweep pipeline layout");
 
     const VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, gpu::BINDING_LIGHT_INTENSITY},
-        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, kBindingCount - gpu::BINDING_LIGHT_INTENSITY},
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kImageBindings},
+        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, kImageBindings},
     };
     auto poolInfo = make<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     poolInfo.maxSets = 1;

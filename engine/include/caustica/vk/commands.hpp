@@ -61,6 +61,8 @@ public:
     void computeToCopySource(VkImage image);
     // Copies from `image` (TRANSFER_SRC_OPTIMAL) -> compute-shader storage access in GENERAL.
     void copySourceToCompute(VkImage image);
+    // Fills `buffer` with zeros, ordered before later compute-shader access.
+    void zeroForCompute(VkBuffer buffer);
 
     std::uint64_t dispatches() const noexcept { return dispatches_; }
     std::uint64_t barriers() const noexcept { return barriers_; }

@@ -1,0 +1,37 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// After light_splat.comp for plane j: the flux sums become the intensity and direction of plane j
+// (I = flux / (d.f)), and are cleared for the next plane. Flux that lands inside an opaque
+// object is absorbed there. No clamp is needed: a texel can hold at most the flux that enters
+// the grid, so a focal point stays finite and keeps its energy.
+#include "sweep.glsl"
+
+layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
+
+void main() {
+    ivec2 t = ivec2(gl_GlobalInvocationID.xy);
+    if (!inLightGrid(t)) return;
+    uint light = push.light, j = push.plane;
+    ivec2 size = lightGridSize();
+    uint texels = uint(size.x * size.y);
+    uint base = light * LIGHT_FLUX_CHANNELS * texels + uint(t.y * size.x + t.x);
+    vec3 flux = vec3(lightFlux[base], lightFlux[base + texels], lightFlux[base + 2u * texels]);
+    vec3 dsum = vec3(lightFlux[base + 3u * texels], lightFlux[base + 4u * texels], lightFlux[base + 5u * texels]);
+    for (uint c = 0u; c < LIGHT_FLUX_CHANNELS; ++c) lightFlux[base + c * texels] = 0.0;
+
+    vec3 lightDir = frame.lights[light].direction.xyz;
+    vec3 d = length(dsum) > 1e-20 ? normalize(dsum) : lightDir;
+    float cosD = dot(d, frame.forward.xyz);
+    if (cosD <= 1e-3) d = lightDir;
+    vec3 p = lightTexelPoint(t, j, light);
+    int o = classify(p);
+    int layer = lightLayer(light, j);
+    if (isOpaque(o)) {
+        imageStore(lightIntensity, ivec3(t, layer), vec4(0.0));
+        imageStore(lightDirection, ivec3(t, layer), vec4(d, 1.0));
+        return;
+    }
+    vec3 intensity = flux / max(dot(d, frame.forward.xyz), 1e-3);
+    imageStore(lightIntensity, ivec3(t, layer), vec4(intensity, 1.0));
+    imageStore(lightDirection, ivec3(t, layer), vec4(d, iorOf(o)));
+}
