@@ -179,7 +179,7 @@ TEST(Validate, ZeroScaleAndRotationAxis) {
 
 TEST(Validate, ExtremeTransformIsNotFinite) {
     EXPECT_EQ(diagnostics(object(kSphere + " scale 1e-300")),
-              Lines{"t.scene:3:23: error: 'sphere' is not finite after its transforms (values too large or too small)"});
+              Lines{"t.scene:3:23: error: 'sphere' is out of range after its transforms (a coefficient beyond 1e30: values too large or too small)"});
 }
 
 TEST(Validate, CameraEyeEqualsTarget) {
@@ -399,8 +399,8 @@ TEST(Model, SceneErrorCarriesTheDiagnostics) {
 }
 
 TEST(Model, HugeDirectionComponentsNormaliseWithoutOverflow) {
-    Scene s = parseScene("light { direction 0 -1e300 -1e300 irradiance 1 1 1 }\nmaterial m { }\n"
-                         "object o { material m sphere { center 0 0 0 radius 1 } rotate 1e300 0 0 90 }\n",
+    Scene s = parseScene("light { direction 0 -1e30 -1e30 irradiance 1 1 1 }\nmaterial m { }\n"
+                         "object o { material m sphere { center 0 0 0 radius 1 } rotate 1e30 0 0 90 }\n",
                          "t.scene");
     EXPECT_NEAR(s.lights[0].direction.y, -std::sqrt(0.5), 1e-15);
     EXPECT_NEAR(s.lights[0].direction.z, -std::sqrt(0.5), 1e-15);
@@ -408,7 +408,19 @@ TEST(Model, HugeDirectionComponentsNormaliseWithoutOverflow) {
 
 TEST(Validate, HugeValuesAreErrorsNotInfinities) {
     EXPECT_EQ(diagnostics(object("sphere { center 1e300 0 0 radius 1 }")),
-              Lines{"t.scene:3:23: error: 'sphere' is not finite after its transforms (values too large or too small)"});
-    EXPECT_EQ(diagnostics(object("ellipsoid { center 0 0 0 radii 1e200 1 1 } scale 1e200")),
-              Lines{"t.scene:3:23: error: 'ellipsoid' is not finite after its transforms (values too large or too small)"});
+              Lines{"t.scene:3:39: error: 'center' is too large (magnitude at most 1e30), got 1e300"});
+    EXPECT_EQ(diagnostics(object("sphere { center 0 0 0 radius 1e-30 }")),
+              Lines{"t.scene:3:23: error: 'sphere' is out of range after its transforms (a coefficient beyond 1e30: values too large or too small)"});
+    EXPECT_EQ(diagnostics("bounds { min -1e308 -1 -1 max 1 1 1 }\n" + object(kSphere)),
+              Lines{"t.scene:1:14: error: 'min' is too large (magnitude at most 1e30), got -1e308"});
+    EXPECT_EQ(diagnostics(object("sphere { center 0 0 0 radius 1 perturb 1e31 sphere { center 0 0 0 radius 1 } }")),
+              Lines{"t.scene:3:62: error: 'perturb' factor is too large (magnitude at most 1e30), got 1e31"});
+    EXPECT_EQ(diagnostics(object("ellipsoid { center 0 0 0 radii 1e20 1 1 } scale 1e20")),
+              Lines{"t.scene:3:23: error: 'ellipsoid' is out of range after its transforms (a coefficient beyond 1e30: values too large or too small)"});
+}
+
+TEST(Validate, ObjectWithoutNameIsNamedPlainly) {
+    EXPECT_EQ(diagnostics(kHead + "object { }\n"),
+              (Lines{"t.scene:2:1: warning: material 'm' is not used", "t.scene:3:1: error: 'object' needs a name",
+                     "t.scene:3:1: error: object is missing 'material'", "t.scene:3:1: error: object has no shape"}));
 }

@@ -73,6 +73,11 @@ public:
                 bad_.insert(item.keyword);
                 return true;
             }
+            if (std::abs(a.number) > kMaxMagnitude) {
+                sink_.error(a.loc, fmt::format("'{}' is too large (magnitude at most 1e30), got {}", item.keyword, a.text));
+                bad_.insert(item.keyword);
+                return true;
+            }
         }
         if (n != spec->count && n != spec->altCount) {
             std::string takes = spec->altCount >= 0 ? fmt::format("{} or {}", spec->count, spec->altCount)
@@ -430,6 +435,7 @@ private:
         std::string name = statementForm(item, true);
         Object obj;
         obj.name = name;
+        const std::string label = name.empty() ? std::string("object") : fmt::format("object '{}'", name);
         obj.loc = item.loc;
         Params p(item, {{"material", 1, -1, true, true}}, sink_);
         const SyntaxItem* shapeItem = nullptr;
@@ -439,8 +445,8 @@ private:
             if (p.take(c)) continue;
             if (contains(kShapeKeywords, c.keyword) || contains(kTreeKeywords, c.keyword)) {
                 if (shapeItem) {
-                    sink_.error(c.loc, fmt::format("object '{}' has more than one shape; combine them with "
-                                                   "union, intersect or subtract", name));
+                    sink_.error(c.loc, fmt::format("{} has more than one shape; combine them with "
+                                                   "union, intersect or subtract", label));
                     continue;
                 }
                 shapeItem = &c;
@@ -451,7 +457,7 @@ private:
                         "in 'object'");
             }
         }
-        p.requireAll(fmt::format("object '{}'", name));
+        p.requireAll(label);
         if (auto* it = p.good("material")) {
             const std::string& m = it->args[0].text;
             auto found = materialIndex_.find(m);
@@ -465,7 +471,7 @@ private:
             }
         }
         if (!shapeItem) {
-            sink_.error(item.loc, fmt::format("object '{}' has no shape", name));
+            sink_.error(item.loc, fmt::format("{} has no shape", label));
         } else if (transformOk) {
             obj.root = node(*shapeItem, transform);
         }
@@ -664,12 +670,14 @@ private:
         return std::nullopt;
     }
 
-    bool finite(const Quadric& q) {
+    static bool inRange(double v) { return std::abs(v) <= kMaxMagnitude; }  // false for NaN and inf
+    static bool inRange(const Quadric& q) {
         for (int i = 0; i < 4; ++i)
             for (int j = 0; j < 4; ++j)
-                if (!std::isfinite(q.m[i][j])) return false;
+                if (!inRange(q.m[i][j])) return false;
         return true;
     }
+    static bool inRange(const glm::dvec3& v) { return inRange(v.x) && inRange(v.y) && inRange(v.z); }
 
     static void unite(glm::dvec3& lo, glm::dvec3& hi, const glm::dvec3& lo2, const glm::dvec3& hi2) {
         lo = glm::min(lo, lo2);
@@ -708,8 +716,9 @@ private:
                 s.bounded = true;
                 quadrics::ellipsoidBox(center, radii, t.forward, s.boxMin, s.boxMax);
             }
-            if (!finite(s.q) || !std::isfinite(s.boxMin.x + s.boxMin.y + s.boxMin.z + s.boxMax.x + s.boxMax.y + s.boxMax.z)) {
-                sink_.error(item.loc, fmt::format("'{}' is not finite after its transforms (values too large or too small)",
+            if (!inRange(s.q) || !inRange(s.boxMin) || !inRange(s.boxMax)) {
+                sink_.error(item.loc, fmt::format("'{}' is out of range after its transforms (a coefficient beyond "
+                                                  "1e30: values too large or too small)",
                                                   item.keyword));
             }
         }
@@ -720,6 +729,10 @@ private:
             if (pi->args.size() != 1 || pi->args[0].isWord) {
                 sink_.error(pi->loc, fmt::format("'perturb' takes 1 number (the form factor) before its shape, got {}",
                                                  pi->args.size()));
+                pok = false;
+            } else if (!inRange(pi->args[0].number)) {
+                sink_.error(pi->args[0].loc, fmt::format("'perturb' factor is too large (magnitude at most 1e30), got {}",
+                                                         pi->args[0].text));
                 pok = false;
             } else {
                 pert.factor = pi->args[0].number;

@@ -100,6 +100,9 @@ inline constexpr int kMaxLights = 8;
 inline constexpr double kMaxFilter = 8.0;
 inline constexpr double kMaxLightScale = 4.0;  // render.lightScale in (0, kMaxLightScale]
 inline constexpr double kMaxGain = 1e6;        // render.maxGain in (0, kMaxGain]
+// No number in the file or in the validated model (quadric coefficients, boxes) exceeds this in
+// magnitude, so that everything stays finite in the GPU's single precision.
+inline constexpr double kMaxMagnitude = 1e30;
 
 struct RenderSettings {
     int width = 640;
@@ -107,7 +110,7 @@ struct RenderSettings {
     int slices = 256;
     double filter = 1.0;     // light filter kernel width, in light texels (0 = no filter)
     double lightScale = 1.0; // light grid resolution relative to the image
-    double maxGain = 16.0;   // bound on the caustic gain of one plane step
+    double maxGain = 64.0;   // bound on the caustic gain: of one plane step, and of a beam in total
 };
 
 struct Bounds {
