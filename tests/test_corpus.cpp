@@ -124,9 +124,10 @@ TEST(CorpusRegression, FormatterKeepsAnOpenEndedNameLast) {
     expectProperties(text, "open-ended-name");
 }
 
-// Bounds whose extent overflows a double (every value finite, max - min = inf) pass validation;
-// makeFrameParams then divides inf by inf and converts the NaN to int (undefined behaviour, which
-// clang's UBSan reports at engine/src/pack.cpp:155), and hands the GPU an infinite light texel.
+// Bounds whose extent overflows a double (every value finite, max - min = inf) passed validation;
+// makeFrameParams then divided inf by inf and converted the NaN to int (undefined behaviour, which
+// clang's UBSan reported at engine/src/pack.cpp:155), and handed the GPU an infinite light texel.
+// (Fixed in validation: numbers are limited to single precision.)
 TEST(CorpusRegression, BoundsWithAnOverflowingExtent) {
     const std::string text = readBytes(kCorpus / "huge-bounds.scene");
     const caustica::LoadResult r = caustica::parseSceneText(text, "huge-bounds.scene");
@@ -138,8 +139,9 @@ TEST(CorpusRegression, BoundsWithAnOverflowingExtent) {
     }
 }
 
-// Values that are finite doubles but overflow float pass validation, and the packed buffers hand
-// the shaders inf: an irradiance of 1e300, or a sphere of radius 1e-30 (1/r^2 = 1e60).
+// Values that are finite doubles but overflow float passed validation, and the packed buffers
+// handed the shaders inf: an irradiance of 1e300, or a sphere of radius 1e-30 (1/r^2 = 1e60).
+// (Fixed in validation; every corpus file is now checked this way.)
 TEST(CorpusRegression, ValidatedScenesPackToFiniteFloats) {
     for (const char* name : {"huge-irradiance.scene", "tiny-radius.scene"}) {
         const fs::path path = kCorpus / name;

@@ -1,7 +1,8 @@
 // libFuzzer target, end to end: the bytes go to a scene file and through what `caustica check`
 // does with one (load, validate, pack for the GPU, frame parameters). See properties.hpp.
 //
-// CAUSTICA_FUZZ_STRICT_FLOAT=1 also requires every packed value to be finite in float.
+// Every packed value must also be finite in float (the validated model keeps its numbers within
+// single precision); CAUSTICA_FUZZ_STRICT_FLOAT=0 leaves that property out.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -26,7 +27,7 @@ const std::string& scenePath() {
 bool strictFloat() {
     static const bool strict = [] {
         const char* v = std::getenv("CAUSTICA_FUZZ_STRICT_FLOAT");
-        return v && *v && *v != '0';
+        return !(v && *v == '0');
     }();
     return strict;
 }

@@ -277,8 +277,8 @@ inline bool finite(const glm::vec4& v) {
 }
 inline bool finite(const glm::mat4& m) { return finite(m[0]) && finite(m[1]) && finite(m[2]) && finite(m[3]); }
 
-// What the packed buffers hand the GPU is finite (optional: a stricter property than the
-// documented contract of packScene).
+// What the packed buffers hand the GPU is finite in float (the validated model keeps every
+// number within single precision).
 inline std::string checkPackedFinite(const PackedScene& p, const gpu::FrameParams& f) {
     for (auto& s : p.shapes)
         if (!finite(s.q)) return "packed shape quadric not finite in float";
@@ -298,7 +298,7 @@ inline std::string checkPackedFinite(const PackedScene& p, const gpu::FrameParam
 
 // End to end, as `caustica check` does: load the file, and for a valid scene pack it for the GPU
 // and make the frame parameters. packScene may only throw std::invalid_argument.
-inline std::string checkFile(const std::string& path, std::string_view text, bool strictFloat = false) {
+inline std::string checkFile(const std::string& path, std::string_view text, bool strictFloat = true) {
     LoadResult r;
     try {
         r = loadSceneFile(path);
