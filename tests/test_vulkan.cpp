@@ -386,10 +386,20 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
     EXPECT_EQ(r.image.width, 16);
     EXPECT_EQ(r.image.height, 12);
     EXPECT_EQ(r.planes, int(N));
-    // light_init per light + view_init, (light_step per light + view_step) per later plane, view_finish.
-    EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (L + 1) + 1);
-    // layout transition, after init, two per later plane, before and after the readback copy.
-    EXPECT_EQ(r.barriers, 1 + 1 + 2 * (N - 1) + 2);
+    // The light transport the renderer uses: forward splatting needs float atomic adds.
+    const bool splat = makeFrameParams(scene).shading.w == float(gpu::LIGHT_SPLAT) && context().atomicFloatAddSupported();
+    if (splat) {
+        // light_init per light + view_init, (light_splat and light_resolve per light + view_step)
+        // per later plane, view_finish.
+        EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (2 * L + 1) + 1);
+        // layout transition, flux cleared, after init, three per later plane, around the readback copy.
+        EXPECT_EQ(r.barriers, 1 + 1 + 1 + 3 * (N - 1) + 2);
+    } else {
+        // light_init per light + view_init, (light_step per light + view_step) per later plane, view_finish.
+        EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (L + 1) + 1);
+        // layout transition, after init, two per later plane, before and after the readback copy.
+        EXPECT_EQ(r.barriers, 1 + 1 + 2 * (N - 1) + 2);
+    }
     // planes 0-1 in the first submission, then one plane each.
     EXPECT_EQ(r.submissions, 1 + (N - 2));
     ASSERT_EQ(progress.size(), r.submissions);
