@@ -134,10 +134,56 @@ const int kSearchStack = 26;
 // First sign change of F' on (a, b]: depth-first, left-first subdivision that drops every
 // interval whose bound excludes zero, down to intervals of width `leaf`, then bisection. A crossing
 // pair closer than `leaf` (a feature thinner than that) can be missed; nothing wider can.
+// Refines a sign change of F' on [lo, hi] by bisection.
+void bisectCrossing(float lo, float hi, bool inLo, out float tBefore, out float tAfter) {
+    for (int k = 0; k < 40; ++k) {
+        float mid = 0.5 * (lo + hi);
+        if (mid <= lo || mid >= hi) break;
+        if ((shapeAt(mid) > 0.0) == inLo) lo = mid;
+        else hi = mid;
+    }
+    tBefore = lo;
+    tAfter = hi;
+}
+
+// A shape without perturbations is a quadratic in t: its crossings are its simple roots, found in
+// closed form (the numerically stable pair q / A, C / q), each confirmed by the signs of F' on
+// either side and refined by bisection.
+bool quadricCrossing(float a, float b, float leaf, out float tBefore, out float tAfter) {
+    float A = shapeBase.x, B = shapeBase.y, C = shapeBase.z;
+    float r0 = INF, r1 = INF;
+    if (abs(A) <= 1e-12 * (abs(B) + abs(C))) {
+        if (B != 0.0) r0 = -C / B;
+    } else {
+        float disc = B * B - 4.0 * A * C;
+        if (disc < 0.0) return false;
+        float q = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
+        if (q != 0.0) {
+            r0 = q / A;
+            r1 = C / q;
+        } else {
+            r0 = 0.0;  // B = C = 0: a double root at 0, no crossing
+        }
+        if (r1 < r0) { float s = r0; r0 = r1; r1 = s; }
+    }
+    for (int k = 0; k < 2; ++k) {
+        float r = k == 0 ? r0 : r1;
+        if (!(r > a - leaf) || !(r <= b + leaf)) continue;
+        float lo = max(a, r - leaf), hi = min(b, r + leaf);
+        if (!(hi > lo)) continue;
+        bool inLo = shapeAt(lo) > 0.0, inHi = shapeAt(hi) > 0.0;
+        if (inLo == inHi) continue;  // a touch (double root), or not past a yet
+        bisectCrossing(lo, hi, inLo, tBefore, tAfter);
+        return true;
+    }
+    return false;
+}
+
 bool firstCrossing(float a, float b, float leaf, out float tBefore, out float tAfter) {
     tBefore = INF;
     tAfter = INF;
     if (!(b > a)) return false;
+    if (shapePertCount == 0) return quadricCrossing(a, b, leaf, tBefore, tAfter);
     leaf = max(leaf, (b - a) * (1.0 / 4194304.0));  // 2^22: the stack is deep enough for this
     float stackLo[kSearchStack], stackHi[kSearchStack];
     int sp = 0;
@@ -153,14 +199,7 @@ bool firstCrossing(float a, float b, float leaf, out float tBefore, out float tA
             float flo = shapeAt(lo), fhi = shapeAt(hi);
             bool inLo = flo > 0.0, inHi = fhi > 0.0;
             if (inLo == inHi) continue;  // a touch, or a feature thinner than the leaf
-            for (int k = 0; k < 40; ++k) {
-                float mid = 0.5 * (lo + hi);
-                if (mid <= lo || mid >= hi) break;
-                if ((shapeAt(mid) > 0.0) == inLo) lo = mid;
-                else hi = mid;
-            }
-            tBefore = lo;
-            tAfter = hi;
+            bisectCrossing(lo, hi, inLo, tBefore, tAfter);
             return true;
         }
         float mid = 0.5 * (lo + hi);
@@ -187,12 +226,6 @@ struct Event {
 };
 
 float surfaceOffset() { return ref.trace.y; }
-
-// Interface object's outward normal, or the bounds' face normal on a clipped face.
-vec3 interfaceNormal(int from, int to, vec3 p, bool boundsFace) {
-    vec3 nOut = boundsFace ? boundsFaceNormal(p) : outwardNormal(interfaceObject(from, to), p);
-    return nOut;
-}
 
 Event noEvent() {
     Event e;
@@ -227,34 +260,34 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
     float offset = surfaceOffset();
     vec2 slab = boxSlab(x, d, frame.boundsMin.xyz, frame.boundsMax.xyz);
     float tExit = min(slab.y, tMax);
-    if (entering) {
-        int o = classify(x + d * offset);
-        if (o != medium) return faceEvent(x, d, 0.0, medium, o);
-    }
-    if (!(tExit > 0.0)) {
-        if (medium >= 0 && slab.y <= tMax) return faceEvent(x, d, 0.0, medium, -1);
-        return noEvent();
-    }
     float leaf = ref.trace.x;
     float t = 0.0;
+    // Entering the bounds is the first candidate: there the ray may enter a clipped object. Every
+    // candidate goes through the one classify below (one inlined copy of the object programs).
+    bool candidateFace = entering;
     for (int iteration = 0; iteration < kMaxCrossingsPerSearch; ++iteration) {
         float best = tExit, bestBefore = tExit;
-        bool found = false;
-        for (uint o = 0u; o < frame.counts.x; ++o) {
-            vec2 ob = boxSlab(x, d, objects[o].boxMin.xyz, objects[o].boxMax.xyz);
-            float lo = max(t, ob.x), hi = min(best, ob.y);
-            if (!(hi > lo)) continue;
-            uint first = objects[o].info.x, count = objects[o].info.y;
-            for (uint n = first; n < first + count; ++n) {
-                uvec4 code = nodes[n].code;
-                if (code.x != NODE_SHAPE) continue;
-                loadShape(code.y, x, d);
-                float tb, ta;
-                if (firstCrossing(lo, hi, leaf, tb, ta)) {
-                    best = ta;
-                    bestBefore = tb;
-                    hi = ta;
-                    found = true;
+        bool found = candidateFace;
+        if (candidateFace) {
+            best = 0.0;
+            bestBefore = 0.0;
+        } else if (tExit > t) {
+            for (uint o = 0u; o < frame.counts.x; ++o) {
+                vec2 ob = boxSlab(x, d, objects[o].boxMin.xyz, objects[o].boxMax.xyz);
+                float lo = max(t, ob.x), hi = min(best, ob.y);
+                if (!(hi > lo)) continue;
+                uint first = objects[o].info.x, count = objects[o].info.y;
+                for (uint n = first; n < first + count; ++n) {
+                    uvec4 code = nodes[n].code;
+                    if (code.x != NODE_SHAPE) continue;
+                    loadShape(code.y, x, d);
+                    float tb, ta;
+                    if (firstCrossing(lo, hi, leaf, tb, ta)) {
+                        best = ta;
+                        bestBefore = tb;
+                        hi = ta;
+                        found = true;
+                    }
                 }
             }
         }
@@ -268,14 +301,16 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
             e.t = 0.5 * (bestBefore + best);
             e.owner = owner;
             vec3 p = x + d * e.t;
-            vec3 n = outwardNormal(interfaceObject(medium, owner), p);
+            vec3 n = candidateFace ? boundsFaceNormal(p) : outwardNormal(interfaceObject(medium, owner), p);
             e.normal = dot(n, d) < 0.0 ? n : -n;
             return e;
         }
+        candidateFace = false;
         t = best;
     }
-    // No interface before tExit: the ray leaves the bounds (or reaches tMax).
-    if (medium >= 0 && slab.y <= tMax) return faceEvent(x, d, slab.y, medium, -1);
+    // No interface before tExit: the ray leaves the bounds (or reaches tMax). Leaving them from
+    // inside an object is crossing its clipped face.
+    if (medium >= 0 && slab.y <= tMax) return faceEvent(x, d, max(slab.y, 0.0), medium, -1);
     return noEvent();
 }
 

@@ -10,6 +10,8 @@
 // Beer-Lambert. The radiance is added to the pixel's sum; the pixel owns its sum, so no atomics.
 #include "reference.glsl"
 
+// Every ray of a path, the shadow rays included, is traced by the one call of traceEvent below:
+// lavapipe compiles a shader with one inlined root search many times faster than one with three.
 void main() {
     uint item = gl_GlobalInvocationID.x;
     if (item >= push.count) return;
@@ -31,17 +33,50 @@ void main() {
     float offset = surfaceOffset();
     uint flags = ref.config.z;
     bool lightNee = (flags & (REF_FLAG_LIGHT_TRACE_DIRECT | REF_FLAG_NO_LIGHT_NEE)) == 0u;
+    uint lights = frame.counts.y;
 
-    bool entering;
+    bool entering = false;
+    bool alive = true;
     if (isOpaque(medium)) {
-        beta = vec3(0.0);  // the eye is inside an opaque object: it sees nothing
+        alive = false;  // the eye is inside an opaque object: it sees nothing
     } else if (!enterBounds(x, d, entering)) {
         radiance = env;
-        beta = vec3(0.0);
+        alive = false;
     }
 
-    for (int depth = 0; depth < int(ref.config.x) && any(greaterThan(beta, vec3(0.0))); ++depth) {
-        Event e = traceEvent(x, d, medium, INF, entering);
+    // Next-event estimation pending at the last vertex: light neeLight.. of the vertex at
+    // neeOrigin, with its normal, view direction, throughput and material.
+    uint neeLight = lights;
+    vec3 neeOrigin = vec3(0.0), neeN = vec3(0.0), neeV = vec3(0.0), neeBeta = vec3(0.0);
+    bool neeReceiver = true;
+    GpuMaterial neeMaterial;
+    float neeN1 = 1.0, neeN2 = 1.0;
+    int depth = 0;
+
+    for (int step = 0; step < 4096; ++step) {
+        // The next shadow ray with something to carry, if any.
+        bool shadow = false;
+        vec3 toLight = vec3(0.0), carried = vec3(0.0);
+        for (; neeLight < lights; ++neeLight) {
+            toLight = -frame.lights[neeLight].direction.xyz;
+            if (dot(neeN, toLight) <= 0.0) continue;
+            vec3 f = neeReceiver ? receiverBrdfCos(neeMaterial.albedo.rgb, neeMaterial.albedo.w, neeN, neeV, toLight)
+                                 : vec3(cookTorrance(neeN, neeV, toLight, neeMaterial.surface.x, neeN1, neeN2));
+            carried = neeBeta * frame.lights[neeLight].irradiance.rgb * f;
+            if (any(greaterThan(carried, vec3(0.0)))) {
+                shadow = true;
+                break;
+            }
+        }
+        if (!shadow && !alive) break;
+
+        Event e = traceEvent(shadow ? neeOrigin : x, shadow ? toLight : d, shadow ? -1 : medium, INF,
+                             !shadow && entering);
+        if (shadow) {
+            if (!e.hit) radiance += carried;  // a shadow ray that meets any object is blocked
+            ++neeLight;
+            continue;
+        }
         entering = false;
         if (!e.hit) {
             radiance += beta * env;
@@ -56,13 +91,13 @@ void main() {
             GpuMaterial m = materials[materialOf(e.owner)];
             vec3 origin = before + n * offset;
             if (lightNee && medium < 0) {
-                for (uint l = 0u; l < frame.counts.y; ++l) {
-                    vec3 toLight = -frame.lights[l].direction.xyz;
-                    if (dot(n, toLight) <= 0.0) continue;
-                    vec3 f = receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, toLight);
-                    if (all(equal(f, vec3(0.0)))) continue;
-                    if (unoccluded(origin, toLight, -1, INF)) radiance += beta * frame.lights[l].irradiance.rgb * f;
-                }
+                neeLight = 0u;
+                neeReceiver = true;
+                neeMaterial = m;
+                neeOrigin = origin;
+                neeN = n;
+                neeV = v;
+                neeBeta = beta;
             }
             vec3 l;
             beta *= sampleReceiver(m.albedo.rgb, m.albedo.w, n, v, l);
@@ -71,15 +106,16 @@ void main() {
         } else {
             int surface = interfaceObject(medium, e.owner);
             float n1 = iorOf(medium), n2 = iorOf(e.owner);
-            if (lightNee && medium < 0) {
-                float alpha = materials[materialOf(surface)].surface.x;
-                vec3 origin = before + n * offset;
-                for (uint l = 0u; l < frame.counts.y; ++l) {
-                    vec3 toLight = -frame.lights[l].direction.xyz;
-                    float ct = cookTorrance(n, v, toLight, alpha, n1, n2);
-                    if (ct <= 0.0) continue;
-                    if (unoccluded(origin, toLight, -1, INF)) radiance += beta * frame.lights[l].irradiance.rgb * ct;
-                }
+            if (lightNee && medium < 0) {  // the lights' highlight, as the sweep shades it
+                neeLight = 0u;
+                neeReceiver = false;
+                neeMaterial = materials[materialOf(surface)];
+                neeN1 = n1;
+                neeN2 = n2;
+                neeOrigin = before + n * offset;
+                neeN = n;
+                neeV = v;
+                neeBeta = beta;
             }
             float fr = fresnelDielectric(dot(n, v), n1, n2);
             if (rand() < fr) {
@@ -92,7 +128,8 @@ void main() {
                 medium = e.owner;
             }
         }
-        if (!survive(beta, depth)) break;
+        ++depth;
+        if (depth >= int(ref.config.x) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
     }
 
     cameraSum[pixel] += vec4(radiance, 1.0);

@@ -31,35 +31,36 @@ void splatChannel(uint base, uint channel, float value) {
     if (hi != 0u) atomicAdd(splatSum[base + 1u][channel], hi);
 }
 
-// Connects a photon at a receiver to the eye and adds its contribution.
-void splatToEye(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3 flux) {
-    if (medium != eyeMedium()) return;
-    vec3 eye = frame.eye.xyz;
-    vec3 w = p - eye;
+// The eye connection of a photon at a receiver, visibility aside: false when it adds nothing
+// (the eye behind the surface or the camera, outside the image, in another medium). The segment
+// to the eye is traced by the one call of traceEvent in main().
+bool eyeConnection(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3 flux, out vec3 value,
+                   out uint base, out vec3 toEye, out float distance) {
+    value = vec3(0.0);
+    base = 0u;
+    toEye = vec3(0.0);
+    distance = 0.0;
+    if (medium != eyeMedium()) return false;
+    vec3 w = p - frame.eye.xyz;
     float cz = dot(w, frame.forward.xyz);
-    if (cz <= 0.0) return;
+    if (cz <= 0.0) return false;
     float r = length(w);
     vec3 v = -w / r;  // towards the eye
     float nv = dot(n, v), nl = dot(n, toLight);
-    if (nv <= 0.0 || nl <= 0.0) return;
+    if (nv <= 0.0 || nl <= 0.0) return false;
     float tanHalf = frame.eye.w, aspect = frame.right.w;
     vec2 ndc = vec2(dot(w, frame.right.xyz) / (cz * tanHalf * aspect), -dot(w, frame.up.xyz) / (cz * tanHalf));
     vec2 pix = (ndc * 0.5 + 0.5) * vec2(frame.image.xy);
-    if (any(lessThan(pix, vec2(0.0))) || any(greaterThanEqual(pix, vec2(frame.image.xy)))) return;
+    if (any(lessThan(pix, vec2(0.0))) || any(greaterThanEqual(pix, vec2(frame.image.xy)))) return false;
     uvec2 px = min(uvec2(pix), frame.image.xy - 1u);
     vec3 f = receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, toLight) / nl;
-    if (all(equal(f, vec3(0.0)))) return;
-    float offset = surfaceOffset();
-    vec3 origin = p + n * offset;
-    // The eye may lie outside the bounds: the segment then only needs to be clear inside them.
-    if (!unoccluded(origin, v, medium, max(r - offset, 0.0))) return;
     float cosTheta = cz / r;
-    vec3 value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.trace.w));
-    uint base = 2u * (px.y * frame.image.x + px.x);
-    float scale = ref.trace.z;
-    splatChannel(base, 0u, value.r * scale);
-    splatChannel(base, 1u, value.g * scale);
-    splatChannel(base, 2u, value.b * scale);
+    value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.trace.w));
+    if (!any(greaterThan(value, vec3(0.0)))) return false;
+    base = 2u * (px.y * frame.image.x + px.x);
+    toEye = v;
+    distance = r;
+    return true;
 }
 
 void main() {
@@ -76,30 +77,56 @@ void main() {
     vec3 flux0 = frame.lights[light].irradiance.rgb * (launch.origin.w * float(lights));
     vec3 beta = vec3(1.0);  // throughput: the photon's flux is flux0 * beta
     float offset = surfaceOffset();
+    float scale = ref.trace.z;
     bool splatDirect = (ref.config.z & REF_FLAG_LIGHT_TRACE_DIRECT) != 0u;
 
     bool entering;
     if (!enterBounds(x, d, entering)) return;
     int medium = -1;
     bool counts = splatDirect;  // the path's first interaction was a dielectric interface
+    bool alive = true;
+    int depth = 0;
 
-    for (int depth = 0; depth < int(ref.config.x); ++depth) {
-        Event e = traceEvent(x, d, medium, INF, entering);
+    // A pending eye connection: its segment, the value and the pixel it adds to.
+    bool connect = false;
+    vec3 connectOrigin = vec3(0.0), connectDir = vec3(0.0), connectValue = vec3(0.0);
+    float connectDistance = 0.0;
+    uint connectBase = 0u;
+
+    for (int step = 0; step < 4096 && (alive || connect); ++step) {
+        Event e = traceEvent(connect ? connectOrigin : x, connect ? connectDir : d, connect ? medium : medium,
+                             connect ? connectDistance : INF, !connect && entering);
+        if (connect) {
+            if (!e.hit) {
+                splatChannel(connectBase, 0u, connectValue.r * scale);
+                splatChannel(connectBase, 1u, connectValue.g * scale);
+                splatChannel(connectBase, 2u, connectValue.b * scale);
+            }
+            connect = false;
+            continue;
+        }
         entering = false;
-        if (!e.hit) return;
+        if (!e.hit) break;
         beta *= exp(-absorptionOf(medium) * e.t);
         vec3 n = e.normal;
         vec3 toLight = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
 
         if (isOpaque(e.owner)) {
-            if (!counts) return;  // a directly lit receiver: the camera pass's
+            if (!counts) break;  // a directly lit receiver: the camera pass's
             GpuMaterial m = materials[materialOf(e.owner)];
-            splatToEye(before, n, toLight, medium, m, flux0 * beta);
+            vec3 origin = before + n * offset;
+            vec3 toEye;
+            float r;
+            connect = eyeConnection(before, n, toLight, medium, m, flux0 * beta, connectValue, connectBase, toEye, r);
+            connectOrigin = origin;
+            connectDir = toEye;
+            // The eye may lie outside the bounds: the segment then only needs to be clear inside them.
+            connectDistance = max(r - offset, 0.0);
             vec3 l;
             beta *= sampleReceiver(m.albedo.rgb, m.albedo.w, n, toLight, l);
             d = l;
-            x = before + n * offset;
+            x = origin;
         } else {
             counts = true;
             float n1 = iorOf(medium), n2 = iorOf(e.owner);
@@ -113,6 +140,7 @@ void main() {
                 medium = e.owner;
             }
         }
-        if (!survive(beta, depth + 1)) return;
+        ++depth;
+        if (depth >= int(ref.config.x) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
     }
 }
