@@ -173,13 +173,25 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
             tau += absorptionOf(classify(x)) * h;
         }
         d = bend(d, n0.w, kick, n2.w);
-    } else {
-        tau = absorptionOf(classify(a + 0.5 * seg)) * len;
+    }
+    int oa = classify(a), ob = classify(b);
+    if (!bends) {
+        if (oa == ob) {
+            tau = absorptionOf(oa) * len;
+        } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
+            float lo = 0.0, hi = 1.0;
+            for (int k = 0; k < 10; ++k) {
+                float m = 0.5 * (lo + hi);
+                if (classify(a + m * seg) == oa) lo = m;
+                else hi = m;
+            }
+            float split = 0.5 * (lo + hi);
+            tau = absorptionOf(oa) * (split * len) + absorptionOf(ob) * ((1.0 - split) * len);
+        }
     }
     transmittance *= exp(-tau);
     // Fresnel transmission where the segment crosses into another medium (light reflected there
     // leaves the light sweep; at total internal reflection the bent direction carries it all).
-    int oa = classify(a), ob = classify(b);
     if (oa != ob && !isOpaque(oa) && !isOpaque(ob)) {
         vec3 nrm = outwardNormal(interfaceObject(oa, ob), b);
         float r = fresnelDielectric(abs(dot(nrm, d0)), iorOf(oa), iorOf(ob));

@@ -1,0 +1,404 @@
+// The plane sweep against analytic answers: radiometry, shadows, caustics, Snell's law and
+// Beer-Lambert, at small sizes on whatever Vulkan device the machine has (lavapipe in CI), with
+// the validation layer on.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include <caustica/dsl/parser.hpp>
+#include <caustica/renderer.hpp>
+
+#include "vk_test.hpp"
+
+using namespace caustica;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+class SweepPhysics : public test::VulkanTest {
+protected:
+    ImageRGBA render(const std::string& text) {
+        Scene scene = parseScene(text, "test.scene");
+        return render(scene);
+    }
+    ImageRGBA render(const Scene& scene) {
+        Renderer renderer(context());
+        RenderResult r = renderer.render(scene);
+        for (float v : r.image.pixels) EXPECT_TRUE(std::isfinite(v)) << "non-finite pixel";
+        return r.image;
+    }
+};
+
+// The camera ray through the centre of pixel (x, y), as view_init.comp builds it.
+struct Ray {
+    glm::dvec3 origin, dir;
+};
+
+Ray pixelRay(const Scene& s, int x, int y) {
+    const glm::dvec3 f = glm::normalize(s.camera.target - s.camera.eye);
+    const glm::dvec3 r = glm::normalize(glm::cross(f, s.camera.up));
+    const glm::dvec3 u = glm::cross(r, f);
+    const double t = std::tan(glm::radians(s.camera.fov) * 0.5);
+    const double aspect = double(s.render.width) / s.render.height;
+    const double nx = (x + 0.5) / s.render.width * 2.0 - 1.0;
+    const double ny = (y + 0.5) / s.render.height * 2.0 - 1.0;
+    return {s.camera.eye, glm::normalize(f + nx * t * aspect * r - ny * t * u)};
+}
+
+// Where a ray meets the plane y = height (a negative t when it does not).
+double hitHeight(const Ray& ray, double height) { return (height - ray.origin.y) / ray.dir.y; }
+
+double luminance(const float* p) { return (p[0] + p[1] + p[2]) / 3.0; }
+
+std::string floorScene(double lightDeg, int slices = 16) {
+    const double a = glm::radians(lightDeg);
+    return fmt::format(R"(
+render {{ width 64 height 48 slices {} }}
+camera {{ eye 0 3 1.2  target 0 0 0  up 0 1 0  fov 30 }}
+light {{ direction 0 {} {}  irradiance 2 2 2 }}
+bounds {{ min -1.5 -0.1 -1.5  max 1.5 0.5 1.5 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                       slices, -std::cos(a), -std::sin(a));
+}
+
+}  // namespace
+
+// A white Lambertian floor under a directional light of irradiance E has radiance E cos(theta)/pi.
+TEST_F(SweepPhysics, LambertianFloorRadiance) {
+    for (double deg : {0.0, 30.0, 60.0}) {
+        const ImageRGBA img = render(floorScene(deg));
+        const double expected = 2.0 * std::cos(glm::radians(deg)) / kPi;
+        int checked = 0;
+        for (int y = 8; y < img.height - 8; ++y)
+            for (int x = 8; x < img.width - 8; ++x) {
+                EXPECT_NEAR(img.at(x, y)[1], expected, 0.02 * expected) << deg << " deg at " << x << "," << y;
+                ++checked;
+            }
+        EXPECT_GT(checked, 1000);
+    }
+}
+
+// An opaque sphere casts the analytic shadow: every floor pixel's light is blocked exactly when
+// the line from its floor point towards the light meets the sphere, up to the pixels at the rim.
+TEST_F(SweepPhysics, OpaqueSphereShadowMatchesAnalyticShadow) {
+    const glm::dvec3 centre(0.1, 0.5, -0.1);
+    const double radius = 0.25;
+    const glm::dvec3 light = glm::normalize(glm::dvec3(0.35, -1.0, -0.2));
+    const std::string text = fmt::format(R"(
+render {{ width 96 height 72 slices 32 }}
+camera {{ eye 0 3.2 1.6  target 0.15 0 -0.15  up 0 1 0  fov 32 }}
+light {{ direction {} {} {}  irradiance 1 1 1 }}
+bounds {{ min -1.5 -0.1 -1.5  max 1.5 1 1.5 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+material dark {{ albedo 0.2 0.2 0.2  schlick 1 }}
+object ball {{ material dark  sphere {{ center {} {} {}  radius {} }} }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                         light.x, light.y, light.z, centre.x, centre.y, centre.z, radius);
+    const Scene scene = parseScene(text, "shadow.scene");
+    const ImageRGBA img = render(scene);
+    const double lit = -light.y / kPi;
+
+    auto rayHitsSphere = [&](glm::dvec3 o, glm::dvec3 d) {
+        const glm::dvec3 oc = o - centre;
+        const double b = glm::dot(oc, d), c = glm::dot(oc, oc) - radius * radius;
+        const double disc = b * b - c;
+        return disc >= 0.0 && -b + std::sqrt(disc) > 0.0;
+    };
+    const int w = img.width, h = img.height;
+    std::vector<int> analytic(std::size_t(w * h), -1);  // -1: not a visible floor pixel
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const Ray ray = pixelRay(scene, x, y);
+            if (rayHitsSphere(ray.origin, ray.dir)) continue;
+            const double t = hitHeight(ray, 0.0);
+            const glm::dvec3 p = ray.origin + t * ray.dir;
+            if (t <= 0 || std::abs(p.x) > 1.4 || std::abs(p.z) > 1.4) continue;
+            analytic[std::size_t(y * w + x)] = rayHitsSphere(p, -light) ? 1 : 0;
+        }
+    int shadowPixels = 0, mismatches = 0, farMismatches = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const int a = analytic[std::size_t(y * w + x)];
+            if (a < 0) continue;
+            shadowPixels += a;
+            const int measured = img.at(x, y)[0] < 0.5 * lit ? 1 : 0;
+            if (measured == a) continue;
+            ++mismatches;
+            // Allowed only within two pixels of the analytic shadow's edge.
+            bool nearEdge = false;
+            for (int dy = -2; dy <= 2 && !nearEdge; ++dy)
+                for (int dx = -2; dx <= 2 && !nearEdge; ++dx) {
+                    const int xx = x + dx, yy = y + dy;
+                    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                    const int b = analytic[std::size_t(yy * w + xx)];
+                    nearEdge = b >= 0 && b != a;
+                }
+            if (!nearEdge) ++farMismatches;
+        }
+    EXPECT_GT(shadowPixels, 80);  // the shadow is really in view
+    EXPECT_EQ(farMismatches, 0) << mismatches << " mismatched pixels";
+    EXPECT_LT(mismatches, shadowPixels / 4);
+}
+
+namespace {
+
+// A glass ball under light at 45 degrees, seen from above and to the side so that the camera
+// sees its shadow and caustic on the floor beside it, not through it.
+std::string ballScene(double ior, double height, int size = 96, int slices = 64, bool ball = true, double fov = 26) {
+    std::string s = fmt::format(R"(
+render {{ width {} height {} slices {} }}
+camera {{ eye 1.2 3 0.001  target 0.5 0 0  up 0 1 0  fov {} }}
+light {{ direction 0.70710678 -0.70710678 0  irradiance 1 1 1 }}
+bounds {{ min -0.8 -0.05 -0.8  max 1.5 1 0.8 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                size, size, slices, fov);
+    if (ball)
+        s += fmt::format("material glass {{ ior {} }}\nobject ball {{ material glass  sphere {{ center 0 {} 0  radius 0.25 }} }}\n",
+                         ior, height);
+    return s;
+}
+
+constexpr double kBallRadius = 0.25;
+
+// Floor point seen by pixel (x, y), or false where the ray meets the ball or misses the floor.
+bool floorPoint(const Scene& s, int x, int y, double ballHeight, glm::dvec3& p, double* area = nullptr) {
+    const Ray ray = pixelRay(s, x, y);
+    const glm::dvec3 oc = ray.origin - glm::dvec3(0, ballHeight, 0);
+    const double b = glm::dot(oc, ray.dir), c = glm::dot(oc, oc) - kBallRadius * kBallRadius;
+    if (b * b - c >= 0.0) return false;
+    const double t = hitHeight(ray, 0.0);
+    if (t <= 0.0) return false;
+    p = ray.origin + t * ray.dir;
+    if (area) {  // the pixel's footprint on the floor
+        const glm::dvec3 f = glm::normalize(s.camera.target - s.camera.eye);
+        const double side = 2.0 * std::tan(glm::radians(s.camera.fov) * 0.5) / s.render.height;
+        const double cosAxis = glm::dot(ray.dir, f);
+        *area = side * side * cosAxis * cosAxis * cosAxis * t * t / std::abs(ray.dir.y);
+    }
+    return true;
+}
+
+}  // namespace
+
+// A glass sphere focuses light: a caustic brighter than the unshadowed floor inside a shadow
+// darker than it. Ball lens: focal length f = n R / (2 (n - 1)) from the centre; here the floor
+// lies at the focus along the light (height f cos 45).
+TEST_F(SweepPhysics, GlassSphereFocusesACausticInsideItsShadow) {
+    const double n = 1.2, f = n * kBallRadius / (2 * (n - 1)), h = f * std::cos(glm::radians(45.0));
+    const Scene scene = parseScene(ballScene(n, h), "ball.scene");
+    const ImageRGBA img = render(scene);
+    const double lit = std::cos(glm::radians(45.0)) / kPi;
+    double peak = 0.0, ring = 0.0;
+    int ringPixels = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            glm::dvec3 p;
+            if (!floorPoint(scene, x, y, h, p)) continue;
+            // The shadow is the ball's outline cast along the light: an ellipse around (h, 0, 0)
+            // with half-axes R / cos 45 along x and R along z.
+            const double u = (p.x - h) * std::cos(glm::radians(45.0)) / kBallRadius, v = p.z / kBallRadius;
+            const double r = std::hypot(u, v);
+            const double l = luminance(img.at(x, y));
+            if (r < 0.15) peak = std::max(peak, l);
+            if (r > 0.5 && r < 0.85) {
+                ring += l;
+                ++ringPixels;
+            }
+        }
+    EXPECT_GT(peak, 5.0 * lit) << "no caustic at the focus";
+    ASSERT_GT(ringPixels, 50);
+    EXPECT_LT(ring / ringPixels, 0.5 * lit) << "no shadow around the caustic";
+}
+
+// As the index grows the focus moves towards the ball as f = n R / (2 (n - 1)) says: the ball
+// height at which the floor's caustic is brightest follows f cos 45 (within the spread that the
+// ball's spherical aberration gives).
+TEST_F(SweepPhysics, CausticFocusFollowsTheBallLensFormula) {
+    double best[2] = {0, 0};
+    const double indices[2] = {1.2, 1.3};
+    for (int k = 0; k < 2; ++k) {
+        double bestPeak = 0.0;
+        for (double h = 0.30; h < 0.66; h += 0.05) {
+            const Scene scene = parseScene(ballScene(indices[k], h, 64, 40), "ball.scene");
+            const ImageRGBA img = render(scene);
+            double peak = 0.0;
+            for (int y = 0; y < img.height; ++y)
+                for (int x = 0; x < img.width; ++x) {
+                    glm::dvec3 p;
+                    if (floorPoint(scene, x, y, h, p)) peak = std::max(peak, luminance(img.at(x, y)));
+                }
+            if (peak > bestPeak) {
+                bestPeak = peak;
+                best[k] = h;
+            }
+        }
+    }
+    for (int k = 0; k < 2; ++k) {
+        const double n = indices[k];
+        const double expected = n * kBallRadius / (2 * (n - 1)) * std::cos(glm::radians(45.0));
+        EXPECT_NEAR(best[k], expected, 0.08) << "ior " << n;
+    }
+    EXPECT_LT(best[1], best[0]);
+}
+
+// The caustic's energy is the energy that entered the lens: over a floor region holding the whole
+// shadow, the flux with the ball is the flux without it, less the Fresnel reflections (and the
+// little light that the rim bends back towards the camera, which a sweep cannot follow).
+TEST_F(SweepPhysics, CausticConservesEnergy) {
+    const double n = 1.2, h = 0.5;
+    double flux[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+        const Scene scene = parseScene(ballScene(n, h, 96, 64, k == 0, 44), "ball.scene");
+        const ImageRGBA img = render(scene);
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                glm::dvec3 p;
+                double area = 0.0;
+                // Ray tests use the ball in both renders, so both sum over the same floor.
+                if (!floorPoint(scene, x, y, h, p, &area)) continue;
+                if (p.x < 0.12 || p.x > 1.45 || std::abs(p.z) > 0.75) continue;
+                flux[k] += kPi * luminance(img.at(x, y)) * area;
+            }
+    }
+    ASSERT_GT(flux[1], 0.1);
+    const double ratio = flux[0] / flux[1];
+    // The ball takes about 14% of the region's light and reflects about 5% of what it takes.
+    EXPECT_LT(ratio, 1.0) << "energy created";
+    EXPECT_GT(ratio, 0.97) << "energy lost";
+}
+
+// A glass object of index 1 without absorption changes nothing.
+TEST_F(SweepPhysics, IndexOneGlassIsInvisible) {
+    const std::string base = R"(
+render { width 64 height 48 slices 24 }
+camera { eye 0.3 1.5 2.2  target 0 0.3 0  up 0 1 0  fov 40 }
+light { direction -0.2 -1 -0.4  irradiance 2 2 2 }
+environment { radiance 0.1 0.2 0.3 }
+bounds { min -1 -0.1 -1  max 1 1 1 }
+material white { albedo 0.8 0.8 0.8  schlick 0.5 }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)";
+    const std::string withGlass = base + R"(
+material air { ior 1  roughness 0.1 }
+object ghost { material air  ellipsoid { center 0 0.4 0  radii 0.4 0.3 0.3
+  perturb 0.5 sphere { center 0.2 0.5 0  radius 0.2 } } }
+)";
+    const ImageRGBA a = render(base), b = render(withGlass);
+    double maxDiff = 0.0, mean = 0.0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        maxDiff = std::max(maxDiff, double(std::abs(a.pixels[i] - b.pixels[i])));
+        mean += a.pixels[i];
+    }
+    mean /= double(a.pixels.size());
+    EXPECT_LT(maxDiff, 1e-3 * std::max(mean, 1e-3)) << "mean " << mean;
+}
+
+// A slab of glass displaces a beam by t (tan(a) - tan(b)), sin(a) = n sin(b): the shadow of a thin
+// opaque rod above the slab lands where Snell's law puts it.
+TEST_F(SweepPhysics, SlabDisplacesLightAsSnellsLawPredicts) {
+    const double n = 1.5, top = 0.4, bottom = 0.1, rodHeight = 0.8;
+    for (double deg : {20.0, 35.0, 50.0}) {
+        const double a = glm::radians(deg);
+        const double b = std::asin(std::sin(a) / n);
+        const double expected = (rodHeight - top) * std::tan(a) + (top - bottom) * std::tan(b) + bottom * std::tan(a);
+        const std::string text = fmt::format(R"(
+render {{ width 128 height 32 slices 40 }}
+camera {{ eye {} 3 0  target {} 0 0  up 0 0 -1  fov 12 }}
+light {{ direction {} {} 0  irradiance 1 1 1 }}
+bounds {{ min -1.2 -0.05 -0.6  max 1.2 1 0.6 }}
+material glass {{ ior {} }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object rod {{ material white  cylinder {{ center 0 {} 0  axis 0 0 1  radius 0.02 }} }}
+object slab {{ material glass  intersect {{ plane {{ point 0 {} 0  normal 0 1 0 }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                             expected, expected, std::sin(a), -std::cos(a), n, rodHeight, top, bottom);
+        const Scene scene = parseScene(text, "slab.scene");
+        const ImageRGBA img = render(scene);
+        // Each pixel of the middle row looks straight down through the slab: trace it to the floor.
+        const int y = img.height / 2;
+        double lit = 0.0;
+        for (int x = img.width / 8; x < img.width * 7 / 8; ++x) lit = std::max(lit, luminance(img.at(x, y)));
+        double sum = 0.0, weight = 0.0;
+        for (int x = 0; x < img.width; ++x) {
+            Ray ray = pixelRay(scene, x, y);
+            // Pixels that see the rod itself are not floor.
+            if (std::abs(ray.origin.x + hitHeight(ray, rodHeight) * ray.dir.x) < 0.03) continue;
+            // Refract through the slab's two faces (exact, like the view pass).
+            const double t1 = hitHeight(ray, top);
+            glm::dvec3 p = ray.origin + t1 * ray.dir;
+            glm::dvec3 d = glm::refract(ray.dir, glm::dvec3(0, 1, 0), 1.0 / n);
+            p += hitHeight({p, d}, bottom) * d;
+            d = glm::refract(d, glm::dvec3(0, 1, 0), n);
+            p += hitHeight({p, d}, 0.0) * d;
+            if (std::abs(p.x) > 1.1) continue;  // beyond the bounds there is no floor
+            const double dark = std::max(0.0, 1.0 - luminance(img.at(x, y)) / lit);
+            if (dark < 0.3) continue;
+            sum += dark * p.x;
+            weight += dark;
+        }
+        ASSERT_GT(weight, 0.5) << deg << " deg: no shadow found";
+        const double measured = sum / weight;
+        const double pixel = 2.0 * 3.0 * std::tan(glm::radians(6.0)) * 4.0 / img.width;  // floor width per pixel
+        EXPECT_NEAR(measured, expected, 2.0 * pixel) << deg << " deg; without refraction it would be at "
+                                                     << rodHeight * std::tan(a);
+    }
+}
+
+// Absorbing media darken transmitted light as exp(-sigma d) per channel.
+TEST_F(SweepPhysics, AbsorptionFollowsBeerLambert) {
+    const glm::dvec3 sigma(0.5, 2.0, 4.0);
+    const double thickness = 0.3;
+    const std::string text = fmt::format(R"(
+render {{ width 32 height 32 slices 40 }}
+camera {{ eye 0 3 0.001  target 0 0 0  up 0 0 -1  fov 10 }}
+light {{ direction 0 -1 0  irradiance 1 1 1 }}
+bounds {{ min -0.8 -0.05 -0.8  max 0.8 0.8 0.8 }}
+material tinted {{ ior 1  absorption {} {} {} }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object slab {{ material tinted  intersect {{ plane {{ point 0 0.5 0  normal 0 1 0 }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                         sigma.x, sigma.y, sigma.z, 0.5 - thickness);
+    const ImageRGBA img = render(text);
+    const float* centre = img.at(img.width / 2, img.height / 2);
+    for (int c = 0; c < 3; ++c) {
+        // Down through the slab to the floor, and back up through it to the camera.
+        const double expected = std::exp(-2.0 * sigma[c] * thickness) / kPi;
+        EXPECT_NEAR(centre[c], expected, 0.02 * expected) << "channel " << c;
+    }
+}
+
+// Every sample renders at a small size, finite, with the validation layer silent, and shows
+// something other than a flat colour.
+TEST_F(SweepPhysics, SamplesRender) {
+    int rendered = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(std::string(CAUSTICA_SOURCE_DIR) + "/samples")) {
+        if (entry.path().extension() != ".scene") continue;
+        Scene scene = loadScene(entry.path().string());
+        scene.render.width = 64;
+        scene.render.height = 48;
+        scene.render.slices = 24;
+        const ImageRGBA img = render(scene);
+        double lo = 1e30, hi = -1e30;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                lo = std::min(lo, luminance(img.at(x, y)));
+                hi = std::max(hi, luminance(img.at(x, y)));
+            }
+        EXPECT_GT(hi - lo, 0.05) << entry.path();
+        ++rendered;
+    }
+    EXPECT_GE(rendered, 3);
+}
