@@ -43,6 +43,17 @@ CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: each texel's flux is splatted onto
 CAUSTICA_CONST LIGHT_GATHER = 1;  // backward: the paper's back-trace and per-plane area ratio
 CAUSTICA_CONST CSG_STACK = 8;   // deepest postfix stack an object program may need
 
+// Specialization constant ids (`layout(constant_id = ...)` in scene.glsl and sweep.glsl). Every
+// default means "general": a pipeline built without constants handles any scene. The renderer
+// specializes them from the scene's features (engine/include/caustica/features.hpp).
+CAUSTICA_CONST SPEC_MAX_PERTURBATIONS = 100;  // uint: most perturbations on one shape (default ~0u: any)
+CAUSTICA_CONST SPEC_HAS_CSG = 101;            // bool: some object is a tree (union/intersect/subtract)
+CAUSTICA_CONST SPEC_HAS_TRANSPARENT = 102;    // bool: some material is transparent
+CAUSTICA_CONST SPEC_HAS_REFRACTION = 103;     // bool: some transparent material has ior != 1
+CAUSTICA_CONST SPEC_HAS_ABSORPTION = 104;     // bool: some transparent material absorbs
+CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (default ~0u: FrameParams.counts.y)
+CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can meet no object box (default off)
+
 // Node opcodes of an object's postfix program.
 CAUSTICA_CONST NODE_SHAPE = 0;      // push shape `arg`
 CAUSTICA_CONST NODE_UNION = 1;      // pop b, a; push max(a, b)

@@ -16,6 +16,14 @@ layout(std430, set = 0, binding = BINDING_MATERIALS) readonly buffer MaterialBuf
 
 const float PI = 3.14159265358979;
 
+// Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
+// pipeline built without constants (the reference shaders, the general sweep) handles any scene.
+layout(constant_id = SPEC_MAX_PERTURBATIONS) const uint MAX_PERTURBATIONS = 0xFFFFFFFFu;
+layout(constant_id = SPEC_HAS_CSG) const bool HAS_CSG = true;
+layout(constant_id = SPEC_HAS_TRANSPARENT) const bool HAS_TRANSPARENT = true;
+layout(constant_id = SPEC_HAS_REFRACTION) const bool HAS_REFRACTION = true;
+layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
+
 // ---------------------------------------------------------------------------------------------
 // Functions: value and analytic gradient packed as vec4(grad.xyz, value).
 
@@ -29,7 +37,8 @@ vec4 quadricEval(mat4 q, vec3 p) {
 vec4 shapeEval(uint s, vec3 p) {
     uvec4 info = shapes[s].info;
     vec4 f = quadricEval(shapes[s].q, p);
-    for (uint i = 0u; i < info.y; ++i) {
+    if (MAX_PERTURBATIONS == 0u) return f;  // specialized: the loop is compiled out
+    for (uint i = 0u; i < min(info.y, MAX_PERTURBATIONS); ++i) {
         uint k = info.x + i;
         vec4 q = quadricEval(perturbations[k].q, p);
         if (q.w > 0.0) {
@@ -42,6 +51,7 @@ vec4 shapeEval(uint s, vec3 p) {
 
 // Runs the object's postfix program: union = max, intersect = min, subtract = min(a, -b).
 vec4 objectEval(uint o, vec3 p) {
+    if (!HAS_CSG) return shapeEval(nodes[objects[o].info.x].code.y, p);  // specialized: one shape per object
     vec4 stack[CSG_STACK];
     int sp = 0;
     uint first = objects[o].info.x, count = objects[o].info.y;
@@ -75,9 +85,9 @@ int classify(vec3 p) {
 }
 
 uint materialOf(int o) { return objects[o].info.z; }
-bool isOpaque(int o) { return o >= 0 && materials[materialOf(o)].absorption.w <= 0.0; }
+bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materials[materialOf(o)].absorption.w <= 0.0); }
 float iorOf(int o) { return o < 0 ? 1.0 : max(materials[materialOf(o)].absorption.w, 1e-3); }
-vec3 absorptionOf(int o) { return o < 0 ? vec3(0.0) : materials[materialOf(o)].absorption.rgb; }
+vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materials[materialOf(o)].absorption.rgb; }
 
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
 int interfaceObject(int from, int to) { return to > from ? to : from; }
@@ -94,7 +104,7 @@ vec3 outwardNormal(int o, vec3 p) {
 // Returns vec4(grad n, n).
 vec4 indexField(vec3 p, float width) {
     vec4 field = vec4(0.0, 0.0, 0.0, 1.0);
-    if (!inBounds(p)) return field;
+    if (!HAS_REFRACTION || !inBounds(p)) return field;  // every index is 1: a constant field
     for (uint o = 0u; o < frame.counts.x; ++o) {
         float nO = materials[objects[o].info.z].absorption.w;
         if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
