@@ -17,9 +17,39 @@ layout(set = 0, binding = BINDING_VIEW_THROUGHPUT, rgba32f) uniform image2D view
 
 layout(push_constant) uniform PushConstants { SweepPush push; };
 
+// Specialization constants of the sweep (ids in caustica_shared.h; the scene's are in scene.glsl).
+layout(constant_id = SPEC_LIGHT_COUNT) const uint LIGHT_COUNT = 0xFFFFFFFFu;
+layout(constant_id = SPEC_SKIP_EMPTY_PIXELS) const bool SKIP_EMPTY_PIXELS = false;
+
+uint lightCount() { return LIGHT_COUNT == 0xFFFFFFFFu ? frame.counts.y : LIGHT_COUNT; }
+
+// Whether the ray x + t d (t >= 0) meets the box of any object, grown by a small margin: a view
+// ray outside every object that meets no box crosses no surface and ends in the environment.
+bool rayMeetsObjects(vec3 x, vec3 d) {
+    float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
+    for (uint o = 0u; o < frame.counts.x; ++o) {
+        vec3 lo = objects[o].boxMin.xyz - margin, hi = objects[o].boxMax.xyz + margin;
+        float t0 = 0.0, t1 = 3.0e38;
+        bool hit = all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz));
+        for (int k = 0; k < 3 && hit; ++k) {
+            if (abs(d[k]) < 1e-12) {
+                hit = x[k] >= lo[k] && x[k] <= hi[k];
+            } else {
+                float ta = (lo[k] - x[k]) / d[k], tb = (hi[k] - x[k]) / d[k];
+                t0 = max(t0, min(ta, tb));
+                t1 = min(t1, max(ta, tb));
+                hit = t0 <= t1;
+            }
+        }
+        if (hit) return true;
+    }
+    return false;
+}
+
 // Whether the box around segment a-b, grown by `margin`, meets the box of a transparent object:
 // away from them light travels straight and unabsorbed, and the medium need not be sampled.
 bool nearTransparent(vec3 a, vec3 b, float margin) {
+    if (!HAS_TRANSPARENT) return false;  // specialized: no media at all
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
     for (uint o = 0u; o < frame.counts.x; ++o) {
         if (materials[objects[o].info.z].absorption.w <= 0.0) continue;
@@ -160,8 +190,8 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     float len = length(seg);
     vec3 d0 = d;
     vec4 n0 = indexField(a, width), n1 = indexField(a + 0.5 * seg, width), n2 = indexField(b, width);
-    bool bends = n0.w != n1.w || n1.w != n2.w ||
-                 dot(n0.xyz, n0.xyz) + dot(n1.xyz, n1.xyz) + dot(n2.xyz, n2.xyz) > 0.0;
+    bool bends = HAS_REFRACTION && (n0.w != n1.w || n1.w != n2.w ||
+                 dot(n0.xyz, n0.xyz) + dot(n1.xyz, n1.xyz) + dot(n2.xyz, n2.xyz) > 0.0);
     vec3 tau = vec3(0.0);
     if (bends) {
         const int steps = 8;
@@ -175,7 +205,7 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         d = bend(d, n0.w, kick, n2.w);
     }
     int oa = classify(a), ob = classify(b);
-    if (!bends) {
+    if (!bends && HAS_ABSORPTION) {  // without absorption tau stays 0
         if (oa == ob) {
             tau = absorptionOf(oa) * len;
         } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)

@@ -12,8 +12,11 @@ void main() {
     vec3 x = frame.eye.xyz + d * (planeDepth(0u) / dot(d, frame.forward.xyz));
     int o = classify(x);
     bool blocked = isOpaque(o);  // the first plane starts inside an opaque object: nothing is seen
-    imageStore(viewPosition, px, vec4(x, float(blocked ? VIEW_DONE : VIEW_ALIVE)));
+    // Empty-space skipping: a ray outside every object that meets no object's box sees only the
+    // environment, as view_finish.comp would give it after the last plane.
+    bool empty = SKIP_EMPTY_PIXELS && !blocked && o < 0 && !rayMeetsObjects(x, d);
+    imageStore(viewPosition, px, vec4(x, float(blocked || empty ? VIEW_DONE : VIEW_ALIVE)));
     imageStore(viewDirection, px, vec4(d, float(o + 1)));
-    imageStore(viewRadiance, px, vec4(0.0, 0.0, 0.0, blocked ? 1.0 : 0.0));
+    imageStore(viewRadiance, px, vec4(empty ? frame.environment.rgb : vec3(0.0), blocked ? 1.0 : 0.0));
     imageStore(viewThroughput, px, vec4(blocked ? vec3(0.0) : vec3(1.0), 0.0));
 }

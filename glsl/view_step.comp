@@ -62,7 +62,7 @@ void main() {
         if (isOpaque(objectB)) {  // a receiver: shade and stop
             GpuMaterial m = materials[materialOf(objectB)];
             vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
-            for (uint l = 0u; l < frame.counts.y; ++l) {
+            for (uint l = 0u; l < lightCount(); ++l) {
                 LightSample s = lightAt(a, l, j);
                 lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, -s.direction);
             }
@@ -77,7 +77,7 @@ void main() {
         float fr = fresnelDielectric(dot(n, v), n1, n2);
         float alpha = materials[materialOf(surface)].surface.x;
         vec3 reflected = fr * env;
-        for (uint l = 0u; l < frame.counts.y; ++l) {
+        for (uint l = 0u; l < lightCount(); ++l) {
             LightSample s = lightAt(a, l, j);
             reflected += s.intensity * cookTorrance(n, v, -s.direction, alpha, n1, n2);
         }
@@ -93,6 +93,12 @@ void main() {
         }
     }
 
+    // Empty-space skipping: a ray turned by a surface, back outside every object, that meets no
+    // object's box any more sees only the environment (as view_finish.comp would add it).
+    if (SKIP_EMPTY_PIXELS && !done && medium < 0 && d != direction.xyz && !rayMeetsObjects(x, d)) {
+        radiance.rgb += throughput * env;
+        done = true;
+    }
     imageStore(viewPosition, px, vec4(x, float(done ? VIEW_DONE : VIEW_ALIVE)));
     imageStore(viewDirection, px, vec4(d, float(medium + 1)));
     imageStore(viewRadiance, px, radiance);
