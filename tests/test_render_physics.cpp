@@ -252,30 +252,81 @@ TEST_F(SweepPhysics, CausticFocusFollowsTheBallLensFormula) {
     EXPECT_LT(best[1], best[0]);
 }
 
-// The caustic's energy is the energy that entered the lens: over a floor region holding the whole
-// shadow, the flux with the ball is the flux without it, less the Fresnel reflections (and the
-// little light that the rim bends back towards the camera, which a sweep cannot follow).
+// Exact Fresnel reflectance of a dielectric interface (unpolarised).
+double fresnel(double cosI, double n1, double n2) {
+    const double sinT2 = (n1 / n2) * (n1 / n2) * (1.0 - cosI * cosI);
+    if (sinT2 >= 1.0) return 1.0;
+    const double cosT = std::sqrt(1.0 - sinT2);
+    const double rs = (n1 * cosI - n2 * cosT) / (n1 * cosI + n2 * cosT);
+    const double rp = (n2 * cosI - n1 * cosT) / (n2 * cosI + n1 * cosT);
+    return 0.5 * (rs * rs + rp * rp);
+}
+
+// The caustic's energy is the energy that entered the lens. Over a floor region holding the whole
+// shadow, the flux with the ball must equal the flux without it, less the light the ball
+// intercepts, plus the light it transmits into the region — computed here by tracing the ball
+// exactly (Snell and Fresnel at both surfaces). Light that the ball turns back against the sweep
+// (towards the camera) cannot be followed by the method; it is counted apart.
 TEST_F(SweepPhysics, CausticConservesEnergy) {
-    const double n = 1.2, h = 0.5;
+    const double n = 1.5, h = 0.5;
+    const glm::dvec3 centre(0, h, 0), light = glm::normalize(glm::dvec3(1, -1, 0));
+    auto inRegion = [](const glm::dvec3& p) { return p.x >= 0.12 && p.x <= 1.45 && std::abs(p.z) <= 0.75; };
+
     double flux[2] = {0, 0};
+    Scene scene;
     for (int k = 0; k < 2; ++k) {
-        const Scene scene = parseScene(ballScene(n, h, 96, 64, k == 0, 44), "ball.scene");
+        scene = parseScene(ballScene(n, h, 96, 64, k == 0, 44), "ball.scene");
         const ImageRGBA img = render(scene);
         for (int y = 0; y < img.height; ++y)
             for (int x = 0; x < img.width; ++x) {
                 glm::dvec3 p;
                 double area = 0.0;
                 // Ray tests use the ball in both renders, so both sum over the same floor.
-                if (!floorPoint(scene, x, y, h, p, &area)) continue;
-                if (p.x < 0.12 || p.x > 1.45 || std::abs(p.z) > 0.75) continue;
+                if (!floorPoint(scene, x, y, h, p, &area) || !inRegion(p)) continue;
                 flux[k] += kPi * luminance(img.at(x, y)) * area;
             }
     }
     ASSERT_GT(flux[1], 0.1);
+
+    // The ball, traced exactly over its cross-section (irradiance 1).
+    const glm::dvec3 forward = glm::normalize(scene.camera.target - scene.camera.eye);
+    const glm::dvec3 e1 = glm::normalize(glm::cross(light, glm::dvec3(0, 0, 1))), e2 = glm::cross(light, e1);
+    const int samples = 400;
+    const double cell = 2.0 * kBallRadius / samples;
+    double intercepted = 0.0, arriving = 0.0, turnedBack = 0.0;
+    for (int i = 0; i < samples; ++i)
+        for (int j = 0; j < samples; ++j) {
+            const double a = (i + 0.5) * cell - kBallRadius, b = (j + 0.5) * cell - kBallRadius;
+            if (a * a + b * b >= kBallRadius * kBallRadius) continue;
+            const double dA = cell * cell;
+            intercepted += dA;
+            const glm::dvec3 start = centre + a * e1 + b * e2 - 2.0 * light;
+            const glm::dvec3 oc = start - centre;
+            const double bq = glm::dot(oc, light), cq = glm::dot(oc, oc) - kBallRadius * kBallRadius;
+            const glm::dvec3 p1 = start + (-bq - std::sqrt(bq * bq - cq)) * light;
+            const glm::dvec3 n1 = glm::normalize(p1 - centre);
+            const double t1 = 1.0 - fresnel(-glm::dot(light, n1), 1.0, n);
+            const glm::dvec3 d1 = glm::refract(light, n1, 1.0 / n);
+            const glm::dvec3 p2 = p1 + (-2.0 * glm::dot(p1 - centre, d1)) * d1;  // the chord
+            const glm::dvec3 n2 = glm::normalize(centre - p2);                    // facing d1
+            const double t2 = 1.0 - fresnel(-glm::dot(d1, n2), n, 1.0);
+            const glm::dvec3 d2 = glm::refract(d1, n2, n);
+            const double power = t1 * t2 * dA;
+            if (glm::dot(d1, forward) <= 1e-3 || glm::dot(d2, forward) <= 1e-3) {
+                turnedBack += power;
+                continue;
+            }
+            if (d2.y >= 0.0) continue;
+            if (inRegion(p2 + (-p2.y / d2.y) * d2)) arriving += power;
+        }
+    const double expected = (flux[1] - intercepted + arriving) / flux[1];
     const double ratio = flux[0] / flux[1];
-    // The ball takes about 14% of the region's light and reflects about 5% of what it takes.
-    EXPECT_LT(ratio, 1.0) << "energy created";
-    EXPECT_GT(ratio, 0.97) << "energy lost";
+    // Nothing is created; what is lost (near the rim, where the smoothed index bends the light
+    // over a band a few texels wide) stays within the documented bound (docs/method.md).
+    EXPECT_LT(ratio, expected + 0.01) << "intercepted " << intercepted << ", arriving " << arriving
+                                      << ", turned back " << turnedBack << " of region flux " << flux[1];
+    EXPECT_GT(ratio, expected - 0.07) << "intercepted " << intercepted << ", arriving " << arriving;
+    EXPECT_LT(turnedBack, 0.25 * intercepted);
 }
 
 // A glass object of index 1 without absorption changes nothing.
