@@ -368,6 +368,13 @@ Context::Context(const ContextOptions& options) {
     }
     debugUtils_ = hasExtension(available, VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     if (debugUtils_) extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    for (const std::string& name : options.instanceExtensions) {
+        if (!hasExtension(available, name.c_str()))
+            throw VulkanError(VK_ERROR_EXTENSION_NOT_PRESENT, "vkCreateInstance", __FILE__, __LINE__,
+                              "the instance extension " + name + " is not available");
+        if (std::none_of(extensions.begin(), extensions.end(), [&](const char* e) { return name == e; }))
+            extensions.push_back(name.c_str());
+    }
     VkInstanceCreateFlags flags = 0;
     if (hasExtension(available, VK_KHR_PORTABILITY_ENUMERATION_EXTENSION_NAME)) {
         extensions.push_back(VK_KHR_PORTABILITY_ENUMERATION_EXTENSION_NAME);
@@ -438,8 +445,11 @@ Context::Context(const ContextOptions& options) {
         int pick = -1;
         for (std::uint32_t f = 0; f < familyCount; ++f) {
             if (!(families[f].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
+            if (options.acceptQueueFamily && !options.acceptQueueFamily(instance_, physical_, f, families[f])) continue;
             if (pick < 0 || (families[f].timestampValidBits > 0 && families[pick].timestampValidBits == 0)) pick = int(f);
         }
+        if (pick < 0)
+            throw DeviceSelectionError(fmt::format("device '{}' has no queue family that is suitable here", info_.name));
         queueFamily_ = std::uint32_t(pick);
         timestampValidBits_ = families[queueFamily_].timestampValidBits;
         if (properties_.limits.timestampPeriod <= 0.0f) timestampValidBits_ = 0;
@@ -453,6 +463,12 @@ Context::Context(const ContextOptions& options) {
         std::vector<const char*> enabled;
         memoryBudget_ = hasExtension(deviceExtensions, VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
         if (memoryBudget_) enabled.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
+        for (const std::string& name : options.deviceExtensions) {
+            if (!hasExtension(deviceExtensions, name.c_str()))
+                throw VulkanError(VK_ERROR_EXTENSION_NOT_PRESENT, "vkCreateDevice", __FILE__, __LINE__,
+                                  "the device extension " + name + " is not available on " + info_.name);
+            enabled.push_back(name.c_str());
+        }
         // Required wherever it is offered (MoltenVK and other layered drivers).
         if (hasExtension(deviceExtensions, "VK_KHR_portability_subset")) enabled.push_back("VK_KHR_portability_subset");
 
@@ -560,6 +576,9 @@ void Context::submitAndWait(VkCommandBuffer commands, VkFence fence, std::chrono
     submit.commandBufferInfoCount = 1;
     submit.pCommandBufferInfos = &cb;
     VK_CHECK(vkQueueSubmit2(queue_, 1, &submit, fence));
+    // A CPU driver has no watchdog, and on a loaded machine its first submission also compiles
+    // the shaders (lavapipe compiles on first use): it gets far longer before a hang is declared.
+    if (timeout == kDefaultTimeout && info_.type == VK_PHYSICAL_DEVICE_TYPE_CPU) timeout = kCpuTimeout;
     const auto ns = std::uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count());
     VkResult r = vkWaitForFences(device_, 1, &fence, VK_TRUE, ns);
     if (r == VK_TIMEOUT)

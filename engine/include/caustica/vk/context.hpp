@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -24,6 +25,15 @@ struct ContextOptions {
     // listDevices(); otherwise a case-insensitive substring of its name.
     std::string device;
     std::string applicationName = "caustica";
+    // Extra instance extensions (e.g. what glfwGetRequiredInstanceExtensions names) and device
+    // extensions (e.g. VK_KHR_swapchain) for a window; the context throws VulkanError
+    // (VK_ERROR_EXTENSION_NOT_PRESENT) when one is missing. Empty by default.
+    std::vector<std::string> instanceExtensions;
+    std::vector<std::string> deviceExtensions;
+    // When set, only the compute queue families it accepts are considered (e.g. those that can
+    // draw and present to a window); the context throws DeviceSelectionError when it accepts none.
+    std::function<bool(VkInstance, VkPhysicalDevice, std::uint32_t family, const VkQueueFamilyProperties&)>
+        acceptQueueFamily;
 };
 
 // A physical device as listDevices() and the context describe it.
@@ -109,6 +119,7 @@ public:
     void submitAndWait(VkCommandBuffer commands, VkFence fence,
                        std::chrono::milliseconds timeout = kDefaultTimeout) const;
     static constexpr std::chrono::milliseconds kDefaultTimeout{60000};
+    static constexpr std::chrono::milliseconds kCpuTimeout{600000};  // CPU drivers, for kDefaultTimeout
 
     // Called by the messenger; public only for the C callback.
     void recordMessage(ValidationMessage message);
