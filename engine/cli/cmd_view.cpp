@@ -1,0 +1,554 @@
+// `caustica view SCENE`: an interactive window. The plane sweep renders every frame (Renderer,
+// read back to the host); the tone-mapped pixels are copied into the swapchain image and a Dear
+// ImGui panel is drawn over them. Every change (panel, mouse, keys) goes through
+// ViewSession::apply, the path the tests drive without a window. See docs/viewer.md.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_vulkan.h>
+
+#include <caustica/dsl/overrides.hpp>
+#include <caustica/dsl/parser.hpp>
+#include <caustica/image.hpp>
+#include <caustica/renderer.hpp>
+#include <caustica/vk/context.hpp>
+
+#include "command.hpp"
+#include "view_session.hpp"
+#include "view_window.hpp"
+
+namespace caustica::cli {
+
+namespace {
+
+using namespace caustica::view;
+
+constexpr const char* kKeys =
+    "Mouse: left drag orbits, right or middle drag (or shift + left) pans, wheel zooms.\n"
+    "Keys (when the panel does not have the keyboard):\n"
+    "  S      screenshot of the render to PNG (8-bit sRGB)\n"
+    "  E      screenshot of the render to EXR (linear floats)\n"
+    "  W      screenshot of the whole window, panel included, to PNG\n"
+    "  R      reset the camera to the scene file's\n"
+    "  Tab    show or hide the panel (F1 too)\n"
+    "  Esc, Q quit\n"
+    "The scene file is watched: saving it reloads it; a parse error is shown and the last good scene stays.";
+
+struct ViewCliOptions {
+    std::string scene;
+    int width = 960, height = 640;
+    std::optional<double> scale;
+    std::optional<int> slices;
+    std::vector<std::string> sets;
+    int frames = 0;
+    std::string screenshot;
+    std::string windowScreenshot;
+    std::string shotDir = ".";
+    bool noRefine = false;
+    bool noPanel = false;
+    std::string device;
+    bool validate = false;
+};
+
+// Input gathered by GLFW callbacks (chained by the ImGui backend, which is installed after them).
+struct Input {
+    double scroll = 0.0;
+    std::vector<int> keys;  // pressed this frame
+};
+
+// sRGB encoding of [0, 1] through a table (the display path runs per window pixel).
+class SrgbTable {
+public:
+    SrgbTable() {
+        for (std::size_t i = 0; i < table_.size(); ++i) {
+            const double x = double(i) / double(table_.size() - 1);
+            const double e = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055;
+            table_[i] = std::uint8_t(std::lround(std::clamp(e, 0.0, 1.0) * 255.0));
+        }
+    }
+    std::uint8_t operator()(float linear) const {
+        if (!(linear > 0.0f)) return 0;  // NaN too
+        if (linear >= 1.0f) return 255;
+        return table_[std::size_t(linear * float(table_.size() - 1) + 0.5f)];
+    }
+
+private:
+    std::array<std::uint8_t, 4096> table_{};
+};
+
+double srgbDecode(double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); }
+
+// The render, scaled (nearest) to the window and tone-mapped (exposure, clamp, sRGB).
+void displayPixels(const ImageRGBA& image, std::uint32_t width, std::uint32_t height, bool bgra, double exposure,
+                   const glm::dvec3& background, std::vector<std::uint8_t>& out) {
+    static const SrgbTable srgb;
+    out.assign(std::size_t(width) * height * 4, 255);
+    const float e = float(exposure);
+    for (std::uint32_t y = 0; y < height; ++y) {
+        for (std::uint32_t x = 0; x < width; ++x) {
+            std::uint8_t* p = &out[(std::size_t(y) * width + x) * 4];
+            float rgb[3] = {float(background.x), float(background.y), float(background.z)};
+            if (image.width > 0 && image.height > 0) {
+                const int sx = std::min(image.width - 1, int(std::uint64_t(x) * image.width / width));
+                const int sy = std::min(image.height - 1, int(std::uint64_t(y) * image.height / height));
+                const float* s = image.at(sx, sy);
+                rgb[0] = s[0], rgb[1] = s[1], rgb[2] = s[2];
+            }
+            p[bgra ? 2 : 0] = srgb(rgb[0] * e);
+            p[1] = srgb(rgb[1] * e);
+            p[bgra ? 0 : 2] = srgb(rgb[2] * e);
+            p[3] = 255;
+        }
+    }
+}
+
+ImageRGBA bytesToImage(const std::vector<std::uint8_t>& bytes, int width, int height) {
+    ImageRGBA image(width, height);
+    for (std::size_t i = 0; i < bytes.size(); ++i)
+        image.pixels[i] = (i % 4 == 3) ? bytes[i] / 255.0f : float(srgbDecode(bytes[i] / 255.0));
+    return image;
+}
+
+bool dragDouble(const char* label, double& v, double speed, double lo, double hi, const char* format = "%.3f") {
+    return ImGui::DragScalar(label, ImGuiDataType_Double, &v, float(speed), &lo, &hi, format,
+                             ImGuiSliderFlags_AlwaysClamp);
+}
+bool dragDouble3(const char* label, glm::dvec3& v, double speed, double lo, double hi, const char* format = "%.3f") {
+    return ImGui::DragScalarN(label, ImGuiDataType_Double, &v.x, 3, float(speed), &lo, &hi, format,
+                              ImGuiSliderFlags_AlwaysClamp);
+}
+bool color3(const char* label, glm::dvec3& v) {
+    float c[3] = {float(v.x), float(v.y), float(v.z)};
+    if (!ImGui::ColorEdit3(label, c, ImGuiColorEditFlags_Float)) return false;
+    v = glm::dvec3(c[0], c[1], c[2]);
+    return true;
+}
+
+// The panel: reads the session, returns the edits it asks for (applied before the next render).
+std::vector<Edit> buildPanel(const ViewSession& session, const vk::Context& context, std::uint32_t windowWidth,
+                             std::uint32_t windowHeight) {
+    std::vector<Edit> edits;
+    const ViewState& state = session.state();
+    const Scene& scene = state.scene();
+    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(340, float(std::min<std::uint32_t>(windowHeight - 16, 620))), ImGuiCond_FirstUseEver);
+    ImGui::Begin("caustica");
+
+    // Status --------------------------------------------------------------------------------
+    const RenderResult& r = session.lastResult();
+    ImGui::Text("%s", context.deviceInfo().name.c_str());
+    ImGui::Text("window %ux%u, render %dx%d", windowWidth, windowHeight, r.image.width, r.image.height);
+    if (r.gpuTimeAvailable()) ImGui::Text("frame: %.1f ms GPU, %.1f ms wall", r.gpuMs, r.wallMs);
+    else ImGui::Text("frame: %.1f ms wall (no GPU timestamps)", r.wallMs);
+    ImGui::TextWrapped("%s", session.quality().status.c_str());
+    if (!session.renderError().empty())
+        ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "%s", session.renderError().c_str());
+
+    // Render ------------------------------------------------------------------------------
+    if (ImGui::CollapsingHeader("Render", ImGuiTreeNodeFlags_DefaultOpen)) {
+        int slices = scene.render.slices;
+        if (ImGui::SliderInt("slices", &slices, 4, 1024, "%d", ImGuiSliderFlags_Logarithmic))
+            edits.push_back(SetSlices{std::max(1, slices)});
+        ViewSettings vs = state.settings();
+        bool changed = false;
+        changed |= dragDouble("resolution", vs.resolutionScale, 0.005, 0.05, 2.0, "x%.2f");
+        changed |= ImGui::Checkbox("refine when still", &vs.refine);
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(80);
+        changed |= ImGui::SliderInt("levels", &vs.refineLevels, 0, 4);
+        changed |= dragDouble("moving fps", vs.targetFps, 0.1, 0.5, 120.0, "%.1f");
+        changed |= dragDouble("exposure", vs.exposure, 0.01, 0.01, 100.0, "%.2f");
+        if (changed) edits.push_back(SetViewSettings{vs});
+        double filter = scene.render.filter;
+        if (dragDouble("filter width", filter, 0.01, 0.0, kMaxFilter, "%.2f")) edits.push_back(SetFilter{filter});
+        double lightScale = scene.render.lightScale;
+        if (dragDouble("light scale", lightScale, 0.005, 0.05, kMaxLightScale, "%.2f"))
+            edits.push_back(SetLightScale{lightScale});
+    }
+
+    // Lights ------------------------------------------------------------------------------
+    if (ImGui::CollapsingHeader("Light", ImGuiTreeNodeFlags_DefaultOpen)) {
+        for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+            ImGui::PushID(int(i));
+            const Light& l = scene.lights[i];
+            glm::dvec3 d = l.direction, e = l.irradiance;
+            int frame = l.frame == LightFrame::Camera ? 0 : 1;
+            bool changed = false;
+            ImGui::Text("light %zu, fixed to", i);
+            ImGui::SameLine();
+            changed |= ImGui::RadioButton("camera", &frame, 0);
+            ImGui::SameLine();
+            changed |= ImGui::RadioButton("world", &frame, 1);
+            changed |= dragDouble3("direction", d, 0.005, -1.0, 1.0);
+            changed |= dragDouble3("irradiance", e, 0.01, 0.0, 1000.0, "%.2f");
+            if (changed && glm::length(d) > 1e-6)
+                edits.push_back(SetLight{int(i), d, e, frame == 0 ? LightFrame::Camera : LightFrame::World});
+            ImGui::PopID();
+        }
+    }
+
+    // Materials ---------------------------------------------------------------------------
+    if (ImGui::CollapsingHeader("Materials", ImGuiTreeNodeFlags_DefaultOpen)) {
+        for (std::size_t i = 0; i < scene.materials.size(); ++i) {
+            ImGui::PushID(int(100 + i));
+            Material m = scene.materials[i];
+            if (ImGui::TreeNodeEx(m.name.c_str(), ImGuiTreeNodeFlags_DefaultOpen, "%s (%s)", m.name.c_str(),
+                                  m.transparent ? "transparent" : "opaque")) {
+                bool changed = false;
+                if (m.transparent) {
+                    changed |= dragDouble("ior", m.ior, 0.002, 1.0, 3.0);
+                    changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
+                } else {
+                    changed |= color3("albedo", m.albedo);
+                    changed |= dragDouble("schlick", m.schlick, 0.005, 0.0, 1.0);
+                }
+                changed |= dragDouble("roughness", m.roughness, 0.002, 0.001, 1.0);
+                if (changed) edits.push_back(SetMaterial{int(i), m});
+                ImGui::TreePop();
+            }
+            ImGui::PopID();
+        }
+    }
+
+    // Perturbations -------------------------------------------------------------------------
+    bool anyPerturbation = false;
+    for (const Object& o : scene.objects)
+        for (int s = 0, n = countShapes(o.root); s < n; ++s)
+            anyPerturbation |= !findShape(const_cast<Node&>(o.root), s)->perturbations.empty();
+    if (anyPerturbation && ImGui::CollapsingHeader("Perturbations", ImGuiTreeNodeFlags_DefaultOpen)) {
+        for (std::size_t oi = 0; oi < scene.objects.size(); ++oi) {
+            Node& root = const_cast<Node&>(scene.objects[oi].root);
+            for (int s = 0, n = countShapes(root); s < n; ++s) {
+                const Shape* shape = findShape(root, s);
+                for (std::size_t k = 0; k < shape->perturbations.size(); ++k) {
+                    double f = shape->perturbations[k].factor;
+                    const std::string label = fmt::format("{} #{}.{}", scene.objects[oi].name, s, k);
+                    if (dragDouble(label.c_str(), f, 0.005, -10.0, 10.0))
+                        edits.push_back(SetPerturbation{int(oi), s, int(k), f});
+                }
+            }
+        }
+    }
+
+    // Clipping plane ----------------------------------------------------------------------
+    if (ImGui::CollapsingHeader("Clipping plane")) {
+        ClipPlane c = state.clip();
+        bool changed = ImGui::Checkbox("cut", &c.enabled);
+        ImGui::SameLine();
+        changed |= ImGui::Checkbox("transparent objects only", &c.transparentOnly);
+        changed |= dragDouble3("normal", c.normal, 0.005, -1.0, 1.0);
+        changed |= dragDouble("offset", c.offset, 0.005, -100.0, 100.0);
+        if (changed && glm::length(c.normal) > 1e-6) edits.push_back(SetClip{c});
+    }
+
+    if (ImGui::CollapsingHeader("Camera")) {
+        const OrbitCamera& cam = state.camera();
+        const glm::dvec3 eye = cam.eye();
+        ImGui::Text("eye %.2f %.2f %.2f", eye.x, eye.y, eye.z);
+        ImGui::Text("target %.2f %.2f %.2f", cam.target.x, cam.target.y, cam.target.z);
+        if (ImGui::Button("reset camera (R)")) edits.push_back(ResetCamera{});
+    }
+    if (ImGui::CollapsingHeader("Keys")) ImGui::TextUnformatted(kKeys);
+    ImGui::End();
+    return edits;
+}
+
+// Parse errors of the watched file, shown even with the panel hidden.
+void drawDiagnostics(const ViewSession& session, std::uint32_t windowHeight, const std::string& message) {
+    const bool failed = session.parseFailed();
+    if (!failed && message.empty()) return;
+    ImGui::SetNextWindowPos(ImVec2(8, float(windowHeight) - 8), ImGuiCond_Always, ImVec2(0, 1));
+    ImGui::SetNextWindowBgAlpha(0.8f);
+    ImGui::Begin("##messages", nullptr,
+                 ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoFocusOnAppearing |
+                     ImGuiWindowFlags_NoNav);
+    if (failed) {
+        ImGui::TextColored(ImVec4(1, 0.45f, 0.35f, 1), "%s did not parse; showing the last good scene:",
+                           session.path().c_str());
+        for (const auto& d : session.diagnostics()) ImGui::TextColored(ImVec4(1, 0.7f, 0.6f, 1), "%s", d.c_str());
+    }
+    if (!message.empty()) ImGui::TextUnformatted(message.c_str());
+    ImGui::End();
+}
+
+int printValidation(const vk::Context& context) {
+    const auto messages = context.validationMessages();
+    if (messages.empty()) return kExitOk;
+    fmt::print(stderr, "caustica view: error: validation reported {} message(s):\n", messages.size());
+    for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
+    return kExitFailure;
+}
+
+void saveImage(const std::string& path, const ImageRGBA& image) {
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);
+    writeImage(path, image);
+}
+
+int runView(const ViewCliOptions& options) {
+    LoadResult loaded = loadSceneFile(options.scene);
+    for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
+    if (!loaded.ok()) return kExitInvalid;
+    Scene scene = std::move(*loaded.scene);
+    try {
+        if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
+        for (const auto& s : options.sets) applyOverride(scene, s);
+    } catch (const std::invalid_argument& e) {
+        fmt::print(stderr, "caustica view: error: {}\n", e.what());
+        return kExitInvalid;
+    }
+    if (options.width < 16 || options.height < 16 || options.width > kMaxImageSize || options.height > kMaxImageSize) {
+        fmt::print(stderr, "caustica view: error: the window size must be within 16..{}\n", kMaxImageSize);
+        return kExitInvalid;
+    }
+
+    ViewState state(scene);
+    ViewSettings vs = state.settings();
+    if (options.scale) vs.resolutionScale = *options.scale;
+    if (options.noRefine) vs.refine = false;
+    try {
+        state.apply(SetViewSettings{vs});
+    } catch (const std::invalid_argument& e) {
+        fmt::print(stderr, "caustica view: error: {}\n", e.what());
+        return kExitInvalid;
+    }
+
+    std::unique_ptr<Window> window;
+    try {
+        window = std::make_unique<Window>(options.width, options.height, "caustica view - " + options.scene);
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica view: error: {}\n", e.what());
+        return kExitFailure;
+    }
+    vk::ContextOptions contextOptions;
+    contextOptions.validate = options.validate;
+    contextOptions.device = options.device;
+    Window::prepareContext(contextOptions);
+    std::unique_ptr<vk::Context> context;
+    try {
+        context = std::make_unique<vk::Context>(contextOptions);
+    } catch (const vk::DeviceSelectionError& e) {
+        fmt::print(stderr, "caustica view: error: {}\n", e.what());
+        return options.device.empty() ? kExitFailure : kExitInvalid;
+    }
+    fmt::print("device: {} ({}){}\n", context->deviceInfo().name, vk::deviceTypeName(context->deviceInfo().type),
+               context->validationEnabled() ? ", validation on" : "");
+
+    Input input;
+    GLFWwindow* win = window->get();
+    glfwSetWindowUserPointer(win, &input);
+    glfwSetScrollCallback(win, [](GLFWwindow* w, double, double dy) {
+        static_cast<Input*>(glfwGetWindowUserPointer(w))->scroll += dy;
+    });
+    glfwSetKeyCallback(win, [](GLFWwindow* w, int key, int, int action, int) {
+        if (action == GLFW_PRESS) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back(key);
+    });
+
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini beside the user's files
+    ImGui::StyleColorsDark();
+    ImGui_ImplGlfw_InitForVulkan(win, true);  // chains the callbacks above
+
+    int exitCode = kExitOk;
+    {
+        auto session = std::make_unique<ViewSession>(*context, std::move(state), options.scene);
+        auto presenter = std::make_unique<Presenter>(*context, win);
+        bool panel = !options.noPanel;
+        int frame = 0;
+        int shots = 0;
+        std::string message;
+        auto messageUntil = std::chrono::steady_clock::now();
+        auto lastPoll = std::chrono::steady_clock::now();
+        double lastX = 0, lastY = 0;
+        glfwGetCursorPos(win, &lastX, &lastY);
+        std::vector<std::uint8_t> pixels;
+        const bool headless = options.frames > 0;
+        const std::string stem = scene.name.empty() ? std::string("view") : scene.name;
+        auto say = [&](std::string text) {
+            fmt::print("{}\n", text);
+            std::fflush(stdout);
+            message = std::move(text);
+            messageUntil = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+        };
+        auto shotPath = [&](const char* ext) {
+            return (std::filesystem::path(options.shotDir) / fmt::format("{}-{:03}.{}", stem, shots++, ext)).string();
+        };
+        bool captureWindow = false;
+        std::string capturePath;
+
+        try {
+            while (!glfwWindowShouldClose(win)) {
+                if (headless && frame >= options.frames) break;
+                glfwPollEvents();
+                const auto now = std::chrono::steady_clock::now();
+                if (now - lastPoll > std::chrono::milliseconds(250)) {
+                    lastPoll = now;
+                    if (session->pollFile())
+                        say(session->parseFailed() ? fmt::format("{}: parse error, keeping the last good scene", options.scene)
+                                                   : fmt::format("reloaded {}", options.scene));
+                }
+                if (now > messageUntil) message.clear();
+
+                ImGui_ImplVulkan_NewFrame();
+                ImGui_ImplGlfw_NewFrame();
+                ImGui::NewFrame();
+                std::vector<Edit> edits;
+                if (panel) edits = buildPanel(*session, *context, presenter->width(), presenter->height());
+                drawDiagnostics(*session, presenter->height(), message);
+                const ImGuiIO& io = ImGui::GetIO();
+
+                // Mouse: orbit, pan, zoom (unless ImGui has the mouse).
+                double x = 0, y = 0;
+                glfwGetCursorPos(win, &x, &y);
+                const double dx = x - lastX, dy = y - lastY;
+                lastX = x, lastY = y;
+                bool moving = ImGui::IsAnyItemActive();
+                if (!io.WantCaptureMouse) {
+                    const bool left = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+                    const bool right = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
+                                       glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
+                    const bool shift = glfwGetKey(win, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS ||
+                                       glfwGetKey(win, GLFW_KEY_RIGHT_SHIFT) == GLFW_PRESS;
+                    const double h = std::max(1u, presenter->height());
+                    if ((left && !shift) && (dx != 0 || dy != 0)) edits.push_back(Orbit{-dx * 0.01, dy * 0.01});
+                    if ((right || (left && shift)) && (dx != 0 || dy != 0)) edits.push_back(Pan{dx / h, dy / h});
+                    if (input.scroll != 0) edits.push_back(Zoom{std::pow(0.9, input.scroll)});
+                    moving |= left || right || input.scroll != 0;
+                }
+                input.scroll = 0;
+
+                // Keys.
+                if (!io.WantCaptureKeyboard) {
+                    for (int key : input.keys) {
+                        switch (key) {
+                            case GLFW_KEY_ESCAPE:
+                            case GLFW_KEY_Q: glfwSetWindowShouldClose(win, GLFW_TRUE); break;
+                            case GLFW_KEY_TAB:
+                            case GLFW_KEY_F1: panel = !panel; break;
+                            case GLFW_KEY_R: edits.push_back(ResetCamera{}); break;
+                            case GLFW_KEY_S:
+                            case GLFW_KEY_E:
+                                if (session->hasImage()) {
+                                    const std::string path = shotPath(key == GLFW_KEY_S ? "png" : "exr");
+                                    saveImage(path, session->image());
+                                    say("saved " + path);
+                                }
+                                break;
+                            case GLFW_KEY_W:
+                                captureWindow = true;
+                                capturePath = shotPath("png");
+                                break;
+                            default: break;
+                        }
+                    }
+                }
+                input.keys.clear();
+
+                for (const Edit& e : edits) {
+                    try {
+                        session->apply(e);
+                    } catch (const std::invalid_argument& err) {
+                        say(fmt::format("{}: {}", describe(e), err.what()));
+                    }
+                }
+
+                session->setViewport(int(presenter->width()), int(presenter->height()));
+                session->setMoving(moving);
+                if (headless) session->forceNextFrame();
+                const bool rendered = session->frame();
+                if (rendered || pixels.size() != std::size_t(presenter->width()) * presenter->height() * 4)
+                    displayPixels(session->image(), presenter->width(), presenter->height(), presenter->bgra(),
+                                  session->state().settings().exposure, session->state().scene().environment, pixels);
+
+                ImGui::Render();
+                const bool lastHeadless = headless && frame + 1 == options.frames;
+                std::vector<std::uint8_t> captured;
+                const bool wantCapture = captureWindow || (lastHeadless && !options.windowScreenshot.empty());
+                if (!presenter->present(pixels, ImGui::GetDrawData(), wantCapture ? &captured : nullptr)) {
+                    pixels.clear();  // resized: redo this frame
+                    continue;
+                }
+                if (wantCapture) {
+                    const std::string path = captureWindow ? capturePath : options.windowScreenshot;
+                    saveImage(path, bytesToImage(captured, int(presenter->width()), int(presenter->height())));
+                    if (captureWindow) say("saved " + path);
+                    captureWindow = false;
+                }
+                ++frame;
+                // Nothing left to refine and nobody moving: sleep until an event (or the next poll).
+                if (!headless && !rendered && !moving) glfwWaitEventsTimeout(0.25);
+            }
+            if (headless) {
+                if (!options.screenshot.empty()) {
+                    saveImage(options.screenshot, session->image());
+                    fmt::print("wrote {}\n", options.screenshot);
+                }
+                if (!options.windowScreenshot.empty()) fmt::print("wrote {}\n", options.windowScreenshot);
+                const RenderResult& r = session->lastResult();
+                fmt::print("frames: {}, last {}x{}, {} slices, {:.1f} ms wall{}\n", frame, r.image.width, r.image.height,
+                           r.planes, r.wallMs, r.gpuTimeAvailable() ? fmt::format(", {:.1f} ms GPU", r.gpuMs) : "");
+                if (!session->renderError().empty()) {
+                    fmt::print(stderr, "caustica view: error: {}\n", session->renderError());
+                    exitCode = kExitInvalid;
+                }
+            }
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "caustica view: error: {}\n", e.what());
+            exitCode = kExitFailure;
+        }
+        vkDeviceWaitIdle(context->device());
+        presenter.reset();
+        session.reset();
+    }
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    std::fflush(stdout);
+    const int validation = context->validationEnabled() ? printValidation(*context) : kExitOk;
+    context.reset();
+    window.reset();
+    return exitCode != kExitOk ? exitCode : validation;
+}
+
+const RegisterCommand registerView(35, [](CLI::App& app) -> std::function<int()> {
+    auto options = std::make_shared<ViewCliOptions>();
+    CLI::App* sub = app.add_subcommand("view", "Open a window that renders a scene interactively (GLFW, Dear ImGui)");
+    sub->footer(kKeys);
+    sub->add_option("scene", options->scene, "Scene file (watched: saving it reloads it)")->required();
+    sub->add_option("--width", options->width, "Window width in pixels")->capture_default_str();
+    sub->add_option("--height", options->height, "Window height in pixels")->capture_default_str();
+    sub->add_option("--scale", options->scale, "Render resolution relative to the window (default 0.5)");
+    sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");
+    sub->add_option("--set", options->sets, "Override a render setting, key=value (as for `caustica render`)")
+        ->take_all();
+    sub->add_option("--frames", options->frames,
+                    "Render this many frames, then save the screenshots and exit (for scripts and tests)");
+    sub->add_option("--screenshot", options->screenshot,
+                    "With --frames: save the last frame's render (.exr linear, .png 8-bit sRGB)");
+    sub->add_option("--window-screenshot", options->windowScreenshot,
+                    "With --frames: save the last frame's whole window, panel included (PNG)");
+    sub->add_option("--shot-dir", options->shotDir, "Folder for the screenshots taken with S, E and W")
+        ->capture_default_str();
+    sub->add_flag("--no-refine", options->noRefine, "Do not refine (more slices) while the view is still");
+    sub->add_flag("--no-panel", options->noPanel, "Start with the panel hidden");
+    sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
+    sub->add_flag("--validate", options->validate,
+                  "Run with the Vulkan validation layer; any message fails the command (also CAUSTICA_VALIDATE=1)");
+    return [sub, options]() { return sub->parsed() ? runView(*options) : -1; };
+});
+
+}  // namespace
+
+}  // namespace caustica::cli

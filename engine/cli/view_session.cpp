@@ -1,0 +1,136 @@
+#include "view_session.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include <caustica/dsl/parser.hpp>
+#include <caustica/vk/context.hpp>
+
+namespace caustica::view {
+
+namespace {
+
+std::string scaleText(double s) {
+    // 0.5 -> "1/2", 0.25 -> "1/4", otherwise "x0.38"
+    for (int d = 1; d <= 16; d *= 2)
+        if (std::abs(s * d - 1.0) < 1e-6) return d == 1 ? "full" : fmt::format("1/{}", d);
+    return fmt::format("x{:.2f}", s);
+}
+
+}  // namespace
+
+ViewSession::ViewSession(vk::Context& context, ViewState state, std::string path)
+    : context_(&context), renderer_(std::make_unique<Renderer>(context)), state_(std::move(state)), path_(std::move(path)) {
+    if (!path_.empty()) {
+        std::error_code ec;
+        auto t = std::filesystem::last_write_time(path_, ec);
+        if (!ec) stamp_ = t;
+        size_ = std::filesystem::file_size(path_, ec);
+    }
+}
+
+ViewSession::~ViewSession() = default;
+
+void ViewSession::setViewport(int width, int height) {
+    viewportWidth_ = std::max(1, width);
+    viewportHeight_ = std::max(1, height);
+}
+
+FrameQuality ViewSession::choose() const {
+    const ViewSettings& vs = state_.settings();
+    const int baseSlices = state_.scene().render.slices;
+    FrameQuality q;
+    if (moving_) {
+        q.mode = FrameMode::Moving;
+        q.scale = vs.resolutionScale * std::min(movingFactor_, vs.movingScale);
+        q.slices = std::max(8, baseSlices / 2);
+    } else {
+        q.scale = vs.resolutionScale;
+        const int levels = vs.refine ? vs.refineLevels : 0;
+        const int level = std::min(level_, levels);
+        q.slices = std::min(kMaxSlices, baseSlices << level);
+        q.mode = levels == 0 ? FrameMode::Still : (level < levels ? FrameMode::Refining : FrameMode::Refined);
+    }
+    q.width = std::clamp(int(std::lround(viewportWidth_ * q.scale)), 1, kMaxImageSize);
+    q.height = std::clamp(int(std::lround(viewportHeight_ * q.scale)), 1, kMaxImageSize);
+    switch (q.mode) {
+        case FrameMode::Moving:
+            q.status = fmt::format("moving: resolution {} ({}x{}), {} of {} slices, for {:.0f} fps", scaleText(q.scale),
+                                   q.width, q.height, q.slices, baseSlices, vs.targetFps);
+            break;
+        case FrameMode::Still: q.status = fmt::format("still: {}x{}, {} slices", q.width, q.height, q.slices); break;
+        case FrameMode::Refining:
+            q.status = fmt::format("refining: {}x{}, {} slices (up to {})", q.width, q.height, q.slices,
+                                   std::min(kMaxSlices, baseSlices << vs.refineLevels));
+            break;
+        case FrameMode::Refined: q.status = fmt::format("refined: {}x{}, {} slices", q.width, q.height, q.slices); break;
+    }
+    return q;
+}
+
+bool ViewSession::frame() {
+    const bool changed = state_.revision() != renderedRevision_ || viewportWidth_ != renderedWidth_ ||
+                         viewportHeight_ != renderedHeight_;
+    if (changed || moving_ || renderedMoving_) {
+        level_ = 0;
+        converged_ = false;
+    }
+    if (!force_ && !changed && !moving_ && converged_ && hasImage()) return false;
+    force_ = false;
+
+    FrameQuality q = choose();
+    Scene scene = state_.frameScene(q.width, q.height, q.slices);
+    try {
+        last_ = renderer_->render(scene);
+        renderError_.clear();
+    } catch (const ResourceError& e) {
+        renderError_ = e.what();
+    }
+    quality_ = q;
+    renderedRevision_ = state_.revision();
+    renderedWidth_ = viewportWidth_;
+    renderedHeight_ = viewportHeight_;
+    renderedMoving_ = moving_;
+
+    if (moving_) {
+        // Keep the frame rate: lower the resolution when a moving frame is slow, raise it again
+        // when there is room.
+        const double budget = 1000.0 / state_.settings().targetFps;
+        if (last_.wallMs > 1.2 * budget) movingFactor_ = std::max(0.125, movingFactor_ * 0.75);
+        else if (last_.wallMs < 0.5 * budget) movingFactor_ = std::min(1.0, movingFactor_ * 1.25);
+    } else {
+        const ViewSettings& vs = state_.settings();
+        const int levels = vs.refine ? vs.refineLevels : 0;
+        if (level_ >= levels) converged_ = true;
+        else ++level_;
+    }
+    return true;
+}
+
+bool ViewSession::pollFile() {
+    if (path_.empty()) return false;
+    std::error_code ec;
+    auto t = std::filesystem::last_write_time(path_, ec);
+    if (ec) return false;  // being replaced (editors save by rename); look again later
+    const auto size = std::filesystem::file_size(path_, ec);
+    if (ec) return false;
+    if (stamp_ && *stamp_ == t && size == size_) return false;
+    stamp_ = t;
+    size_ = size;
+    reload();
+    return true;
+}
+
+void ViewSession::reload() {
+    ++reloads_;
+    LoadResult loaded = loadSceneFile(path_);
+    diagnostics_.clear();
+    for (const auto& d : loaded.diagnostics) diagnostics_.push_back(d.str());
+    parseFailed_ = !loaded.ok();
+    if (loaded.ok()) state_.setScene(std::move(*loaded.scene));
+}
+
+}  // namespace caustica::view
