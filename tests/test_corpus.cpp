@@ -131,8 +131,7 @@ TEST(CorpusRegression, FormatterKeepsAnOpenEndedNameLast) {
 TEST(CorpusRegression, BoundsWithAnOverflowingExtent) {
     const std::string text = readBytes(kCorpus / "huge-bounds.scene");
     const caustica::LoadResult r = caustica::parseSceneText(text, "huge-bounds.scene");
-    if (!r.ok()) SUCCEED() << "rejected by validation: fixed there";
-    else {
+    if (r.ok()) {  // (rejected by validation: fixed there)
         const caustica::gpu::FrameParams f = caustica::makeFrameParams(*r.scene);
         EXPECT_TRUE(caustica::fuzz::finite(f.lightGrid) && caustica::fuzz::finite(f.sweep))
             << "light grid " << f.lightGrid.x << " " << f.lightGrid.z << ", sweep " << f.sweep.x << " " << f.sweep.y;
