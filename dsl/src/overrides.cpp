@@ -14,7 +14,7 @@
 namespace caustica {
 
 const std::vector<std::string>& overrideKeys() {
-    static const std::vector<std::string> keys = {"width", "height", "slices", "filter", "light_scale", "max_gain"};
+    static const std::vector<std::string> keys = {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather"};
     return keys;
 }
 
@@ -47,6 +47,11 @@ std::string applyRenderValue(RenderSettings& r, const std::string& key, double v
     if (key == "filter") return real(r.filter, 0.0, false, kMaxFilter);
     if (key == "light_scale") return real(r.lightScale, 0.0, true, kMaxLightScale);
     if (key == "max_gain") return real(r.maxGain, 0.0, true, kMaxGain);
+    if (key == "gather") {
+        if (value != 0.0 && value != 1.0) return fmt::format("'gather' must be 0 or 1, got {}", spelling);
+        r.gather = value == 1.0;
+        return {};
+    }
     return fmt::format("unknown render parameter '{}'", key);
 }
 

@@ -35,7 +35,7 @@ public:
         if (depth > 64) throw std::invalid_argument("object tree is too deep to pack");
         if (node.op == NodeOp::Shape) {
             pushShape(node.shape);
-            Box box = node.shape.bounded ? Box{node.shape.boxMin, node.shape.boxMax} : sceneBox_;
+            Box box = node.shape.bounded ? Box{node.shape.boxMin, node.shape.boxMax} : clippedBox(node.shape.q);
             return {box, 1};
         }
         if (node.children.empty()) throw std::invalid_argument("object tree node without children");
@@ -56,6 +56,43 @@ public:
     const Box& sceneBox() const { return sceneBox_; }
 
 private:
+    // The box of an unbounded shape's inside within the bounds. For a half-space (a plane, F
+    // linear) that is the box of the bounds' corners inside and of its edges' crossings with the
+    // plane, grown by a hair so that single-precision evaluation at the face stays inside: a floor
+    // becomes a thin slab, and the planes and pixels that only see empty space above it can be
+    // skipped. Other unbounded quadrics keep the whole bounds.
+    Box clippedBox(const Quadric& q) const {
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r)
+                if (q.m[c][r] != 0.0) return sceneBox_;
+        auto F = [&q](const glm::dvec3& x) {
+            const glm::dvec4 h(x, 1.0);
+            return glm::dot(h, q.m * h);
+        };
+        std::array<glm::dvec3, 8> corner;
+        std::array<double, 8> value;
+        for (int i = 0; i < 8; ++i) {
+            corner[std::size_t(i)] = {(i & 1) ? sceneBox_.max.x : sceneBox_.min.x, (i & 2) ? sceneBox_.max.y : sceneBox_.min.y,
+                                      (i & 4) ? sceneBox_.max.z : sceneBox_.min.z};
+            value[std::size_t(i)] = F(corner[std::size_t(i)]);
+        }
+        Box box;
+        auto add = [&box](const glm::dvec3& p) { box = {glm::min(box.min, p), glm::max(box.max, p)}; };
+        for (int a = 0; a < 8; ++a) {
+            if (value[std::size_t(a)] >= 0.0) add(corner[std::size_t(a)]);
+            for (int bit = 1; bit < 8; bit <<= 1) {
+                if (a & bit) continue;
+                const double fa = value[std::size_t(a)], fb = value[std::size_t(a | bit)];
+                if ((fa < 0.0) == (fb < 0.0)) continue;
+                const double t = fa / (fa - fb);
+                add(glm::mix(corner[std::size_t(a)], corner[std::size_t(a | bit)], t));
+            }
+        }
+        if (box.empty()) return box;
+        const double hair = 1e-5 * glm::length(sceneBox_.max - sceneBox_.min);
+        return intersectBoxes({box.min - hair, box.max + hair}, sceneBox_);
+    }
+
     void pushShape(const Shape& shape) {
         gpu::GpuShape s{};
         s.q = toGpu(shape.q);
@@ -230,7 +267,7 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.image = gpu::uvec4(std::uint32_t(width), std::uint32_t(height), std::uint32_t(lw), std::uint32_t(lh));
 
     f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f,
-                          float(gpu::LIGHT_SPLAT));
+                          float(scene.render.gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT));
     f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
     for (std::size_t i = 0; i < lights; ++i) {
         f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), 0);

@@ -8,10 +8,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
+#include <caustica/features.hpp>
 #include <caustica/vk/commands.hpp>
 #include <caustica/vk/context.hpp>
 #include <caustica/vk/memory.hpp>
@@ -38,6 +42,36 @@ std::uint64_t arrayBytes(const std::vector<T>& v) {
 }
 
 std::string gib(std::uint64_t bytes) { return fmt::format("{:.2f} GiB", double(bytes) / double(1ull << 30)); }
+
+// Most planes one submission may hold, and the timestamps per-pass timing needs for them: one at
+// the start, one after the initialisation's light and view parts, two per plane, one at the end.
+constexpr int kMaxPlanesPerSubmission = 4096;
+constexpr std::uint32_t kPassQueries = 2 * kMaxPlanesPerSubmission + 4;
+
+// The planes the light and view steps must sweep (inclusive), from the depth range of the
+// objects' boxes: the plane just in front of the nearest box (the light is initialised one plane
+// earlier, where nothing has met it yet) to one plane behind the farthest.
+std::pair<int, int> occupiedPlanes(const gpu::FrameParams& frame, const PackedScene& packed, int planes) {
+    const glm::dvec3 eye(frame.eye), forward(frame.forward);
+    double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+    for (const auto& o : packed.objects) {
+        if (o.boxMin.x > o.boxMax.x || o.boxMin.y > o.boxMax.y || o.boxMin.z > o.boxMax.z) continue;
+        for (int i = 0; i < 8; ++i) {
+            const glm::dvec3 c((i & 1) ? o.boxMax.x : o.boxMin.x, (i & 2) ? o.boxMax.y : o.boxMin.y,
+                               (i & 4) ? o.boxMax.z : o.boxMin.z);
+            const double z = glm::dot(c - eye, forward);
+            zmin = std::min(zmin, z);
+            zmax = std::max(zmax, z);
+        }
+    }
+    if (!(zmin <= zmax)) return {1, 0};  // no object inside the bounds: nothing to sweep
+    const double z0 = frame.sweep.x, dz = frame.sweep.y;
+    if (!(dz > 0.0)) return {1, planes - 1};
+    const double front = std::floor((zmin - z0) / dz) - 1.0, back = std::ceil((zmax - z0) / dz) + 1.0;
+    const int first = int(std::clamp(front, 1.0, double(planes)));
+    const int last = int(std::clamp(back, 0.0, double(planes - 1)));
+    return {first, last};
+}
 
 }  // namespace
 
@@ -163,6 +197,7 @@ struct Renderer::Impl {
     std::array<std::optional<vk::Buffer>, 6> buffers;
     std::optional<vk::Buffer> readback;
     std::optional<vk::Buffer> lightFlux;
+    vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
 
     explicit Impl(vk::Context& c)
         : context(c), layout(c), pipelines(c, layout.pipelineLayout()), stream(c, "sweep commands") {
@@ -226,6 +261,17 @@ struct Renderer::Impl {
         }
     }
 
+    void ensurePassQueries() {
+        if (passQueries) return;
+        auto info = vk::make<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = kPassQueries;
+        VkQueryPool pool = VK_NULL_HANDLE;
+        VK_CHECK(vkCreateQueryPool(context.device(), &info, nullptr, &pool));
+        passQueries = vk::UniqueQueryPool(context.device(), pool);
+        context.name(pool, VK_OBJECT_TYPE_QUERY_POOL, "sweep pass timestamps");
+    }
+
     template <class T>
     void uploadArray(std::uint32_t binding, const std::vector<T>& data) {
         if (data.empty()) {
@@ -238,7 +284,11 @@ struct Renderer::Impl {
 };
 
 Renderer::Renderer(vk::Context& context) : context_(&context), impl_(std::make_unique<Impl>(context)) {}
-Renderer::~Renderer() = default;
+// A render interrupted by an exception (a timeout, say) may leave work in flight: wait for it
+// before the images and buffers it uses are destroyed.
+Renderer::~Renderer() {
+    if (context_ && context_->device()) vkDeviceWaitIdle(context_->device());
+}
 
 RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) {
     using Clock = std::chrono::steady_clock;
@@ -266,32 +316,60 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     r.uploadArray(gpu::BINDING_OBJECTS, packed.objects);
     r.uploadArray(gpu::BINDING_MATERIALS, packed.materials);
 
-    const VkPipeline lightInit = r.pipelines.get(CAUSTICA_SHADER(light_init));
+    // Specialization: the scene's features as constants (unset ones keep the general defaults).
+    vk::SpecConstants constants;
+    if (options.specialize) constants = specializationConstants(deriveFeatures(scene));
+    if (options.skipEmptyPixels) constants.set(gpu::SPEC_SKIP_EMPTY_PIXELS, true);
+    result.specialization = constants.key();
+
+    const VkPipeline lightInit = r.pipelines.get(CAUSTICA_SHADER(light_init), constants);
     const bool splat = frame.shading.w == float(gpu::LIGHT_SPLAT);
-    const VkPipeline lightStep = r.pipelines.get(CAUSTICA_SHADER(light_step));
-    const VkPipeline lightSplat = splat ? r.pipelines.get(CAUSTICA_SHADER(light_splat)) : VK_NULL_HANDLE;
-    const VkPipeline lightResolve = splat ? r.pipelines.get(CAUSTICA_SHADER(light_resolve)) : VK_NULL_HANDLE;
-    const VkPipeline viewInit = r.pipelines.get(CAUSTICA_SHADER(view_init));
-    const VkPipeline viewStep = r.pipelines.get(CAUSTICA_SHADER(view_step));
-    const VkPipeline viewFinish = r.pipelines.get(CAUSTICA_SHADER(view_finish));
+    const VkPipeline lightStep = splat ? VK_NULL_HANDLE : r.pipelines.get(CAUSTICA_SHADER(light_step), constants);
+    const VkPipeline lightSplat = splat ? r.pipelines.get(CAUSTICA_SHADER(light_splat), constants) : VK_NULL_HANDLE;
+    const VkPipeline lightResolve = splat ? r.pipelines.get(CAUSTICA_SHADER(light_resolve), constants) : VK_NULL_HANDLE;
+    const VkPipeline viewInit = r.pipelines.get(CAUSTICA_SHADER(view_init), constants);
+    const VkPipeline viewStep = r.pipelines.get(CAUSTICA_SHADER(view_step), constants);
+    const VkPipeline viewFinish = r.pipelines.get(CAUSTICA_SHADER(view_finish), constants);
     const VkPipelineLayout pipelineLayout = r.layout.pipelineLayout();
 
     const int planes = int(size.planes);
+    // Planes 1 .. planes-1 are stepped; with skipping only those near the objects' boxes.
+    const auto [firstPlane, lastPlane] =
+        options.skipEmptyPlanes ? occupiedPlanes(frame, packed, planes) : std::pair<int, int>{1, planes - 1};
+    result.firstPlane = firstPlane;
+    result.lastPlane = lastPlane;
     const bool timed = bool(r.queries);
+    const bool passTimed = timed && options.passTimings;
+    if (passTimed) r.ensurePassQueries();
+    double lightNs = 0.0, viewNs = 0.0;
     const std::uint64_t timestampMask =
         ctx.timestampValidBits() >= 64 ? ~0ull : ((1ull << ctx.timestampValidBits()) - 1);
     double gpuNs = 0.0;
-    int planesPerSubmission = std::max(1, options.firstSubmissionPlanes);
-    int next = 0;  // the next plane to record
+    int planesPerSubmission = std::clamp(options.firstSubmissionPlanes, 1, kMaxPlanesPerSubmission);
+    int next = firstPlane;  // the next plane to record
+    bool initialised = false;
 
-    while (next < planes || next == 0) {
+    while (true) {
         const int first = next;
-        const int last = std::min(planes, first + planesPerSubmission);  // exclusive
+        const int last = std::max(first, std::min(lastPlane + 1, first + planesPerSubmission));  // exclusive
         vk::Recorder rec(r.stream.begin());
         if (timed) {
             vkCmdResetQueryPool(rec.commands(), r.queries.get(), 0, 2);
             vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, r.queries.get(), 0);
         }
+        // Per-pass timestamps: marks[i] is the pass (0 light, 1 view) that ran between
+        // timestamps i and i + 1.
+        std::vector<int> marks;
+        if (passTimed) {
+            vkCmdResetQueryPool(rec.commands(), r.passQueries.get(), 0, kPassQueries);
+            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, r.passQueries.get(), 0);
+        }
+        auto mark = [&](int pass) {
+            if (!passTimed) return;
+            marks.push_back(pass);
+            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, r.passQueries.get(),
+                                 std::uint32_t(marks.size()));
+        };
         rec.bindDescriptorSet(pipelineLayout, r.layout.set());
         auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
                             std::uint32_t h) {
@@ -302,18 +380,22 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         };
 
         int plane = first;
-        if (plane == 0) {
+        if (!initialised) {
             const std::array<VkImage, 6> images{r.lightIntensity->get(), r.lightDirection->get(),
                                                 r.viewPosition->get(),   r.viewDirection->get(),
                                                 r.viewRadiance->get(),   r.viewThroughput->get()};
             rec.imagesToGeneral(images);
             // The splat targets start empty; light_resolve empties them again after each plane.
             if (splat) rec.zeroForCompute(r.lightFlux->get());
+            // The light starts on the plane before the first one stepped: in front of it nothing
+            // has met the light yet. The view rays start on plane 0.
             for (std::uint32_t l = 0; l < size.lights; ++l)
-                dispatch(lightInit, 0, l, size.lightWidth, size.lightHeight);
+                dispatch(lightInit, std::uint32_t(firstPlane - 1), l, size.lightWidth, size.lightHeight);
+            mark(0);
             dispatch(viewInit, 0, 0, size.width, size.height);
             rec.computeToCompute();
-            plane = 1;
+            mark(1);
+            initialised = true;
         }
         for (; plane < last; ++plane) {
             if (splat) {
@@ -327,11 +409,16 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
                     dispatch(lightStep, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
             }
             rec.computeToCompute();  // light of plane j -> view pass of plane j
+            mark(0);
             dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);
             rec.computeToCompute();  // view and light of plane j -> plane j + 1
+            mark(1);
         }
-        const bool finished = std::max(plane, last) >= planes;
-        if (finished) dispatch(viewFinish, std::uint32_t(planes - 1), 0, size.width, size.height);
+        const bool finished = last > lastPlane;
+        if (finished) {
+            dispatch(viewFinish, std::uint32_t(planes - 1), 0, size.width, size.height);
+            mark(1);
+        }
         if (timed) vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, r.queries.get(), 1);
         if (finished) {
             // The next render discards it again (imagesToGeneral from UNDEFINED).
@@ -361,18 +448,32 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             gpuNs += ns;
             chunkMs = ns * 1e-6;
         }
-        next = std::max(plane, last);
-        if (options.progress) options.progress(next, planes);
+        if (passTimed && !marks.empty()) {
+            std::vector<std::uint64_t> ticks(marks.size() + 1);
+            VK_CHECK(vkGetQueryPoolResults(ctx.device(), r.passQueries.get(), 0, std::uint32_t(ticks.size()),
+                                           ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
+                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+            for (std::size_t i = 0; i < marks.size(); ++i) {
+                const std::uint64_t delta = ((ticks[i + 1] & timestampMask) - (ticks[i] & timestampMask)) & timestampMask;
+                (marks[i] == 0 ? lightNs : viewNs) += double(delta) * ctx.timestampPeriodNs();
+            }
+        }
+        next = last;
+        if (options.progress) options.progress(finished ? planes : next, planes);
         if (finished) break;
 
         // Planes per submission from the measured cost per plane, so that one submission stays
         // near the target (well below the watchdogs' seconds).
         const int done = std::max(1, last - first);
         const double perPlaneMs = std::max(1e-3, chunkMs / double(done));
-        planesPerSubmission = std::clamp(int(options.submissionTargetMs / perPlaneMs), 1, 4096);
+        planesPerSubmission = std::clamp(int(options.submissionTargetMs / perPlaneMs), 1, kMaxPlanesPerSubmission);
     }
 
     result.gpuMs = timed ? gpuNs * 1e-6 : -1.0;
+    if (passTimed) {
+        result.lightMs = lightNs * 1e-6;
+        result.viewMs = viewNs * 1e-6;
+    }
     result.image = ImageRGBA(int(size.width), int(size.height));
     r.readback->read(result.image.pixels.data(), result.image.pixels.size() * sizeof(float));
     result.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();

@@ -110,7 +110,8 @@ struct RenderSettings {
     int slices = 256;
     double filter = 1.0;     // light filter kernel width, in light texels (0 = no filter)
     double lightScale = 1.0; // light grid resolution relative to the image
-    double maxGain = 64.0;   // bound on the caustic gain: of one plane step, and of a beam in total
+    double maxGain = 64.0;   // bound on the caustic gain of the gather transport: per plane, and in total
+    bool gather = false;     // light transport: false = forward splat (conserves energy), true = the paper's backward gather
 };
 
 struct Bounds {
