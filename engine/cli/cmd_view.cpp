@@ -387,6 +387,7 @@ int runView(const ViewCliOptions& options) {
             return (std::filesystem::path(options.shotDir) / fmt::format("{}-{:03}.{}", stem, shots++, ext)).string();
         };
         bool captureWindow = false;
+        std::vector<Edit> panelEdits;
         std::string capturePath;
 
         try {
@@ -402,20 +403,17 @@ int runView(const ViewCliOptions& options) {
                 }
                 if (now > messageUntil) message.clear();
 
-                ImGui_ImplVulkan_NewFrame();
-                ImGui_ImplGlfw_NewFrame();
-                ImGui::NewFrame();
-                std::vector<Edit> edits;
-                if (panel) edits = buildPanel(*session, *context, presenter->width(), presenter->height());
-                drawDiagnostics(*session, presenter->height(), message);
-                const ImGuiIO& io = ImGui::GetIO();
+                // The panel's edits of the last frame apply now, with the mouse's and the keys'.
+                std::vector<Edit> edits = std::move(panelEdits);
+                panelEdits.clear();
+                const ImGuiIO& io = ImGui::GetIO();  // what ImGui wanted during the last frame
 
                 // Mouse: orbit, pan, zoom (unless ImGui has the mouse).
                 double x = 0, y = 0;
                 glfwGetCursorPos(win, &x, &y);
                 const double dx = x - lastX, dy = y - lastY;
                 lastX = x, lastY = y;
-                bool moving = ImGui::IsAnyItemActive();
+                bool moving = ImGui::IsAnyItemActive();  // dragging a control of the panel
                 if (!io.WantCaptureMouse) {
                     const bool left = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
                     const bool right = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
@@ -473,6 +471,12 @@ int runView(const ViewCliOptions& options) {
                     displayPixels(session->image(), presenter->width(), presenter->height(), presenter->bgra(),
                                   session->state().settings().exposure, session->state().scene().environment, pixels);
 
+                // The panel shows the frame just rendered; what it changes applies to the next.
+                ImGui_ImplVulkan_NewFrame();
+                ImGui_ImplGlfw_NewFrame();
+                ImGui::NewFrame();
+                if (panel) panelEdits = buildPanel(*session, *context, presenter->width(), presenter->height());
+                drawDiagnostics(*session, presenter->height(), message);
                 ImGui::Render();
                 const bool lastHeadless = headless && frame + 1 == options.frames;
                 std::vector<std::uint8_t> captured;

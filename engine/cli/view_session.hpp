@@ -32,6 +32,8 @@ public:
     // `path`: the scene file to watch (may be empty: nothing is watched).
     ViewSession(vk::Context& context, ViewState state, std::string path = {});
     ~ViewSession();
+    ViewSession(ViewSession&&) noexcept = default;
+    ViewSession& operator=(ViewSession&&) noexcept = default;
 
     ViewState& state() noexcept { return state_; }
     const ViewState& state() const noexcept { return state_; }

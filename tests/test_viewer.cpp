@@ -1,0 +1,282 @@
+// `caustica view`: the window under Xvfb (lavapipe), and the edit path the panel uses, driven in
+// process through ViewSession without a window.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <caustica/dsl/parser.hpp>
+#include <caustica/image.hpp>
+
+#include "view_session.hpp"
+#include "vk_test.hpp"
+
+namespace caustica::test {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace caustica::view;
+
+std::string samplePath(const char* name) { return std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name; }
+
+fs::path scratchDir(const std::string& name) {
+    fs::path dir = fs::temp_directory_path() / ("caustica-viewer-" + name + "-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+int run(const std::string& command, std::string& output) {
+    output.clear();
+    FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+    if (!pipe) return -1;
+    char buffer[4096];
+    while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
+    const int status = ::pclose(pipe);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Mean of channel `c` (0..2; 3: mean of RGB) over the box [x0, x1) x [y0, y1) in fractions of the image.
+double mean(const ImageRGBA& image, double x0, double y0, double x1, double y1, int c = 3) {
+    double sum = 0.0;
+    int n = 0;
+    for (int y = int(y0 * image.height); y < int(y1 * image.height); ++y)
+        for (int x = int(x0 * image.width); x < int(x1 * image.width); ++x) {
+            const float* p = image.at(x, y);
+            sum += c == 3 ? (p[0] + p[1] + p[2]) / 3.0 : p[c];
+            ++n;
+        }
+    return n ? sum / n : 0.0;
+}
+
+double meanAbsDifference(const ImageRGBA& a, const ImageRGBA& b) {
+    if (a.pixels.size() != b.pixels.size() || a.pixels.empty()) return 1e30;
+    double sum = 0.0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i)
+        if (i % 4 != 3) sum += std::abs(double(a.pixels[i]) - double(b.pixels[i]));
+    return sum / double(a.pixels.size() / 4 * 3);
+}
+
+TEST(ViewerWindow, HeadlessFramesWriteScreenshots) {
+#ifndef CAUSTICA_HAS_VIEWER
+    GTEST_SKIP() << "built without the viewer (CAUSTICA_BUILD_VIEWER=OFF)";
+#else
+    std::string out;
+    if (run("command -v xvfb-run", out) != 0) GTEST_SKIP() << "xvfb-run is not installed";
+    const fs::path dir = scratchDir("window");
+    const std::string shot = (dir / "render.png").string(), window = (dir / "window.png").string();
+    const std::string command = fmt::format(
+        "xvfb-run -a -s '-screen 0 320x240x24' '{}' view '{}' --width 96 --height 72 --scale 1 --slices 12 "
+        "--no-refine --frames 2 --screenshot '{}' --window-screenshot '{}' --validate",
+        CAUSTICA_BINARY, samplePath("fig4-ellipsoid.scene"), shot, window);
+    const int code = run(command, out);
+    ASSERT_EQ(code, 0) << command << "\n" << out;
+    EXPECT_NE(out.find("frames: 2"), std::string::npos) << out;
+
+    const ImageRGBA render = readImage(shot);
+    EXPECT_EQ(render.width, 96);
+    EXPECT_EQ(render.height, 72);
+    // A lit floor and the dark environment: the picture is not one colour.
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t i = 0; i < render.pixels.size(); i += 4) {
+        lo = std::min<double>(lo, render.pixels[i + 1]);
+        hi = std::max<double>(hi, render.pixels[i + 1]);
+    }
+    EXPECT_GT(hi - lo, 0.1);
+
+    // The window, panel included, at the window's size.
+    const ImageRGBA shown = readImage(window);
+    EXPECT_EQ(shown.width, 96);
+    EXPECT_EQ(shown.height, 72);
+    fs::remove_all(dir);
+#endif
+}
+
+TEST(ViewerWindow, HelpListsTheKeys) {
+#ifndef CAUSTICA_HAS_VIEWER
+    GTEST_SKIP() << "built without the viewer (CAUSTICA_BUILD_VIEWER=OFF)";
+#else
+    std::string out;
+    ASSERT_EQ(run(fmt::format("'{}' view --help", CAUSTICA_BINARY), out), 0) << out;
+    for (const char* key : {"screenshot", "reset the camera", "panel", "quit", "--frames", "--screenshot"})
+        EXPECT_NE(out.find(key), std::string::npos) << key << " missing from:\n" << out;
+#endif
+}
+
+// A session as the window runs it, at a tiny size and without refinement.
+class ViewSessionTest : public VulkanTest {
+protected:
+    ViewSession makeSession(const std::string& path, int slices = 24) {
+        Scene scene = loadScene(path);
+        scene.render.slices = slices;
+        ViewState state(scene);
+        ViewSettings vs = state.settings();
+        vs.refine = false;
+        vs.resolutionScale = 1.0;
+        state.apply(SetViewSettings{vs});
+        ViewSession session(context(), std::move(state), path);
+        session.setViewport(64, 48);
+        return session;
+    }
+    static ImageRGBA render(ViewSession& session) {
+        session.forceNextFrame();
+        EXPECT_TRUE(session.frame());
+        EXPECT_TRUE(session.renderError().empty()) << session.renderError();
+        return session.image();
+    }
+};
+
+TEST_F(ViewSessionTest, AbsorptionDarkensWhatIsSeenThroughTheGlass) {
+    ViewSession session = makeSession(samplePath("fig4-ellipsoid.scene"));
+    const ImageRGBA clear = render(session);
+    ASSERT_EQ(clear.width, 64);
+    ASSERT_EQ(clear.height, 48);
+
+    const Scene& scene = session.state().scene();
+    int glass = -1;
+    for (std::size_t i = 0; i < scene.materials.size(); ++i)
+        if (scene.materials[i].transparent) glass = int(i);
+    ASSERT_GE(glass, 0);
+    Material m = scene.materials[std::size_t(glass)];
+    m.absorption = glm::dvec3(8.0, 8.0, 8.0);  // per metre: the 0.8 m lens keeps a few per cent
+    session.apply(SetMaterial{glass, m});
+    EXPECT_TRUE(session.frame());  // the edit alone makes the next frame render
+    const ImageRGBA dark = session.image();
+
+    // The lens covers the middle of the picture; the floor's corners are outside it.
+    const double insideBefore = mean(clear, 0.4, 0.35, 0.6, 0.55), insideAfter = mean(dark, 0.4, 0.35, 0.6, 0.55);
+    EXPECT_LT(insideAfter, 0.6 * insideBefore) << insideBefore << " -> " << insideAfter;
+    const double cornerBefore = mean(clear, 0.0, 0.9, 0.1, 1.0), cornerAfter = mean(dark, 0.0, 0.9, 0.1, 1.0);
+    EXPECT_NEAR(cornerAfter, cornerBefore, 0.05 * cornerBefore + 1e-4);
+
+    // An invalid value is refused and changes nothing.
+    m.ior = -1.0;
+    const auto revision = session.state().revision();
+    EXPECT_THROW(session.apply(SetMaterial{glass, m}), std::invalid_argument);
+    EXPECT_EQ(session.state().revision(), revision);
+    EXPECT_FALSE(session.frame());  // nothing changed, refinement off: no render
+}
+
+TEST_F(ViewSessionTest, IrradianceScalesTheFloor) {
+    ViewSession session = makeSession(samplePath("fig4-ellipsoid.scene"));
+    const Light light = session.state().scene().lights.at(0);
+    const ImageRGBA base = render(session);
+    session.apply(SetLight{0, light.direction, light.irradiance * 2.0, light.frame});
+    const ImageRGBA twice = render(session);
+    session.apply(SetLight{0, light.direction, glm::dvec3(0.0), light.frame});
+    const ImageRGBA unlit = render(session);
+    // The floor near the bottom corners: what the light adds (over the environment's share, which
+    // does not depend on it) doubles with the irradiance.
+    const double ambient = mean(unlit, 0.0, 0.85, 0.15, 1.0);
+    const double lit = mean(base, 0.0, 0.85, 0.15, 1.0) - ambient, lit2 = mean(twice, 0.0, 0.85, 0.15, 1.0) - ambient;
+    ASSERT_GT(lit, 0.01);
+    EXPECT_NEAR(lit2 / lit, 2.0, 0.05) << ambient << " + " << lit << " -> " << ambient << " + " << lit2;
+
+    // Switching the light to the camera's frame keeps its direction: the picture stays.
+    const LightFrame other = light.frame == LightFrame::World ? LightFrame::Camera : LightFrame::World;
+    session.apply(SetLight{0, light.direction, light.irradiance, other});
+    const ImageRGBA switched = render(session);
+    EXPECT_LT(meanAbsDifference(switched, base), 0.01);
+    EXPECT_EQ(session.state().scene().lights[0].frame, other);
+}
+
+TEST_F(ViewSessionTest, PerturbationCameraAndClipChangeThePicture) {
+    ViewSession session = makeSession(samplePath("fig5-perturbed.scene"), 16);
+    const ImageRGBA base = render(session);
+    const Shape* shape = findShape(const_cast<Node&>(session.state().scene().objects[0].root), 0);
+    ASSERT_NE(shape, nullptr);
+    ASSERT_FALSE(shape->perturbations.empty());
+    session.apply(SetPerturbation{0, 0, 0, 0.0});
+    EXPECT_EQ(findShape(const_cast<Node&>(session.state().scene().objects[0].root), 0)->perturbations[0].factor, 0.0);
+    const ImageRGBA flat = render(session);
+    EXPECT_GT(meanAbsDifference(flat, base), 1e-3);
+    EXPECT_THROW(session.apply(SetPerturbation{0, 0, 99, 1.0}), std::invalid_argument);
+
+    ClipPlane clip;
+    clip.enabled = true;
+    clip.normal = {0.0, 1.0, 0.0};
+    clip.offset = 0.5;  // cuts the top off the blob
+    session.apply(SetClip{clip});
+    const ImageRGBA cut = render(session);
+    EXPECT_GT(meanAbsDifference(cut, flat), 1e-3);
+
+    // Orbit moves the picture; reset brings back the file's camera (and so the same picture).
+    session.apply(Orbit{0.6, 0.0});
+    EXPECT_TRUE(session.state().cameraMoved());
+    const ImageRGBA turned = render(session);
+    EXPECT_GT(meanAbsDifference(turned, cut), 1e-3);
+    session.apply(ResetCamera{});
+    EXPECT_LT(meanAbsDifference(render(session), cut), 1e-6);
+}
+
+TEST_F(ViewSessionTest, RefinesWhileStillAndLowersWhileMoving) {
+    ViewSession session = makeSession(samplePath("fig4-ellipsoid.scene"), 8);
+    ViewSettings vs = session.state().settings();
+    vs.refine = true;
+    vs.refineLevels = 1;
+    vs.movingScale = 0.5;
+    session.apply(SetViewSettings{vs});
+    ASSERT_TRUE(session.frame());
+    EXPECT_EQ(session.quality().mode, FrameMode::Refining);
+    EXPECT_EQ(session.lastResult().planes, 8);
+    ASSERT_TRUE(session.frame());
+    EXPECT_EQ(session.quality().mode, FrameMode::Refined);
+    EXPECT_EQ(session.lastResult().planes, 16);
+    EXPECT_NE(session.quality().status.find("refined"), std::string::npos) << session.quality().status;
+    EXPECT_FALSE(session.frame());  // converged: nothing more to do
+
+    session.setMoving(true);
+    session.apply(Orbit{0.1, 0.0});
+    ASSERT_TRUE(session.frame());
+    EXPECT_EQ(session.quality().mode, FrameMode::Moving);
+    EXPECT_EQ(session.image().width, 32);  // half resolution while moving
+    EXPECT_NE(session.quality().status.find("moving"), std::string::npos) << session.quality().status;
+}
+
+TEST_F(ViewSessionTest, WatchedFileReloadsAndKeepsTheLastGoodSceneOnErrors) {
+    const fs::path dir = scratchDir("watch");
+    const fs::path file = dir / "watched.scene";
+    fs::copy_file(samplePath("fig4-ellipsoid.scene"), file);
+    ViewSession session = makeSession(file.string(), 8);
+    EXPECT_FALSE(session.pollFile());
+    render(session);
+
+    auto rewrite = [&](const std::string& text) {
+        // A different size, so that the change is seen even within one time-stamp tick.
+        std::ofstream(file, std::ios::trunc) << text;
+    };
+    std::stringstream original;
+    original << std::ifstream(samplePath("fig4-ellipsoid.scene")).rdbuf();
+
+    rewrite(original.str() + "\nobject broken {\n  material nosuch\n  sphere { center 0 0 0 radius 1 }\n}\n");
+    ASSERT_TRUE(session.pollFile());
+    EXPECT_TRUE(session.parseFailed());
+    ASSERT_FALSE(session.diagnostics().empty());
+    // file:line:col of the unknown material
+    EXPECT_NE(session.diagnostics()[0].find("watched.scene:"), std::string::npos) << session.diagnostics()[0];
+    EXPECT_EQ(session.state().scene().objects.size(), 2u);  // the last good scene stays
+    EXPECT_FALSE(session.frame());                          // and is not re-rendered
+
+    std::string changed = original.str();
+    changed.replace(changed.find("irradiance 3 3 3"), 16, "irradiance 1 1 1  ");
+    rewrite(changed);
+    ASSERT_TRUE(session.pollFile());
+    EXPECT_FALSE(session.parseFailed());
+    EXPECT_DOUBLE_EQ(session.state().scene().lights[0].irradiance.x, 1.0);
+    EXPECT_TRUE(session.frame());
+    fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace caustica::test
