@@ -70,6 +70,18 @@ struct RenderOptions {
     double submissionTargetMs = 100.0;
     // Planes in the first submission, before any timing is known.
     int firstSubmissionPlanes = 4;
+    // Specialize the shaders to the scene's features (features.hpp); false: the general
+    // pipelines, built without specialization constants. Both give the same image.
+    bool specialize = true;
+    // Sweep only the planes from just in front of the objects' boxes to just behind them: in
+    // front the light meets nothing and the view rays cross nothing, behind no ray can cross a
+    // surface any more. Gives the same image.
+    bool skipEmptyPlanes = true;
+    // End view rays that, outside every object, meet no object's box: they see the environment.
+    // Gives the same image.
+    bool skipEmptyPixels = true;
+    // Timestamps around every light pass and view pass (RenderResult::lightMs, viewMs).
+    bool passTimings = false;
 };
 
 struct RenderResult {
@@ -80,6 +92,10 @@ struct RenderResult {
     std::uint64_t barriers = 0;
     std::uint64_t submissions = 0;
     int planes = 0;
+    int firstPlane = 1, lastPlane = 0;  // the planes the light and view steps swept, inclusive
+    double lightMs = -1.0;              // with RenderOptions::passTimings: GPU time of the light passes
+    double viewMs = -1.0;               // ... and of the view passes (initialisation and finish included)
+    std::string specialization;         // the specialization constants used ("" = general)
     MemoryEstimate memory;
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
 };
