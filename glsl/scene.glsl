@@ -52,9 +52,11 @@ vec4 shapeEval(uint s, vec3 p) {
 // Runs the object's postfix program: union = max, intersect = min, subtract = min(a, -b).
 vec4 objectEval(uint o, vec3 p) {
     if (!HAS_CSG) return shapeEval(nodes[objects[o].info.x].code.y, p);  // specialized: one shape per object
+    uint first = objects[o].info.x, count = objects[o].info.y;
+    // A single shape needs no stack (a dynamically indexed local array is slow on CPU drivers).
+    if (count == 1u) return shapeEval(nodes[first].code.y, p);
     vec4 stack[CSG_STACK];
     int sp = 0;
-    uint first = objects[o].info.x, count = objects[o].info.y;
     for (uint n = first; n < first + count; ++n) {
         uvec4 code = nodes[n].code;
         if (code.x == NODE_SHAPE) {
