@@ -52,6 +52,10 @@ void main() {
     GpuMaterial neeMaterial;
     float neeN1 = 1.0, neeN2 = 1.0;
     int depth = 0;
+    // Whether the path met a dielectric interface before its first receiver: such pixels lack the
+    // caustics seen through glass (class (c) of docs/reference.md), which the coverage reports.
+    bool beforeFirstReceiver = true, specularBefore = false;
+    float behindSpecular = 0.0;
 
     for (int step = 0; step < 4096; ++step) {
         // The next shadow ray with something to carry, if any.
@@ -90,6 +94,8 @@ void main() {
         if (isOpaque(e.owner)) {
             GpuMaterial m = materials[materialOf(e.owner)];
             vec3 origin = before + n * offset;
+            if (beforeFirstReceiver && specularBefore) behindSpecular = 1.0;
+            beforeFirstReceiver = false;
             if (lightNee && medium < 0) {
                 neeLight = 0u;
                 neeReceiver = true;
@@ -117,6 +123,7 @@ void main() {
                 neeV = v;
                 neeBeta = beta;
             }
+            if (beforeFirstReceiver) specularBefore = true;
             float fr = fresnelDielectric(dot(n, v), n1, n2);
             if (rand() < fr) {
                 d = reflect(d, n);
@@ -132,5 +139,6 @@ void main() {
         if (depth >= int(ref.config.x) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
     }
 
-    cameraSum[pixel] += vec4(radiance, 1.0);
+    cameraSum[2u * pixel] += vec4(radiance, 1.0);
+    cameraSum[2u * pixel + 1u] += vec4(behindSpecular, 0.0, 0.0, 0.0);
 }

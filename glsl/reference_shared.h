@@ -12,7 +12,7 @@ namespace caustica::gpu {
 #endif
 
 CAUSTICA_CONST BINDING_REF_PARAMS = 12;  // ReferenceParams
-CAUSTICA_CONST BINDING_REF_CAMERA = 13;  // vec4 per pixel: rgb sum of camera-path radiance, a = samples
+CAUSTICA_CONST BINDING_REF_CAMERA = 13;  // vec4 x 2 per pixel: (rgb sum of camera-path radiance, samples), (samples seen through glass, 0, 0, 0)
 CAUSTICA_CONST BINDING_REF_SPLAT = 14;   // uvec4 x 2 per pixel: 64-bit fixed-point sums (lo.rgb, hi.rgb)
 
 CAUSTICA_CONST REF_WORKGROUP = 64;        // 1D workgroups: one camera path or one light path each

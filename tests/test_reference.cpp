@@ -267,6 +267,29 @@ TEST_F(ReferenceTest, AbsorbingSlabTransmitsFresnelAndBeerLambert) {
     EXPECT_NEAR(shadow / ns / direct, transmitted, 0.03 * transmitted);
 }
 
+// The coverage marks the pixels that see the floor through the ball: they lack the caustics seen
+// through glass. The directly seen floor is covered everywhere.
+TEST_F(ReferenceTest, CoverageMarksPixelsSeenThroughGlass) {
+    Scene scene = parseScene(kBallLensScene, "ball.scene");
+    scene.render.width = 32;
+    scene.render.height = 24;
+    scene.camera.eye = glm::dvec3(0.05, 1.2, 0.25);  // above the ball: its middle is seen through it
+    scene.camera.target = glm::dvec3(0.05, 0.0, -0.03);
+    ReferenceOptions options;
+    options.spp = 16;
+    options.lightPass = false;
+    ReferenceRenderer reference(context());
+    reference.render(scene, options);
+    const ImageRGBA& coverage = reference.lastCoverage();
+    ASSERT_EQ(coverage.width, 32);
+    const TestCamera camera(scene);
+    const glm::dvec2 centre = camera.project({0.05, 0.375, -0.03});
+    // Only the samples reflected off the ball (Fresnel, a few percent) reach no receiver.
+    EXPECT_LT(coverage.at(int(centre.x), int(centre.y))[0], 0.3f);
+    EXPECT_GT(coverage.at(0, coverage.height - 1)[0], 0.99f);
+    EXPECT_GT(coverage.at(coverage.width - 1, 0)[0], 0.99f);
+}
+
 TEST_F(ReferenceTest, FixedSeedIsDeterministicAndSeedsDiffer) {
     Scene scene = parseScene(kBallLensScene, "ball.scene");
     scene.render.width = 32;

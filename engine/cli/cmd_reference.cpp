@@ -1,5 +1,6 @@
 // `caustica reference SCENE [-o FILE] [--spp N | --time S] [--seed N] [--width W --height H]
-//  [--light-paths K] [--max-depth D] [--set key=value]... [--device D] [--validate] [--quiet]`:
+//  [--light-paths K] [--max-depth D] [--coverage FILE] [--set key=value]... [--device D] [--validate]
+//  [--quiet]`:
 // renders the physically based reference of a scene (camera paths with next-event estimation
 // plus light tracing; see docs/reference.md) and writes it (EXR: linear floats; PNG and others:
 // 8-bit sRGB). A progress bar on stderr shows the passes, the elapsed time and the estimate.
@@ -36,6 +37,7 @@ namespace {
 struct ReferenceCliOptions {
     std::string scene;
     std::string output;
+    std::string coverage;
     std::optional<int> spp;
     std::optional<double> time;
     std::uint64_t seed = 1;
@@ -144,7 +146,7 @@ int runReference(const ReferenceCliOptions& options) {
         fmt::print("device: {} ({}, {}){}\n", device.name, vk::deviceTypeName(device.type), device.driver,
                    context->validationEnabled() ? ", validation on" : "");
 
-    ImageRGBA image;
+    ImageRGBA image, coverage;
     ReferenceStats stats;
     {
         ReferenceProgressBar bar(!options.quiet && isatty(STDERR_FILENO));
@@ -156,6 +158,7 @@ int runReference(const ReferenceCliOptions& options) {
             ReferenceRenderer renderer(*context);
             image = renderer.render(scene, reference);
             stats = renderer.lastStats();
+            coverage = renderer.lastCoverage();
         } catch (const std::invalid_argument& e) {
             std::signal(SIGINT, previous);
             bar.finish();
@@ -170,6 +173,11 @@ int runReference(const ReferenceCliOptions& options) {
         const std::filesystem::path parent = std::filesystem::path(output).parent_path();
         if (!parent.empty()) std::filesystem::create_directories(parent);
         writeImage(output, image);
+        if (!options.coverage.empty()) {
+            const std::filesystem::path coverageParent = std::filesystem::path(options.coverage).parent_path();
+            if (!coverageParent.empty()) std::filesystem::create_directories(coverageParent);
+            writeImage(options.coverage, coverage);
+        }
     } catch (const std::exception& e) {
         fmt::print(stderr, "caustica reference: error: {}\n", e.what());
         return kExitFailure;
@@ -180,6 +188,7 @@ int runReference(const ReferenceCliOptions& options) {
                    stats.lightPaths, stats.submissions);
         fmt::print("wall: {:.2f} s\n", stats.seconds);
         fmt::print("wrote {}\n", output);
+        if (!options.coverage.empty()) fmt::print("wrote {}\n", options.coverage);
     }
     std::fflush(stdout);
     return context->validationEnabled() ? printValidation(*context) : kExitOk;
@@ -192,6 +201,9 @@ const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<i
     sub->add_option("scene", options->scene, "Scene file")->required();
     sub->add_option("-o,--output", options->output,
                     "Image to write: .exr keeps linear floats, .png is 8-bit sRGB (default out/<scene>-reference.exr)");
+    sub->add_option("--coverage", options->coverage,
+                    "Also write the pixels the reference covers (1: no glass between the eye and the first "
+                    "receiver; a mask for `caustica compare --mask`)");
     auto* spp = sub->add_option("--spp", options->spp, "Passes (camera samples per pixel) to run (default 64)")
                     ->check(CLI::PositiveNumber);
     sub->add_option("--time", options->time, "Run for this many seconds instead (--spp then caps the passes)")

@@ -246,7 +246,7 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     const std::size_t pixels = std::size_t(width) * std::size_t(height);
     const VkBufferUsageFlags accumulationUsage =
         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
-    vk::Buffer cameraSum(context, pixels * 16, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference camera sums");
+    vk::Buffer cameraSum(context, pixels * 32, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference camera sums");
     vk::Buffer splatSum(context, pixels * 32, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference splat sums");
 
     layout.bind(gpu::BINDING_FRAME, frameBuffer);
@@ -359,18 +359,22 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
         hostReadBarrier(rec.commands());
         stream.submit();
     }
-    std::vector<float> cameraData(pixels * 4);
+    std::vector<float> cameraData(pixels * 8);
     std::vector<std::uint32_t> splatData(pixels * 8);
     vk::download(stream, cameraSum, cameraData.data(), cameraData.size() * sizeof(float));
     vk::download(stream, splatSum, splatData.data(), splatData.size() * sizeof(std::uint32_t));
 
     ImageRGBA image(width, height);
+    coverage_ = ImageRGBA(width, height);
     const double photons = double(stats_.lightPaths);
     for (std::size_t i = 0; i < pixels; ++i) {
         float* out = &image.pixels[i * 4];
-        const float samples = cameraData[i * 4 + 3];
+        const float samples = cameraData[i * 8 + 3];
+        const float covered = samples > 0.0f ? 1.0f - cameraData[i * 8 + 4] / samples : 0.0f;
+        for (int c = 0; c < 3; ++c) coverage_.pixels[i * 4 + c] = covered;
+        coverage_.pixels[i * 4 + 3] = 1.0f;
         for (int c = 0; c < 3; ++c) {
-            double value = samples > 0.0f ? double(cameraData[i * 4 + c]) / double(samples) : 0.0;
+            double value = samples > 0.0f ? double(cameraData[i * 8 + c]) / double(samples) : 0.0;
             if (photons > 0.0) {
                 const double lo = splatData[i * 8 + c], hi = splatData[i * 8 + 4 + c];
                 value += (hi * 4294967296.0 + lo) / scale / photons;

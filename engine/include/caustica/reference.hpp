@@ -94,11 +94,18 @@ public:
 
     const ReferenceStats& lastStats() const noexcept { return stats_; }
 
+    // Of the last render, per pixel (grey): the fraction of camera samples whose first receiver
+    // was reached without passing a dielectric interface. Where it is below 1 the image lacks the
+    // caustics seen through glass (docs/reference.md, class (c)); `caustica compare --mask` takes
+    // it as a mask of the pixels the reference covers. Zero where the camera pass did not run.
+    const ImageRGBA& lastCoverage() const noexcept { return coverage_; }
+
 private:
     struct Impl;
     vk::Context* context_;
     std::unique_ptr<Impl> impl_;
     ReferenceStats stats_;
+    ImageRGBA coverage_;
 };
 
 }  // namespace caustica
