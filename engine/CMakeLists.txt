@@ -21,7 +21,9 @@ target_link_libraries(caustica_view_core PUBLIC caustica_engine)
 target_compile_options(caustica_view_core PRIVATE -Wall -Wextra)
 
 add_executable(caustica ${CAUSTICA_CLI_SOURCES})
-target_link_libraries(caustica PRIVATE caustica_engine CLI11::CLI11)
+find_package(nlohmann_json REQUIRED)
+target_link_libraries(caustica PRIVATE caustica_engine CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(caustica PRIVATE CAUSTICA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(caustica PRIVATE -Wall -Wextra)
 
 if(CAUSTICA_BUILD_VIEWER)
