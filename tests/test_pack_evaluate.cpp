@@ -60,6 +60,7 @@ Scene twoObjectScene() {
     b.root = tree(NodeOp::Subtract, {tree(NodeOp::Union, {sphereNode({1, 0, 0}, 0.5), sphereNode({1.6, 0, 0}, 0.5)}),
                                      sphereNode({1.3, 0, 0}, 0.3)});
     s.objects = {a, b};
+    s.lights.push_back(Light{});  // straight down, away from the default camera
     return s;
 }
 
@@ -184,7 +185,7 @@ TEST(FrameParams, CameraBasisDepthRangeAndLightGrid) {
     s.bounds.max = glm::dvec3(1);
     Light l;
     l.direction = glm::normalize(glm::dvec3(0, -1, -1));
-    s.lights.push_back(l);
+    s.lights = {l};
     const gpu::FrameParams f = makeFrameParams(s);
     const glm::vec3 r(f.right), u(f.up), w(f.forward);
     EXPECT_NEAR(glm::dot(r, u), 0.0, 1e-6);
@@ -232,7 +233,7 @@ TEST(FrameParams, CameraFrameLightIsTurnedIntoWorldSpace) {
     Light l;
     l.frame = LightFrame::Camera;
     l.direction = {0, 0, 1};  // straight ahead of the camera
-    s.lights.push_back(l);
+    s.lights = {l};
     const gpu::FrameParams f = makeFrameParams(s);
     EXPECT_NEAR(f.lights[0].direction.x, -1.0, 1e-6);
     EXPECT_NEAR(f.lights[0].direction.y, 0.0, 1e-6);

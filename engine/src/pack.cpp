@@ -112,6 +112,7 @@ private:
 }  // namespace
 
 PackedScene packScene(const Scene& scene) {
+    checkSceneModel(scene);
     PackedScene out;
     for (const auto& m : scene.materials) {
         gpu::GpuMaterial g{};

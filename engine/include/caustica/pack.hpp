@@ -17,7 +17,13 @@ struct PackedScene {
     std::vector<gpu::GpuMaterial> materials;
 };
 
-// Throws std::invalid_argument when a tree is deeper than the shader's stack (gpu::CSG_STACK).
+// Checks a scene model that did not come from the scene language (an embedding program built it):
+// the language's limits, finite numbers, valid material indices, lights from the viewer's
+// hemisphere. Throws std::invalid_argument naming the field. packScene calls it.
+void checkSceneModel(const Scene& scene);
+
+// Throws std::invalid_argument when the model is invalid (checkSceneModel) or a tree is deeper
+// than the shader's stack (gpu::CSG_STACK).
 PackedScene packScene(const Scene& scene);
 
 // Camera basis, depth range of the planes over the bounds, light grid over the bounds, lights in

@@ -1,0 +1,122 @@
+// Checks of a scene model built by an embedding program rather than parsed from a file: the same
+// limits the scene language enforces, so that the renderers never see what the shaders cannot
+// take (and a host program gets an exception, not a crash).
+#include <caustica/pack.hpp>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace caustica {
+namespace {
+
+[[noreturn]] void fail(const std::string& what) { throw std::invalid_argument("scene model: " + what); }
+
+bool finite(double v) { return std::isfinite(v) && std::abs(v) <= kMaxMagnitude; }
+bool finite(const glm::dvec3& v) { return finite(v.x) && finite(v.y) && finite(v.z); }
+
+void checkRange(const std::string& name, double v, double lo, double hi, bool loOpen = false) {
+    if (!finite(v) || (loOpen ? v <= lo : v < lo) || v > hi)
+        fail(fmt::format("{} must be in {}{}, {}], got {}", name, loOpen ? '(' : '[', lo, hi, v));
+}
+
+void checkColour(const std::string& name, const glm::dvec3& c, double hi) {
+    for (int i = 0; i < 3; ++i) checkRange(fmt::format("{}[{}]", name, i), c[i], 0.0, hi);
+}
+
+void checkQuadric(const std::string& name, const Quadric& q) {
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            if (!finite(q.m[i][j])) fail(fmt::format("{} has a non-finite or too large coefficient", name));
+}
+
+void checkNode(const std::string& name, const Node& node, int depth) {
+    if (depth > 64) fail(name + " is nested too deeply");
+    if (node.op == NodeOp::Shape) {
+        checkQuadric(name + " shape", node.shape.q);
+        for (std::size_t k = 0; k < node.shape.perturbations.size(); ++k) {
+            const auto& p = node.shape.perturbations[k];
+            const std::string pn = fmt::format("{} perturbation {}", name, k);
+            if (!finite(p.factor)) fail(pn + " has a non-finite form factor");
+            checkQuadric(pn, p.q);
+        }
+        if (node.shape.bounded && (!finite(node.shape.boxMin) || !finite(node.shape.boxMax)))
+            fail(name + " has a non-finite box");
+        return;
+    }
+    if (node.op != NodeOp::Union && node.op != NodeOp::Intersect && node.op != NodeOp::Subtract)
+        fail(name + " has an unknown tree operation");
+    if (node.children.empty()) fail(name + " has a tree operation without operands");
+    for (std::size_t i = 0; i < node.children.size(); ++i)
+        checkNode(fmt::format("{}.{}", name, i), node.children[i], depth + 1);
+}
+
+}  // namespace
+
+void checkSceneModel(const Scene& s) {
+    const RenderSettings& r = s.render;
+    if (r.width < 1 || r.width > kMaxImageSize) fail(fmt::format("render.width must be 1..{}, got {}", kMaxImageSize, r.width));
+    if (r.height < 1 || r.height > kMaxImageSize)
+        fail(fmt::format("render.height must be 1..{}, got {}", kMaxImageSize, r.height));
+    if (r.slices < 1 || r.slices > kMaxSlices) fail(fmt::format("render.slices must be 1..{}, got {}", kMaxSlices, r.slices));
+    checkRange("render.filter", r.filter, 0.0, kMaxFilter);
+    checkRange("render.lightScale", r.lightScale, 0.0, kMaxLightScale, true);
+    checkRange("render.maxGain", r.maxGain, 0.0, kMaxGain, true);
+
+    const Camera& c = s.camera;
+    if (!finite(c.eye) || !finite(c.target) || !finite(c.up)) fail("camera has a non-finite vector");
+    checkRange("camera.fov", c.fov, 0.0, 180.0, true);
+    if (c.fov >= 180.0) fail("camera.fov must be below 180");
+    const glm::dvec3 view = c.target - c.eye;
+    if (glm::length(view) <= 0.0) fail("camera.eye and camera.target are the same point");
+    const glm::dvec3 forward = glm::normalize(view);
+    if (glm::length(c.up) <= 0.0 || glm::length(glm::cross(forward, glm::normalize(c.up))) < 1e-9)
+        fail("camera.up is zero or parallel to the view direction");
+    const glm::dvec3 right = glm::normalize(glm::cross(forward, c.up));
+    const glm::dvec3 up = glm::cross(right, forward);
+
+    if (s.lights.empty()) fail("the scene has no light");
+    if (s.lights.size() > std::size_t(kMaxLights)) fail(fmt::format("at most {} lights, got {}", kMaxLights, s.lights.size()));
+    for (std::size_t i = 0; i < s.lights.size(); ++i) {
+        const Light& l = s.lights[i];
+        const std::string name = fmt::format("light {}", i);
+        if (!finite(l.direction) || glm::length(l.direction) <= 0.0) fail(name + " has no direction");
+        checkColour(name + " irradiance", l.irradiance, kMaxMagnitude);
+        glm::dvec3 d = glm::normalize(l.direction);
+        if (l.frame == LightFrame::Camera) d = right * d.x + up * d.y + forward * d.z;
+        const double along = glm::dot(d, forward);
+        if (!(along > 1e-12))
+            fail(fmt::format("{} does not travel away from the camera (dot(direction, forward) = {:.3g}); the plane "
+                             "sweep needs light from the viewer's hemisphere",
+                             name, along));
+    }
+    checkColour("environment", s.environment, kMaxMagnitude);
+    if (!finite(s.bounds.min) || !finite(s.bounds.max)) fail("bounds are not finite");
+    for (int i = 0; i < 3; ++i)
+        if (!(s.bounds.min[i] < s.bounds.max[i])) fail("bounds.min must be below bounds.max on every axis");
+    if (!finite(glm::length(s.bounds.max - s.bounds.min))) fail("bounds are too large");
+
+    for (std::size_t i = 0; i < s.materials.size(); ++i) {
+        const Material& m = s.materials[i];
+        const std::string name = fmt::format("material '{}'", m.name);
+        if (m.transparent) {
+            checkRange(name + " ior", m.ior, 0.0, kMaxMagnitude, true);
+            checkColour(name + " absorption", m.absorption, kMaxMagnitude);
+        } else {
+            checkColour(name + " albedo", m.albedo, 1.0);
+            checkRange(name + " schlick", m.schlick, 0.0, 1.0);
+        }
+        checkRange(name + " roughness", m.roughness, 0.0, 1.0, true);
+    }
+    for (std::size_t i = 0; i < s.objects.size(); ++i) {
+        const Object& o = s.objects[i];
+        const std::string name = fmt::format("object '{}'", o.name);
+        if (o.material < 0 || std::size_t(o.material) >= s.materials.size())
+            fail(fmt::format("{} names material {}, but the scene has {}", name, o.material, s.materials.size()));
+        checkNode(name, o.root, 0);
+    }
+}
+
+}  // namespace caustica
