@@ -2,7 +2,8 @@
 # layer on (the fixtures in vk_test.hpp fail a test on any validation message).
 file(GLOB CAUSTICA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(caustica_tests ${CAUSTICA_TEST_SOURCES})
-target_link_libraries(caustica_tests PRIVATE caustica_engine GTest::gtest GTest::gtest_main)
+find_package(nlohmann_json REQUIRED)
+target_link_libraries(caustica_tests PRIVATE caustica_engine GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(caustica_tests PRIVATE
   CAUSTICA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CAUSTICA_BINARY="$<TARGET_FILE:caustica>")

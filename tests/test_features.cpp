@@ -1,0 +1,155 @@
+// The features derived from each sample scene, the specialization constants they give, and a
+// smoke test that `caustica bench` writes its JSON (no timing is asserted).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+#include <caustica/dsl/parser.hpp>
+#include <caustica/features.hpp>
+#include <caustica/vk/pipeline.hpp>
+#include <caustica_shared.h>
+
+using namespace caustica;
+
+namespace {
+
+SceneFeatures sampleFeatures(const std::string& name) {
+    return deriveFeatures(loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name + ".scene"));
+}
+
+}  // namespace
+
+TEST(Features, Fig4GlassEllipsoidOnAFloor) {
+    const SceneFeatures f = sampleFeatures("fig4-ellipsoid");
+    ASSERT_EQ(f.objects.size(), 2u);
+    EXPECT_EQ(f.maxPerturbations, 0);
+    EXPECT_EQ(f.totalPerturbations, 0);
+    EXPECT_FALSE(f.csg());
+    EXPECT_TRUE(f.hasTransparent);
+    EXPECT_TRUE(f.hasRefraction);
+    EXPECT_TRUE(f.hasAbsorption);
+    EXPECT_TRUE(f.hasOpaque);
+    EXPECT_EQ(f.lights, 1);
+    EXPECT_TRUE(f.environment);
+    EXPECT_TRUE(f.boundsGiven);
+    EXPECT_TRUE(f.clipped);  // the floor is a plane
+    EXPECT_EQ(f.objects[0].name, "lens");
+    EXPECT_TRUE(f.objects[0].transparent && f.objects[0].changesIndex && f.objects[0].absorbs);
+    EXPECT_FALSE(f.objects[0].unbounded);
+    EXPECT_EQ(f.objects[1].name, "floor");
+    EXPECT_FALSE(f.objects[1].transparent);
+    EXPECT_TRUE(f.objects[1].unbounded);
+}
+
+TEST(Features, Fig5ThreePerturbationsOnOneShape) {
+    const SceneFeatures f = sampleFeatures("fig5-perturbed");
+    ASSERT_EQ(f.objects.size(), 2u);
+    EXPECT_EQ(f.maxPerturbations, 3);
+    EXPECT_EQ(f.totalPerturbations, 3);
+    EXPECT_EQ(f.objects[0].name, "blob");
+    EXPECT_EQ(f.objects[0].shapes, 1);
+    EXPECT_EQ(f.objects[0].maxPerturbations, 3);
+    EXPECT_EQ(f.objects[1].maxPerturbations, 0);
+    EXPECT_FALSE(f.csg());
+    EXPECT_TRUE(f.hasRefraction);
+    EXPECT_TRUE(f.hasAbsorption);
+    EXPECT_EQ(f.lights, 1);
+}
+
+TEST(Features, Fig6SubtractIntersectAndAbsorbingLiquid) {
+    const SceneFeatures f = sampleFeatures("fig6-vessel");
+    ASSERT_EQ(f.objects.size(), 3u);
+    EXPECT_EQ(f.maxPerturbations, 0);
+    EXPECT_TRUE(f.hasSubtract);
+    EXPECT_TRUE(f.hasIntersect);
+    EXPECT_FALSE(f.hasUnion);
+    EXPECT_TRUE(f.csg());
+    EXPECT_TRUE(f.objects[0].hasSubtract && !f.objects[0].hasIntersect);
+    EXPECT_EQ(f.objects[0].shapes, 3);
+    EXPECT_TRUE(f.objects[1].hasIntersect && !f.objects[1].hasSubtract);
+    EXPECT_FALSE(f.objects[2].csg());
+    EXPECT_TRUE(f.hasTransparent);
+    EXPECT_TRUE(f.hasRefraction);
+    EXPECT_TRUE(f.hasAbsorption);
+    EXPECT_TRUE(f.objects[1].absorbs);
+    EXPECT_EQ(f.lights, 1);
+}
+
+TEST(Features, IndexOneAndNoAbsorptionAreNoFeatures) {
+    const Scene s = parseScene(R"(
+light { direction 0 -1 0  irradiance 1 1 1 }
+light { direction 0.2 -1 0  irradiance 1 1 1 }
+light { direction -0.2 -1 0  irradiance 1 1 1 }
+material clear { ior 1 }
+material white { albedo 1 1 1 }
+object a { material clear  union { sphere { center 0 0 0 radius 0.5 } } }
+object b { material white  sphere { center 1 0 0 radius 0.2 } }
+)",
+                               "t.scene");
+    const SceneFeatures f = deriveFeatures(s);
+    EXPECT_TRUE(f.hasTransparent);
+    EXPECT_FALSE(f.hasRefraction);
+    EXPECT_FALSE(f.hasAbsorption);
+    EXPECT_FALSE(f.csg());  // a tree of one child packs as that child
+    EXPECT_FALSE(f.environment);
+    EXPECT_FALSE(f.boundsGiven);
+    EXPECT_FALSE(f.clipped);
+    EXPECT_EQ(f.lights, 3);
+}
+
+TEST(Features, SpecializationConstantsFromFeatures) {
+    SceneFeatures f;
+    f.maxPerturbations = 3;
+    f.hasSubtract = true;
+    f.hasTransparent = true;
+    f.lights = 2;
+    vk::SpecConstants expected;
+    expected.set(gpu::SPEC_MAX_PERTURBATIONS, 3u)
+        .set(gpu::SPEC_HAS_CSG, true)
+        .set(gpu::SPEC_HAS_TRANSPARENT, true)
+        .set(gpu::SPEC_HAS_REFRACTION, false)
+        .set(gpu::SPEC_HAS_ABSORPTION, false)
+        .set(gpu::SPEC_LIGHT_COUNT, 2u);
+    EXPECT_EQ(specializationConstants(f).key(), expected.key());
+    // Fig. 4 and Fig. 6 differ (tree operations), so their pipelines are cached apart.
+    EXPECT_NE(specializationConstants(sampleFeatures("fig4-ellipsoid")).key(),
+              specializationConstants(sampleFeatures("fig6-vessel")).key());
+}
+
+TEST(BenchCli, QuickRunWritesJson) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "caustica_bench_test";
+    std::filesystem::create_directories(dir);
+    const std::filesystem::path json = dir / "bench.json", csv = dir / "bench.csv";
+    std::filesystem::remove(json);
+    const std::string command = std::string("'") + CAUSTICA_BINARY + "' bench '" + CAUSTICA_SOURCE_DIR +
+                                "/samples/fig4-ellipsoid.scene' --quick --sizes 32x24 --slices 8 --runs 1 --warmup 0 "
+                                "--compare-general --json '" + json.string() + "' --csv '" + csv.string() +
+                                "' > /dev/null 2>&1";
+    const int status = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+    std::ifstream in(json);
+    ASSERT_TRUE(in) << json;
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_TRUE(j.at("device").is_string());
+    ASSERT_EQ(j.at("results").size(), 2u);
+    for (const auto& r : j.at("results")) {
+        EXPECT_EQ(r.at("scene"), "fig4-ellipsoid");
+        EXPECT_EQ(r.at("width"), 32);
+        EXPECT_EQ(r.at("height"), 24);
+        EXPECT_EQ(r.at("slices"), 8);
+        for (const char* key : {"light_ms", "view_ms", "gpu_ms", "wall_ms"})
+            for (const char* s : {"median", "min", "max"}) EXPECT_TRUE(r.at(key).at(s).is_number()) << key << s;
+        EXPECT_GT(r.at("wall_ms").at("median").get<double>(), 0.0);
+        EXPECT_TRUE(r.at("ratio").is_number());
+    }
+    EXPECT_EQ(j["results"][0]["mode"], "general");
+    EXPECT_EQ(j["results"][1]["mode"], "specialized");
+    EXPECT_TRUE(std::filesystem::file_size(csv) > 0);
+}

@@ -1,0 +1,187 @@
+// Leaving work out must not change the picture: the shaders specialized to a scene's features,
+// the planes in front of and behind the objects, and the view rays that meet no object's box,
+// each against the general sweep that does all of it, per sample and on scenes made to switch
+// single features off. Tiny sizes, validation on.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <fmt/format.h>
+
+#include <caustica/dsl/overrides.hpp>
+#include <caustica/dsl/parser.hpp>
+#include <caustica/features.hpp>
+#include <caustica/renderer.hpp>
+
+#include "vk_test.hpp"
+
+using namespace caustica;
+
+namespace {
+
+Scene sample(const std::string& name, int width = 96, int height = 72, int slices = 32) {
+    Scene s = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name + ".scene");
+    applyOverride(s, "width", std::to_string(width));
+    applyOverride(s, "height", std::to_string(height));
+    applyOverride(s, "slices", std::to_string(slices));
+    return s;
+}
+
+RenderOptions general() {
+    RenderOptions o;
+    o.specialize = false;
+    o.skipEmptyPlanes = false;
+    o.skipEmptyPixels = false;
+    return o;
+}
+
+struct Difference {
+    double maxAbs = 0.0;   // largest per-channel difference
+    double meanAbs = 0.0;  // mean over all channels
+    double peak = 0.0;     // largest value of the reference, for scale
+};
+
+Difference compare(const ImageRGBA& a, const ImageRGBA& b) {
+    Difference d;
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    if (a.pixels.size() != b.pixels.size()) return d;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        EXPECT_TRUE(std::isfinite(a.pixels[i]) && std::isfinite(b.pixels[i]));
+        const double e = std::abs(double(a.pixels[i]) - double(b.pixels[i]));
+        d.maxAbs = std::max(d.maxAbs, e);
+        d.meanAbs += e;
+        d.peak = std::max(d.peak, double(std::abs(a.pixels[i])));
+    }
+    d.meanAbs /= double(a.pixels.size());
+    return d;
+}
+
+// Float tolerance: the specialized shaders evaluate the same expressions, but constant folding,
+// a ray stepped over empty planes in one step instead of many, and light carried over fewer
+// planes round differently. A caustic's bright texels are where that shows most.
+void expectSame(const ImageRGBA& reference, const ImageRGBA& image, const std::string& what) {
+    const Difference d = compare(reference, image);
+    EXPECT_LE(d.meanAbs, 1e-4 * std::max(1.0, d.peak)) << what << ": mean difference " << d.meanAbs;
+    EXPECT_LE(d.maxAbs, 2e-3 * std::max(1.0, d.peak)) << what << ": largest difference " << d.maxAbs << " (peak "
+                                                      << d.peak << ")";
+}
+
+class Specialization : public test::VulkanTest {
+protected:
+    // One renderer for the whole binary: its pipeline cache keeps the general and every
+    // specialized pipeline, so each is compiled once (lavapipe compiles slowly).
+    RenderResult render(const Scene& scene, const RenderOptions& options) {
+        static Renderer renderer(context());
+        return renderer.render(scene, options);
+    }
+};
+
+class SampleSpecialization : public Specialization, public ::testing::WithParamInterface<const char*> {};
+
+}  // namespace
+
+TEST_P(SampleSpecialization, SpecializedEqualsGeneral) {
+    const Scene scene = sample(GetParam());
+    const RenderResult reference = render(scene, general());
+    const RenderResult specialized = render(scene, RenderOptions{});
+    EXPECT_EQ(reference.specialization, "");
+    EXPECT_NE(specialized.specialization, "");
+    expectSame(reference.image, specialized.image, GetParam());
+}
+
+TEST_P(SampleSpecialization, EachOptimisationAloneKeepsTheImage) {
+    const Scene scene = sample(GetParam(), 48, 36, 16);
+    const RenderResult reference = render(scene, general());
+    for (int which = 0; which < 3; ++which) {
+        RenderOptions o = general();
+        (which == 0 ? o.specialize : which == 1 ? o.skipEmptyPlanes : o.skipEmptyPixels) = true;
+        expectSame(reference.image, render(scene, o).image,
+                   fmt::format("{} with {}", GetParam(), which == 0 ? "specialize" : which == 1 ? "skipEmptyPlanes" : "skipEmptyPixels"));
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, SampleSpecialization,
+                         ::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
+                         [](const auto& info) {
+                             std::string n = info.param;
+                             std::replace(n.begin(), n.end(), '-', '_');
+                             return n;
+                         });
+
+// The samples leave some constants on; these scenes switch them off one at a time.
+TEST_F(Specialization, FeaturelessScenesEqualGeneral) {
+    const char* scenes[] = {
+        // Opaque only: no media, no tree, no perturbations; a sphere floating above a floor, with
+        // sky around it (empty pixels) and planes in front of and behind it.
+        R"(render { width 48 height 36 slices 16 }
+camera { eye 0 1.2 3  target 0 0.4 0  fov 40 }
+light { direction -0.3 -1 -0.5  irradiance 2 2 2 }
+environment { radiance 0.1 0.2 0.3 }
+bounds { min -1.5 -0.05 -1.5  max 1.5 1.2 1.5 }
+material white { albedo 0.8 0.8 0.8  schlick 0.5 }
+object ball { material white  sphere { center 0 0.5 0  radius 0.3 } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)",
+        // Transparent, index 1, absorbing: media without refraction.
+        R"(render { width 48 height 36 slices 16 }
+camera { eye 0 1.2 3  target 0 0.4 0  fov 40 }
+light { direction -0.3 -1 -0.5  irradiance 2 2 2 }
+bounds { min -1.5 -0.05 -1.5  max 1.5 1.2 1.5 }
+material tint { ior 1  absorption 3 1 0.2 }
+material white { albedo 0.8 0.8 0.8 }
+object ball { material tint  sphere { center 0 0.5 0  radius 0.35 } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)",
+        // Glass without absorption, two lights.
+        R"(render { width 48 height 36 slices 16 }
+camera { eye 0 1.2 3  target 0 0.4 0  fov 40 }
+light { direction -0.3 -1 -0.5  irradiance 2 2 2 }
+light { direction 0.4 -1 -0.2  irradiance 1 0.5 0.5 }
+environment { radiance 0.05 0.05 0.05 }
+bounds { min -1.5 -0.05 -1.5  max 1.5 1.2 1.5 }
+material glass { ior 1.5 }
+material white { albedo 0.8 0.8 0.8 }
+object ball { material glass  ellipsoid { center 0 0.5 0  radii 0.4 0.3 0.3 } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)",
+    };
+    int i = 0;
+    for (const char* text : scenes) {
+        const Scene scene = parseScene(text, fmt::format("featureless{}.scene", i++));
+        const SceneFeatures f = deriveFeatures(scene);
+        EXPECT_FALSE(f.csg());
+        EXPECT_EQ(f.maxPerturbations, 0);
+        expectSame(render(scene, general()).image, render(scene, RenderOptions{}).image,
+                   fmt::format("scene {}: {}", i - 1, describe(f)));
+    }
+}
+
+// The floor's box is a thin slab, so the planes in front of it and the sky are skipped.
+TEST_F(Specialization, SkipsPlanesAndPixelsTheSceneCannotShow) {
+    const Scene scene = sample("fig4-ellipsoid", 64, 48, 64);
+    const RenderResult all = render(scene, general());
+    EXPECT_EQ(all.firstPlane, 1);
+    EXPECT_EQ(all.lastPlane, 63);
+    const RenderResult skipped = render(scene, RenderOptions{});
+    EXPECT_GT(skipped.firstPlane, 1);
+    EXPECT_LE(skipped.lastPlane, 63);
+    EXPECT_LT(skipped.dispatches, all.dispatches);
+}
+
+TEST_F(Specialization, PassTimingsSplitTheSweep) {
+    if (!context().timestampsSupported()) GTEST_SKIP() << "no timestamps on this queue";
+    const Scene scene = sample("fig4-ellipsoid", 32, 24, 16);
+    RenderOptions o;
+    o.passTimings = true;
+    o.firstSubmissionPlanes = 3;  // several submissions
+    const RenderResult r = render(scene, o);
+    EXPECT_GT(r.lightMs, 0.0);
+    EXPECT_GT(r.viewMs, 0.0);
+    EXPECT_LE(r.lightMs + r.viewMs, r.gpuMs * 1.05 + 0.1);
+    const RenderResult plain = render(scene, RenderOptions{});
+    EXPECT_LT(plain.lightMs, 0.0);
+    EXPECT_LT(plain.viewMs, 0.0);
+}
