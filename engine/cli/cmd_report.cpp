@@ -1,0 +1,665 @@
+// `caustica report [SCENES...] [--out DIR] [--quick] [--width W --height H] [--sizes LIST]
+//  [--slices LIST] [--spp LIST] [--device D] [--validate] [--quiet]`:
+// measures the plane sweep against the reference. For each scene (default samples/*.scene) the
+// sweep runs over the grid of sizes x slices, the reference runs at the largest size at the
+// given sample counts, and each is compared with the converged reference of its size (the
+// highest spp, seed 1; cached in DIR/cache by scene content, size, spp and seed) over the pixels
+// the reference covers (docs/reference.md). The reference's series uses other seeds, so that it
+// is never compared with itself. Writes DIR/report.csv, DIR/<scene>-error-time.png (gnuplot),
+// DIR/<scene>-images.png (sweep at its best setting | converged reference | difference x4) and
+// DIR/README.md. Exit codes: 0 written; 2 a scene or an option is invalid; 1 the device or a file
+// failed, or validation reported anything.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <caustica/dsl/overrides.hpp>
+#include <caustica/dsl/parser.hpp>
+#include <caustica/image.hpp>
+#include <caustica/metrics.hpp>
+#include <caustica/reference.hpp>
+#include <caustica/renderer.hpp>
+#include <caustica/vk/context.hpp>
+
+#include "command.hpp"
+#include "report_analysis.hpp"
+
+namespace fs = std::filesystem;
+
+namespace caustica::cli {
+
+namespace {
+
+using report::Row;
+
+struct Size {
+    int width = 0, height = 0;
+    std::string str() const { return fmt::format("{}x{}", width, height); }
+};
+
+struct ReportCliOptions {
+    std::vector<std::string> scenes;
+    std::string out = "docs/report";
+    bool quick = false;
+    std::optional<int> width, height;
+    std::vector<std::string> sizes;
+    std::vector<int> slices;
+    std::vector<int> spp;
+    std::string device;
+    bool validate = false;
+    bool quiet = false;
+};
+
+struct Settings {
+    std::vector<Size> sizes;  // largest first
+    std::vector<int> slices;  // increasing
+    std::vector<int> spp;     // increasing; the last is the converged reference
+};
+
+constexpr std::uint64_t kConvergedSeed = 1;
+
+std::string readFile(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot read " + path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::string contentHash(const std::string& bytes) {  // FNV-1a, 64 bits
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    return fmt::format("{:016x}", h);
+}
+
+std::optional<Size> parseSize(const std::string& text) {
+    const auto x = text.find('x');
+    if (x == std::string::npos) return std::nullopt;
+    try {
+        std::size_t a = 0, b = 0;
+        const int w = std::stoi(text.substr(0, x), &a);
+        const int h = std::stoi(text.substr(x + 1), &b);
+        if (a != x || b != text.size() - x - 1 || w <= 0 || h <= 0) return std::nullopt;
+        return Size{w, h};
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+}
+
+std::string cpuModel() {
+    std::ifstream in("/proc/cpuinfo");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("model name", 0) == 0) {
+            const auto colon = line.find(':');
+            if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
+        }
+    return "unknown CPU";
+}
+
+std::string loadAverage() {
+    std::ifstream in("/proc/loadavg");
+    double a = 0, b = 0, c = 0;
+    if (in >> a >> b >> c) return fmt::format("{:.1f} / {:.1f} / {:.1f}", a, b, c);
+    return "unknown";
+}
+
+std::string shellQuoted(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+// The converged reference of one size: from the cache, or rendered and cached.
+struct Converged {
+    ImageRGBA image, coverage;
+    double seconds = 0.0;
+    bool cached = false;
+};
+
+Converged convergedReference(ReferenceRenderer& reference, const Scene& scene, const std::string& hash, Size size,
+                             int spp, const fs::path& cacheDir) {
+    const std::string stem = fmt::format("{}-{}-{}spp-seed{}", hash, size.str(), spp, kConvergedSeed);
+    const fs::path imagePath = cacheDir / (stem + ".exr");
+    const fs::path coveragePath = cacheDir / (stem + "-coverage.exr");
+    const fs::path metaPath = cacheDir / (stem + ".txt");
+    Converged c;
+    if (fs::exists(imagePath) && fs::exists(coveragePath) && fs::exists(metaPath)) {
+        try {
+            c.image = readImage(imagePath.string());
+            c.coverage = readImage(coveragePath.string());
+            std::ifstream meta(metaPath);
+            std::string key;
+            while (meta >> key)
+                if (key == "seconds") meta >> c.seconds;
+            if (c.image.width == size.width && c.image.height == size.height &&
+                c.coverage.width == size.width && c.coverage.height == size.height) {
+                c.cached = true;
+                return c;
+            }
+        } catch (const std::exception&) {
+        }
+    }
+    ReferenceOptions options;
+    options.spp = spp;
+    options.seed = kConvergedSeed;
+    options.width = size.width;
+    options.height = size.height;
+    c.image = reference.render(scene, options);
+    c.coverage = reference.lastCoverage();
+    c.seconds = reference.lastStats().seconds;
+    fs::create_directories(cacheDir);
+    writeImage(imagePath.string(), c.image);
+    writeImage(coveragePath.string(), c.coverage);
+    std::ofstream meta(metaPath);
+    meta << "seconds " << c.seconds << "\nspp " << spp << "\nseed " << kConvergedSeed << "\n";
+    return c;
+}
+
+void measure(Row& row, const ImageRGBA& image, const Converged& converged) {
+    const ImageMetrics m = compareImages(image, converged.image, &converged.coverage);
+    row.measured = true;
+    row.rmse = m.rmse;
+    row.psnr = m.psnr;
+    row.meanRelError = m.meanRelError;
+    row.ssim = m.ssim;
+}
+
+// Sweep | converged reference | difference x4 (black where the reference does not cover).
+ImageRGBA sideBySide(const ImageRGBA& sweep, const Converged& converged) {
+    constexpr int kGap = 2;
+    const int w = sweep.width, h = sweep.height;
+    ImageRGBA difference = differenceImage(sweep, converged.image, 4.0f);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            if (converged.coverage.at(x, y)[0] <= 0.5f)
+                for (int c = 0; c < 3; ++c) difference.at(x, y)[c] = 0.0f;
+    ImageRGBA out(3 * w + 2 * kGap, h);
+    for (std::size_t i = 3; i < out.pixels.size(); i += 4) out.pixels[i] = 1.0f;
+    const ImageRGBA* panels[3] = {&sweep, &converged.image, &difference};
+    for (int p = 0; p < 3; ++p)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 4; ++c) out.at(p * (w + kGap) + x, y)[c] = panels[p]->at(x, y)[c];
+    return out;
+}
+
+bool gnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
+
+// Error (RMSE) against wall time, log-log: the reference's series, and the sweep at every size.
+bool writePlot(const fs::path& png, const std::string& scene, const std::vector<Row>& rows, const Settings& settings,
+               const fs::path& workDir) {
+    fs::create_directories(workDir);
+    std::vector<std::string> plots;
+    {
+        std::ofstream ref(workDir / "reference.dat");
+        for (const Row& r : rows)
+            if (r.scene == scene && r.method == "reference" && r.measured && r.rmse > 0)
+                ref << r.wallMs / 1000.0 << " " << r.rmse << " " << r.spp << "\n";
+        plots.push_back(fmt::format("{0} using 1:2 with linespoints lw 2 pt 7 title 'reference {1} (labels: spp)', "
+                                    "{0} using 1:2:(sprintf('%d',$3)) with labels offset 0,0.9 notitle",
+                                    shellQuoted((workDir / "reference.dat").string()), settings.sizes[0].str()));
+    }
+    for (const Size& size : settings.sizes) {
+        const fs::path dat = workDir / ("sweep-" + size.str() + ".dat");
+        std::ofstream out(dat);
+        for (const Row& r : rows)
+            if (r.scene == scene && r.method == "sweep" && r.width == size.width && r.height == size.height &&
+                r.measured && r.rmse > 0)
+                out << r.wallMs / 1000.0 << " " << r.rmse << " " << r.slices << "\n";
+        plots.push_back(fmt::format("{0} using 1:2 with linespoints lw 2 pt 5 title 'sweep {1} (labels: slices)', "
+                                    "{0} using 1:2:(sprintf('%d',$3)) with labels offset 0,-0.9 notitle",
+                                    shellQuoted(dat.string()), size.str()));
+    }
+    const fs::path script = workDir / "plot.gp";
+    {
+        std::ofstream gp(script);
+        gp << "set terminal pngcairo size 800,520 noenhanced font ',10'\n";
+        gp << "set output " << shellQuoted(png.string()) << "\n";
+        gp << "set logscale xy\nset grid xtics ytics mxtics mytics\nset key outside bottom center horizontal\n";
+        gp << "set xlabel 'wall time (s)'\n";
+        gp << "set ylabel 'RMSE against the converged reference of the same size'\n";
+        gp << "set title " << shellQuoted(scene + ": error against run time") << "\n";
+        gp << "plot ";
+        for (std::size_t i = 0; i < plots.size(); ++i) gp << (i ? ", \\\n     " : "") << plots[i];
+        gp << "\n";
+    }
+    const std::string command = "gnuplot " + shellQuoted(script.string()) + " 2>&1";
+    return std::system(command.c_str()) == 0;
+}
+
+std::string fmtSeconds(double s) {
+    if (s < 1.0) return fmt::format("{:.0f} ms", s * 1000.0);
+    if (s < 100.0) return fmt::format("{:.1f} s", s);
+    return fmt::format("{:.0f} s", s);
+}
+
+std::string summary(const std::vector<Row>& rows, const std::vector<std::string>& scenes, const Settings& settings,
+                    const std::string& device, const std::string& machine, bool plots,
+                    const std::map<std::string, double>& convergedSeconds) {
+    std::string md;
+    const Size main = settings.sizes[0];
+    md += "# Report: the plane sweep against the reference\n\n";
+    md += "Made by `caustica report` (see the end of this page for the command and the settings). Errors are "
+          "measured against the converged reference of the same size, only over the pixels the reference covers "
+          "(its coverage image; caustics seen through glass are not rendered by the reference, "
+          "[docs/reference.md](../reference.md)). Times are wall times of the render calls. Data: "
+          "[report.csv](report.csv).\n\n";
+    md += fmt::format("Device: {}. Machine: {}.\n\n", device, machine);
+
+    md += fmt::format("## Summary ({})\n\n", main.str());
+    md += "| scene | sweep best RMSE (slices) | sweep reaches it at (slices) | reference reaches that RMSE at | "
+          "speed-up at equal error | converged reference |\n";
+    md += "|---|---|---|---|---|---|\n";
+    std::vector<std::string> notes;
+    for (const std::string& scene : scenes) {
+        std::vector<report::Point> sweep, reference;
+        std::vector<int> sweepSlices;
+        for (const Row& r : rows) {
+            if (r.scene != scene || !r.measured || r.width != main.width || r.height != main.height) continue;
+            if (r.method == "sweep") sweep.push_back({r.wallMs / 1000.0, r.rmse}), sweepSlices.push_back(r.slices);
+            if (r.method == "reference") reference.push_back({r.wallMs / 1000.0, r.rmse});
+        }
+        const auto best = report::bestPoint(sweep);
+        const auto c = convergedSeconds.find(scene);
+        const std::string convergedText = fmt::format(
+            "{} spp, {}", settings.spp.back(), c != convergedSeconds.end() ? fmtSeconds(c->second) : "?");
+        if (!best) {
+            md += fmt::format("| {} | – | – | – | – | {} |\n", scene, convergedText);
+            continue;
+        }
+        const report::Point& b = sweep[best->best];
+        const report::Point& f = sweep[best->fastest];
+        const report::TimeToError t = report::timeToReach(reference, f.error);
+        std::string refText = "–", speedup = "–";
+        if (t.kind != report::TimeToError::Kind::Unknown) {
+            refText = fmtSeconds(t.seconds);
+            std::string mark;
+            if (t.kind == report::TimeToError::Kind::AtOrBeforeFirst) {
+                refText = "≤ " + refText;
+                mark = " (at most)";
+            } else if (t.kind == report::TimeToError::Kind::Extrapolated) {
+                refText = "≈ " + refText + " (extrapolated)";
+                mark = " (extrapolated)";
+            }
+            speedup = fmt::format("{:.2g}×{}", t.seconds / f.seconds, mark);
+        }
+        md += fmt::format("| {} | {:.4g} ({}) | {} ({}) | {} | {} | {} |\n", scene, b.error, sweepSlices[best->best],
+                          fmtSeconds(f.seconds), sweepSlices[best->fastest], refText, speedup, convergedText);
+    }
+    md += "\n\"Reaches it at\": the fastest setting whose RMSE is within 5 % of the best. The reference's time is "
+          "its RMSE-against-time curve (the spp series, seeds other than the converged image's) interpolated "
+          "linearly in log-log; \"≤\" means its cheapest run is already as good, \"extrapolated\" means the "
+          "sweep's error is below every point of the series and the curve was extended with its fitted slope "
+          "(or error ∝ time^-1/2 when it does not fall). The series' errors include the converged reference's "
+          "own noise, so the lowest points flatten; the sweep's error includes that noise too.\n\n";
+
+    md += "## Error with slices (RMSE; wall time below)\n\n";
+    md += "| scene | size |";
+    for (int s : settings.slices) md += fmt::format(" {} |", s);
+    md += " log-log slope |\n|---|---|";
+    for (std::size_t i = 0; i < settings.slices.size(); ++i) md += "---|";
+    md += "---|\n";
+    for (const std::string& scene : scenes)
+        for (const Size& size : settings.sizes) {
+            std::string errors = fmt::format("| {} | {} |", scene, size.str());
+            std::string times = "| | |";
+            std::vector<double> xs, es;
+            for (int s : settings.slices) {
+                const Row* found = nullptr;
+                for (const Row& r : rows)
+                    if (r.scene == scene && r.method == "sweep" && r.width == size.width &&
+                        r.height == size.height && r.slices == s && r.measured)
+                        found = &r;
+                if (found) {
+                    errors += fmt::format(" {:.4g} |", found->rmse);
+                    times += fmt::format(" {} |", fmtSeconds(found->wallMs / 1000.0));
+                    xs.push_back(s), es.push_back(found->rmse);
+                } else {
+                    errors += " – |";
+                    times += " |";
+                }
+            }
+            const double slope = report::logLogSlope(xs, es);
+            errors += std::isfinite(slope) ? fmt::format(" {:.2f} |", slope) : std::string(" – |");
+            md += errors + "\n" + times + " |\n";
+        }
+    md += "\nThe slope is that of log(RMSE) against log(slices): 0 means more slices no longer help (the error "
+          "left is the sweep's approximation, or the reference's noise).\n\n";
+
+    md += fmt::format("## Reference series ({}, RMSE against the {}-spp image)\n\n", main.str(), settings.spp.back());
+    md += "| scene |";
+    for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) md += fmt::format(" {} spp |", settings.spp[i]);
+    md += "\n|---|";
+    for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) md += "---|";
+    md += "\n";
+    for (const std::string& scene : scenes) {
+        md += "| " + scene + " |";
+        for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) {
+            const Row* found = nullptr;
+            for (const Row& r : rows)
+                if (r.scene == scene && r.method == "reference" && r.spp == settings.spp[i] && r.measured) found = &r;
+            md += found ? fmt::format(" {:.4g} ({}) |", found->rmse, fmtSeconds(found->wallMs / 1000.0))
+                        : std::string(" – |");
+        }
+        md += "\n";
+    }
+    md += "\n## Plots and images\n\n";
+    for (const std::string& scene : scenes) {
+        md += "### " + scene + "\n\n";
+        if (plots) md += fmt::format("![{0}: RMSE against wall time]({0}-error-time.png)\n\n", scene);
+        md += fmt::format("![{0}: sweep at its best setting, converged reference, difference x4]({0}-images.png)\n\n",
+                          scene);
+        md += "Left: the sweep at its best setting; middle: the converged reference; right: |difference| × 4 "
+              "(black where the reference does not cover the pixel).\n\n";
+    }
+    return md;
+}
+
+int runReport(const ReportCliOptions& options) {
+    // Settings.
+    Settings settings;
+    if (options.quick) {
+        settings.sizes = {{48, 36}, {24, 18}};
+        settings.slices = {8, 16, 32};
+        settings.spp = {4, 16, 64};
+    } else {
+        settings.sizes = {{320, 240}, {160, 120}, {80, 60}};
+        settings.slices = {32, 64, 128, 256, 512, 1024};
+        settings.spp = {4, 16, 64, 256, 1024};
+    }
+    if (options.width.has_value() != options.height.has_value()) {
+        fmt::print(stderr, "caustica report: error: --width and --height go together\n");
+        return kExitInvalid;
+    }
+    if (options.width) {
+        const int w = *options.width, h = *options.height;
+        if (w <= 0 || h <= 0) {
+            fmt::print(stderr, "caustica report: error: the size must be positive\n");
+            return kExitInvalid;
+        }
+        settings.sizes = {{w, h}};
+        for (int d : options.quick ? std::vector<int>{2} : std::vector<int>{2, 4})
+            if (w / d >= 8 && h / d >= 8) settings.sizes.push_back({w / d, h / d});
+    }
+    if (!options.sizes.empty()) {
+        settings.sizes.clear();
+        for (const std::string& s : options.sizes) {
+            const auto size = parseSize(s);
+            if (!size) {
+                fmt::print(stderr, "caustica report: error: size '{}' is not WxH\n", s);
+                return kExitInvalid;
+            }
+            settings.sizes.push_back(*size);
+        }
+    }
+    if (!options.slices.empty()) settings.slices = options.slices;
+    if (!options.spp.empty()) settings.spp = options.spp;
+    for (int v : settings.slices)
+        if (v <= 0) return fmt::print(stderr, "caustica report: error: slices must be positive\n"), kExitInvalid;
+    for (int v : settings.spp)
+        if (v <= 0) return fmt::print(stderr, "caustica report: error: spp must be positive\n"), kExitInvalid;
+    std::stable_sort(settings.sizes.begin(), settings.sizes.end(), [](const Size& a, const Size& b) {
+        return std::int64_t(a.width) * a.height > std::int64_t(b.width) * b.height;
+    });
+    std::sort(settings.slices.begin(), settings.slices.end());
+    settings.slices.erase(std::unique(settings.slices.begin(), settings.slices.end()), settings.slices.end());
+    std::sort(settings.spp.begin(), settings.spp.end());
+    settings.spp.erase(std::unique(settings.spp.begin(), settings.spp.end()), settings.spp.end());
+
+    // Scenes.
+    std::vector<std::string> paths = options.scenes;
+    if (paths.empty()) {
+        fs::path dir = "samples";
+        if (!fs::is_directory(dir)) dir = fs::path(CAUSTICA_SOURCE_DIR) / "samples";
+        if (fs::is_directory(dir))
+            for (const auto& entry : fs::directory_iterator(dir))
+                if (entry.path().extension() == ".scene") paths.push_back(entry.path().string());
+        std::sort(paths.begin(), paths.end());
+        if (paths.empty()) {
+            fmt::print(stderr, "caustica report: error: no scenes given and no samples/*.scene found\n");
+            return kExitInvalid;
+        }
+    }
+    struct Input {
+        std::string path, name, hash;
+        Scene scene;
+    };
+    std::vector<Input> inputs;
+    for (const std::string& path : paths) {
+        LoadResult loaded = loadSceneFile(path);
+        for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
+        if (!loaded.ok()) return kExitInvalid;
+        Input in;
+        in.path = path;
+        in.scene = std::move(*loaded.scene);
+        in.name = in.scene.name.empty() ? fs::path(path).stem().string() : in.scene.name;
+        try {
+            in.hash = contentHash(readFile(path));
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "caustica report: error: {}\n", e.what());
+            return kExitFailure;
+        }
+        inputs.push_back(std::move(in));
+    }
+
+    const fs::path outDir = options.out;
+    const fs::path cacheDir = outDir / "cache";
+    try {
+        fs::create_directories(outDir);
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return kExitFailure;
+    }
+
+    vk::ContextOptions contextOptions;
+    contextOptions.validate = options.validate;
+    contextOptions.device = options.device;
+    std::unique_ptr<vk::Context> context;
+    try {
+        context = std::make_unique<vk::Context>(contextOptions);
+    } catch (const vk::DeviceSelectionError& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return options.device.empty() ? kExitFailure : kExitInvalid;
+    }
+    const vk::DeviceInfo& device = context->deviceInfo();
+    const std::string deviceText = fmt::format("{} ({})", device.name, device.driver);
+    const std::string loadBefore = loadAverage();
+    if (!options.quiet)
+        fmt::print("device: {} ({}, {}){}\n", device.name, vk::deviceTypeName(device.type), device.driver,
+                   context->validationEnabled() ? ", validation on" : "");
+    const bool plots = gnuplotAvailable();
+    if (!plots) fmt::print(stderr, "caustica report: warning: gnuplot not found, the plots are skipped\n");
+
+    std::vector<Row> rows;
+    std::vector<std::string> sceneNames;
+    std::map<std::string, double> convergedSeconds;
+    const auto started = std::chrono::steady_clock::now();
+    try {
+        Renderer sweep(*context);
+        ReferenceRenderer reference(*context);
+        for (Input& in : inputs) {
+            sceneNames.push_back(in.name);
+            auto sized = [&](Size size, std::optional<int> slices) {
+                Scene s = in.scene;
+                applyOverride(s, "width", std::to_string(size.width));
+                applyOverride(s, "height", std::to_string(size.height));
+                if (slices) applyOverride(s, "slices", std::to_string(*slices));
+                return s;
+            };
+            // Converged references, one per size.
+            std::vector<Converged> converged;
+            for (const Size& size : settings.sizes) {
+                converged.push_back(convergedReference(reference, sized(size, std::nullopt), in.hash, size,
+                                                       settings.spp.back(), cacheDir));
+                const Converged& c = converged.back();
+                if (!options.quiet)
+                    fmt::print("{} reference {} {} spp: {} ({})\n", in.name, size.str(), settings.spp.back(),
+                               fmtSeconds(c.seconds), c.cached ? "cached" : "rendered, cached");
+                Row row;
+                row.scene = in.name, row.method = "reference", row.width = size.width, row.height = size.height;
+                row.spp = settings.spp.back(), row.device = device.name, row.wallMs = c.seconds * 1000.0;
+                rows.push_back(row);
+                if (&size == &settings.sizes.front()) convergedSeconds[in.name] = c.seconds;
+                std::fflush(stdout);
+            }
+            // The reference's series at the largest size, after an untimed pass that builds its pipelines.
+            const Size main = settings.sizes.front();
+            const Scene mainScene = sized(main, std::nullopt);
+            if (settings.spp.size() > 1) {
+                ReferenceOptions warm;
+                warm.spp = 1;
+                warm.width = settings.sizes.back().width, warm.height = settings.sizes.back().height;
+                (void)reference.render(sized(settings.sizes.back(), std::nullopt), warm);
+            }
+            for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) {
+                ReferenceOptions ro;
+                ro.spp = settings.spp[i];
+                ro.seed = kConvergedSeed + 1 + i;
+                ro.width = main.width, ro.height = main.height;
+                const ImageRGBA image = reference.render(mainScene, ro);
+                Row row;
+                row.scene = in.name, row.method = "reference", row.width = main.width, row.height = main.height;
+                row.spp = settings.spp[i], row.device = device.name;
+                row.wallMs = reference.lastStats().seconds * 1000.0;
+                measure(row, image, converged.front());
+                if (!options.quiet)
+                    fmt::print("{} reference {} {} spp: {} rmse {:.4g}\n", in.name, main.str(), row.spp,
+                               fmtSeconds(row.wallMs / 1000.0), row.rmse);
+                std::fflush(stdout);
+                rows.push_back(row);
+            }
+            // The sweep over sizes x slices, after an untimed render that builds its pipelines.
+            (void)sweep.render(sized(settings.sizes.back(), settings.slices.front()));
+            ImageRGBA bestImage;
+            double bestError = std::numeric_limits<double>::infinity();
+            for (std::size_t k = 0; k < settings.sizes.size(); ++k) {
+                const Size size = settings.sizes[k];
+                for (int slices : settings.slices) {
+                    const RenderResult result = sweep.render(sized(size, slices));
+                    Row row;
+                    row.scene = in.name, row.method = "sweep", row.width = size.width, row.height = size.height;
+                    row.slices = slices, row.device = device.name;
+                    row.gpuMs = result.gpuTimeAvailable() ? result.gpuMs : -1.0;
+                    row.wallMs = result.wallMs;
+                    measure(row, result.image, converged[k]);
+                    if (!options.quiet)
+                        fmt::print("{} sweep {} {} slices: {} rmse {:.4g}\n", in.name, size.str(), slices,
+                                   fmtSeconds(row.wallMs / 1000.0), row.rmse);
+                    std::fflush(stdout);
+                    if (k == 0 && std::isfinite(row.rmse) && row.rmse < bestError) {
+                        bestError = row.rmse;
+                        bestImage = result.image;
+                    }
+                    rows.push_back(row);
+                }
+            }
+            if (bestImage.width > 0)
+                writeImage((outDir / (in.name + "-images.png")).string(), sideBySide(bestImage, converged.front()));
+            // Keep what is measured so far.
+            report::writeCsv((outDir / "report.csv").string(), rows);
+        }
+    } catch (const std::invalid_argument& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return kExitInvalid;
+    } catch (const ResourceError& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return kExitInvalid;
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return kExitFailure;
+    }
+    const double totalSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+
+    bool plotted = plots;
+    try {
+        report::writeCsv((outDir / "report.csv").string(), rows);
+        if (plots) {
+            const fs::path work = fs::temp_directory_path() / fmt::format("caustica-report-{}", ::getpid());
+            for (const std::string& scene : sceneNames)
+                if (!writePlot(outDir / (scene + "-error-time.png"), scene, rows, settings, work / scene)) {
+                    fmt::print(stderr, "caustica report: warning: gnuplot failed for {}\n", scene);
+                    plotted = false;
+                }
+            fs::remove_all(work);
+        }
+        std::string machine = fmt::format("{}, {} logical cores, load average {} (1/5/15 min) before and {} after",
+                                          cpuModel(), std::thread::hardware_concurrency(), loadBefore, loadAverage());
+        std::string md = summary(rows, sceneNames, settings, deviceText, machine, plotted, convergedSeconds);
+        md += "## How this was made\n\n";
+        std::string sizes, slices, spp, scenes;
+        for (const Size& s : settings.sizes) sizes += (sizes.empty() ? "" : ",") + s.str();
+        for (int s : settings.slices) slices += (slices.empty() ? "" : ",") + std::to_string(s);
+        for (int s : settings.spp) spp += (spp.empty() ? "" : ",") + std::to_string(s);
+        for (const Input& in : inputs) scenes += " " + in.path;
+        md += fmt::format("    caustica report{}{} --sizes {} --slices {} --spp {} --out {}\n\n",
+                          options.quick ? " --quick" : "", scenes, sizes, slices, spp, options.out);
+        md += fmt::format("Sizes {}, slices {}, reference spp {} (the last is the converged image, seed {}; the "
+                          "series uses seeds {}…), one light path per pixel and pass. The whole run took {}.\n",
+                          sizes, slices, spp, kConvergedSeed, kConvergedSeed + 1, fmtSeconds(totalSeconds));
+        std::ofstream readme(outDir / "README.md");
+        readme << md;
+        if (!readme) throw std::runtime_error("cannot write " + (outDir / "README.md").string());
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return kExitFailure;
+    }
+    if (!options.quiet) fmt::print("wrote {} ({} rows), took {}\n", (outDir / "report.csv").string(), rows.size(),
+                                   fmtSeconds(totalSeconds));
+    std::fflush(stdout);
+    if (context->validationEnabled()) {
+        const auto messages = context->validationMessages();
+        if (!messages.empty()) {
+            fmt::print(stderr, "caustica report: error: validation reported {} message(s):\n", messages.size());
+            for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
+            return kExitFailure;
+        }
+    }
+    return kExitOk;
+}
+
+const RegisterCommand registerReport(50, [](CLI::App& app) -> std::function<int()> {
+    auto options = std::make_shared<ReportCliOptions>();
+    CLI::App* sub = app.add_subcommand(
+        "report", "Measure the sweep against the converged reference: CSV, error-time plots, images, summary");
+    sub->add_option("scenes", options->scenes, "Scene files (default samples/*.scene)");
+    sub->add_option("--out", options->out, "Folder to write (the converged references are cached in DIR/cache)")
+        ->capture_default_str();
+    sub->add_flag("--quick", options->quick, "Tiny sizes and few settings (48x36 and 24x18, slices 8,16,32, spp 4,16,64)");
+    sub->add_option("--width", options->width, "Largest image width (with --height; also half and quarter sizes)");
+    sub->add_option("--height", options->height, "Largest image height");
+    sub->add_option("--sizes", options->sizes, "Sizes, WxH,... (default 320x240,160x120,80x60)")->delimiter(',');
+    sub->add_option("--slices", options->slices, "Slice counts of the sweep (default 32,64,128,256,512,1024)")
+        ->delimiter(',');
+    sub->add_option("--spp", options->spp,
+                    "Reference sample counts; the highest is the converged image (default 4,16,64,256,1024)")
+        ->delimiter(',');
+    sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
+    sub->add_flag("--validate", options->validate,
+                  "Run with the Vulkan validation layer; any message fails the command (also CAUSTICA_VALIDATE=1)");
+    sub->add_flag("-q,--quiet", options->quiet, "Print nothing but errors");
+    return [sub, options]() { return sub->parsed() ? runReport(*options) : -1; };
+});
+
+}  // namespace
+
+}  // namespace caustica::cli
