@@ -29,6 +29,7 @@
 #include <caustica/vk/error.hpp>
 
 #include "command.hpp"
+#include "command_common.hpp"
 
 namespace caustica::cli {
 
@@ -94,27 +95,11 @@ private:
     std::size_t last_ = 0;
 };
 
-int printValidation(const vk::Context& context) {
-    const auto messages = context.validationMessages();
-    if (messages.empty()) return kExitOk;
-    fmt::print(stderr, "caustica reference: error: validation reported {} message(s):\n", messages.size());
-    for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
-    return kExitFailure;
-}
-
 int runReference(const ReferenceCliOptions& options) {
-    LoadResult loaded = loadSceneFile(options.scene);
-    for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
-    if (!loaded.ok()) return kExitInvalid;
-    Scene scene = std::move(*loaded.scene);
-    try {
-        if (options.width) applyOverride(scene, "width", std::to_string(*options.width));
-        if (options.height) applyOverride(scene, "height", std::to_string(*options.height));
-        for (const auto& s : options.sets) applyOverride(scene, s);
-    } catch (const std::invalid_argument& e) {
-        fmt::print(stderr, "caustica reference: error: {}\n", e.what());
-        return kExitInvalid;
-    }
+    std::optional<Scene> loaded =
+        loadSceneWithOverrides("reference", options.scene, options.width, options.height, std::nullopt, options.sets);
+    if (!loaded) return kExitInvalid;
+    Scene scene = std::move(*loaded);
 
     ReferenceOptions reference;
     reference.seed = options.seed;
@@ -131,20 +116,9 @@ int runReference(const ReferenceCliOptions& options) {
     if (output.empty())
         output = "out/" + (scene.name.empty() ? std::string("scene") : scene.name) + "-reference.exr";
 
-    vk::ContextOptions contextOptions;
-    contextOptions.validate = options.validate;
-    contextOptions.device = options.device;
-    std::unique_ptr<vk::Context> context;
-    try {
-        context = std::make_unique<vk::Context>(contextOptions);
-    } catch (const vk::DeviceSelectionError& e) {
-        fmt::print(stderr, "caustica reference: error: {}\n", e.what());
-        return options.device.empty() ? kExitFailure : kExitInvalid;
-    }
-    const vk::DeviceInfo& device = context->deviceInfo();
-    if (!options.quiet)
-        fmt::print("device: {} ({}, {}){}\n", device.name, vk::deviceTypeName(device.type), device.driver,
-                   context->validationEnabled() ? ", validation on" : "");
+    int openCode = kExitOk;
+    std::unique_ptr<vk::Context> context = openContext("reference", options.device, options.validate, options.quiet, openCode);
+    if (!context) return openCode;
 
     ImageRGBA image, coverage;
     ReferenceStats stats;
@@ -191,7 +165,7 @@ int runReference(const ReferenceCliOptions& options) {
         if (!options.coverage.empty()) fmt::print("wrote {}\n", options.coverage);
     }
     std::fflush(stdout);
-    return context->validationEnabled() ? printValidation(*context) : kExitOk;
+    return context->validationEnabled() ? validationExitCode("reference", *context) : kExitOk;
 }
 
 const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<int()> {

@@ -23,6 +23,7 @@
 #include <caustica/vk/context.hpp>
 
 #include "command.hpp"
+#include "command_common.hpp"
 
 namespace caustica::cli {
 
@@ -62,47 +63,19 @@ private:
     bool drawn_ = false;
 };
 
-int printValidation(const vk::Context& context) {
-    const auto messages = context.validationMessages();
-    if (messages.empty()) return kExitOk;
-    fmt::print(stderr, "caustica render: error: validation reported {} message(s):\n", messages.size());
-    for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
-    return kExitFailure;
-}
-
 int runRender(const RenderCliOptions& options) {
     // Scene and overrides: anything wrong here is the input's fault (exit 2).
-    LoadResult loaded = loadSceneFile(options.scene);
-    for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
-    if (!loaded.ok()) return kExitInvalid;
-    Scene scene = std::move(*loaded.scene);
-    try {
-        if (options.width) applyOverride(scene, "width", std::to_string(*options.width));
-        if (options.height) applyOverride(scene, "height", std::to_string(*options.height));
-        if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
-        for (const auto& s : options.sets) applyOverride(scene, s);
-    } catch (const std::invalid_argument& e) {
-        fmt::print(stderr, "caustica render: error: {}\n", e.what());
-        return kExitInvalid;
-    }
+    std::optional<Scene> loaded =
+        loadSceneWithOverrides("render", options.scene, options.width, options.height, options.slices, options.sets);
+    if (!loaded) return kExitInvalid;
+    Scene scene = std::move(*loaded);
 
     std::string output = options.output;
     if (output.empty()) output = "out/" + (scene.name.empty() ? std::string("render") : scene.name) + ".png";
 
-    vk::ContextOptions contextOptions;
-    contextOptions.validate = options.validate;
-    contextOptions.device = options.device;
-    std::unique_ptr<vk::Context> context;
-    try {
-        context = std::make_unique<vk::Context>(contextOptions);
-    } catch (const vk::DeviceSelectionError& e) {
-        fmt::print(stderr, "caustica render: error: {}\n", e.what());
-        return options.device.empty() ? kExitFailure : kExitInvalid;
-    }
-    const vk::DeviceInfo& device = context->deviceInfo();
-    if (!options.quiet)
-        fmt::print("device: {} ({}, {}){}\n", device.name, vk::deviceTypeName(device.type), device.driver,
-                   context->validationEnabled() ? ", validation on" : "");
+    int openCode = kExitOk;
+    std::unique_ptr<vk::Context> context = openContext("render", options.device, options.validate, options.quiet, openCode);
+    if (!context) return openCode;
 
     RenderResult result;
     try {
@@ -114,7 +87,7 @@ int runRender(const RenderCliOptions& options) {
         bar.finish();
     } catch (const ResourceError& e) {
         fmt::print(stderr, "caustica render: error: {}\n", e.what());
-        printValidation(*context);
+        validationExitCode("render", *context);
         return kExitInvalid;
     }
 
@@ -141,7 +114,7 @@ int runRender(const RenderCliOptions& options) {
         fmt::print("wrote {}\n", output);
     }
     std::fflush(stdout);
-    return context->validationEnabled() ? printValidation(*context) : kExitOk;
+    return context->validationEnabled() ? validationExitCode("render", *context) : kExitOk;
 }
 
 const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int()> {

@@ -1,0 +1,30 @@
+// What the rendering subcommands share: loading a scene with its command-line overrides, opening
+// the Vulkan context, and turning validation messages into an exit code.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <caustica/dsl/scene.hpp>
+#include <caustica/vk/context.hpp>
+
+namespace caustica::cli {
+
+// Loads `path`, prints its diagnostics, applies --width/--height/--slices and every --set.
+// Returns nothing when the scene or an override is invalid (the command exits with kExitInvalid).
+std::optional<Scene> loadSceneWithOverrides(const std::string& command, const std::string& path,
+                                            std::optional<int> width, std::optional<int> height,
+                                            std::optional<int> slices, const std::vector<std::string>& sets);
+
+// Opens the context on `device` (empty: automatic) and prints the device unless `quiet`. On
+// failure prints why, sets `exitCode` (kExitInvalid when the requested device does not exist)
+// and returns null.
+std::unique_ptr<vk::Context> openContext(const std::string& command, const std::string& device, bool validate,
+                                         bool quiet, int& exitCode);
+
+// kExitOk, or kExitFailure after printing every message the validation layer reported.
+int validationExitCode(const std::string& command, const vk::Context& context);
+
+}  // namespace caustica::cli
