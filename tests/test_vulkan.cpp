@@ -382,6 +382,7 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
     options.progress = [&](int done, int planes) { progress.emplace_back(done, planes); };
     options.firstSubmissionPlanes = 2;
     options.submissionTargetMs = 1e-6;  // forces one plane per later submission
+    options.skipEmptyPlanes = false;    // every plane is stepped, so the counts below hold
     RenderResult r = renderer.render(scene, options);
 
     EXPECT_EQ(r.image.width, 16);
