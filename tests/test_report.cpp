@@ -1,0 +1,128 @@
+// `caustica report --quick` run as a program on the ellipsoid sample: the CSV's header and rows,
+// and the shape of the curves (the reference's error falls with samples; the sweep's error stays
+// finite and does not grow with slices).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+    int exitCode = -1;
+    std::string output;
+};
+
+RunResult runCaustica(const std::string& arguments) {
+    const std::string command = std::string("'") + CAUSTICA_BINARY + "' " + arguments + " 2>&1";
+    RunResult result;
+    FILE* pipe = ::popen(command.c_str(), "r");
+    if (!pipe) return result;
+    char buffer[4096];
+    std::size_t n;
+    while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
+    const int status = ::pclose(pipe);
+    result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return result;
+}
+
+// One CSV line into fields ("..." quoting with "" for a quote).
+std::vector<std::string> splitCsv(const std::string& line) {
+    std::vector<std::string> fields(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+        const char c = line[i];
+        if (quoted) {
+            if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') fields.back() += '"', ++i;
+            else if (c == '"') quoted = false;
+            else fields.back() += c;
+        } else if (c == '"') {
+            quoted = true;
+        } else if (c == ',') {
+            fields.emplace_back();
+        } else {
+            fields.back() += c;
+        }
+    }
+    return fields;
+}
+
+TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
+    const fs::path dir = fs::temp_directory_path() / ("caustica_report_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const std::string scene = std::string(CAUSTICA_SOURCE_DIR) + "/samples/fig4-ellipsoid.scene";
+    const RunResult run = runCaustica("report --quick --out '" + dir.string() + "' '" + scene + "'");
+    ASSERT_EQ(run.exitCode, 0) << run.output;
+
+    std::ifstream csv(dir / "report.csv");
+    ASSERT_TRUE(csv) << run.output;
+    std::string line;
+    ASSERT_TRUE(std::getline(csv, line));
+    EXPECT_EQ(line, "scene,method,width,height,slices,spp,device,gpu_ms,wall_ms,rmse,psnr,mean_rel_error,ssim");
+
+    struct Point {
+        int setting;
+        double rmse;
+    };
+    std::vector<Point> reference, sweep;
+    int rows = 0, converged = 0;
+    while (std::getline(csv, line)) {
+        const auto f = splitCsv(line);
+        ASSERT_EQ(f.size(), 13u) << line;
+        ++rows;
+        EXPECT_EQ(f[0], "fig4-ellipsoid");
+        ASSERT_TRUE(f[1] == "sweep" || f[1] == "reference") << line;
+        EXPECT_FALSE(f[6].empty()) << "device: " << line;
+        EXPECT_GE(std::stod(f[8]), 0.0) << line;
+        if (f[1] == "sweep") {
+            EXPECT_TRUE(f[5].empty()) << line;
+            ASSERT_FALSE(f[4].empty()) << line;
+            ASSERT_FALSE(f[9].empty()) << line;
+            if (f[2] == "48" && f[3] == "36") sweep.push_back({std::stoi(f[4]), std::stod(f[9])});
+        } else {
+            EXPECT_TRUE(f[4].empty()) << line;
+            ASSERT_FALSE(f[5].empty()) << line;
+            if (f[9].empty()) {
+                ++converged;  // the converged image itself: the yardstick, not measured
+                continue;
+            }
+            if (f[2] == "48" && f[3] == "36") reference.push_back({std::stoi(f[5]), std::stod(f[9])});
+        }
+    }
+    EXPECT_EQ(rows, 2 + 2 + 2 * 3);  // converged at 2 sizes, 2 reference runs, sweep 2 sizes x 3 slices
+    EXPECT_EQ(converged, 2);
+
+    ASSERT_GE(reference.size(), 2u);
+    std::sort(reference.begin(), reference.end(), [](auto& a, auto& b) { return a.setting < b.setting; });
+    EXPECT_LT(reference.back().rmse, reference.front().rmse) << "the reference's error falls with samples";
+
+    ASSERT_EQ(sweep.size(), 3u);
+    std::sort(sweep.begin(), sweep.end(), [](auto& a, auto& b) { return a.setting < b.setting; });
+    double least = INFINITY;
+    for (const Point& p : sweep) {
+        EXPECT_TRUE(std::isfinite(p.rmse)) << p.setting << " slices";
+        least = std::min(least, p.rmse);
+    }
+    EXPECT_LE(sweep.back().rmse, 1.5 * least) << "the sweep's error does not explode with slices";
+
+    EXPECT_TRUE(fs::exists(dir / "README.md"));
+    EXPECT_TRUE(fs::exists(dir / "fig4-ellipsoid-images.png"));
+    if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) EXPECT_TRUE(fs::exists(dir / "fig4-ellipsoid-error-time.png"));
+    // The converged references are cached by scene content, size, spp and seed.
+    int cached = 0;
+    for (const auto& entry : fs::directory_iterator(dir / "cache")) cached += entry.path().extension() == ".exr";
+    EXPECT_EQ(cached, 4);  // image and coverage at 2 sizes
+    fs::remove_all(dir);
+}
+
+}  // namespace
