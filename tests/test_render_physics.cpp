@@ -86,6 +86,27 @@ TEST_F(SweepPhysics, LambertianFloorRadiance) {
     }
 }
 
+// Several lights: one light sweep each, summed. Two lights at 0 and 50 degrees give
+// (E1 cos 0 + E2 cos 50) / pi on a white Lambertian floor, per channel.
+TEST_F(SweepPhysics, SeveralLightsAddUp) {
+    const double a = glm::radians(50.0);
+    const std::string text = fmt::format(R"(
+render {{ width 48 height 36 slices 12 }}
+camera {{ eye 0 3 1.2  target 0 0 0  up 0 1 0  fov 30 }}
+light {{ direction 0 -1 0  irradiance 1 0.5 0.25 }}
+light {{ direction 0 {} {}  irradiance 0.5 1 2 }}
+bounds {{ min -1.5 -0.1 -1.5  max 1.5 0.5 1.5 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                         -std::cos(a), -std::sin(a));
+    const ImageRGBA img = render(text);
+    const glm::dvec3 e1(1, 0.5, 0.25), e2(0.5, 1, 2);
+    const glm::dvec3 expected = (e1 + e2 * std::cos(a)) / kPi;
+    const float* p = img.at(img.width / 2, img.height / 2);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], expected[c], 0.02 * expected[c]) << "channel " << c;
+}
+
 // An opaque sphere casts the analytic shadow: every floor pixel's light is blocked exactly when
 // the line from its floor point towards the light meets the sphere, up to the pixels at the rim.
 TEST_F(SweepPhysics, OpaqueSphereShadowMatchesAnalyticShadow) {
