@@ -351,7 +351,9 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
 
     while (true) {
         const int first = next;
-        const int last = std::max(first, std::min(lastPlane + 1, first + planesPerSubmission));  // exclusive
+        // The initialisation counts as one of the first submission's planes (it was plane 0).
+        const int budget = initialised ? planesPerSubmission : planesPerSubmission - 1;
+        const int last = std::max(first, std::min(lastPlane + 1, first + budget));  // exclusive
         vk::Recorder rec(r.stream.begin());
         if (timed) {
             vkCmdResetQueryPool(rec.commands(), r.queries.get(), 0, 2);
