@@ -76,7 +76,10 @@ void main() {
         float n1 = iorOf(medium), n2 = iorOf(objectB);
         float fr = fresnelDielectric(dot(n, v), n1, n2);
         float alpha = materials[materialOf(surface)].surface.x;
-        vec3 reflected = fr * env;
+        // At total internal reflection the ray itself carries the reflection on (and will see the
+        // environment where it leaves): adding the environment here as well would count it once
+        // per bounce, and a ray caught between parallel faces would gather it without bound.
+        vec3 reflected = fr < 1.0 ? fr * env : vec3(0.0);
         for (uint l = 0u; l < lightCount(); ++l) {
             LightSample s = lightAt(a, l, j);
             reflected += s.intensity * cookTorrance(n, v, -s.direction, alpha, n1, n2);
