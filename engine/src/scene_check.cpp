@@ -57,9 +57,9 @@ void checkNode(const std::string& name, const Node& node, int depth) {
 
 void checkSceneModel(const Scene& s) {
     const RenderSettings& r = s.render;
-    if (r.width < 1 || r.width > kMaxImageSize) fail(fmt::format("render.width must be 1..{}, got {}", kMaxImageSize, r.width));
-    if (r.height < 1 || r.height > kMaxImageSize)
-        fail(fmt::format("render.height must be 1..{}, got {}", kMaxImageSize, r.height));
+    // The upper bound of the image size is the device's (checkResources names the setting).
+    if (r.width < 1) fail(fmt::format("render.width must be positive, got {}", r.width));
+    if (r.height < 1) fail(fmt::format("render.height must be positive, got {}", r.height));
     if (r.slices < 1 || r.slices > kMaxSlices) fail(fmt::format("render.slices must be 1..{}, got {}", kMaxSlices, r.slices));
     checkRange("render.filter", r.filter, 0.0, kMaxFilter);
     checkRange("render.lightScale", r.lightScale, 0.0, kMaxLightScale, true);
@@ -77,7 +77,7 @@ void checkSceneModel(const Scene& s) {
     const glm::dvec3 right = glm::normalize(glm::cross(forward, c.up));
     const glm::dvec3 up = glm::cross(right, forward);
 
-    if (s.lights.empty()) fail("the scene has no light");
+    // No light is allowed here (the environment alone lights the scene); the language asks for one.
     if (s.lights.size() > std::size_t(kMaxLights)) fail(fmt::format("at most {} lights, got {}", kMaxLights, s.lights.size()));
     for (std::size_t i = 0; i < s.lights.size(); ++i) {
         const Light& l = s.lights[i];
