@@ -1,0 +1,571 @@
+// The plane sweep on stiff and extreme cases (docs/stability.md): index contrast, total internal
+// reflection, grazing light, stiff absorption, thin and sub-texel features, focal points,
+// degenerate geometry and the ends of the sweep's settings. Each case must stay finite and
+// energy-bounded with the validation layer silent, follow the analytic answer where one exists,
+// or be refused by the scene language with a message naming the case. Tiny sizes throughout
+// (lavapipe in CI).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include <caustica/dsl/parser.hpp>
+#include <caustica/pack.hpp>
+#include <caustica/renderer.hpp>
+
+#include "vk_test.hpp"
+
+using namespace caustica;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Stats {
+    double lo = 1e300, hi = -1e300;
+    int nonFinite = 0;
+};
+
+Stats stats(const ImageRGBA& img) {
+    Stats s;
+    for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+        if (i % 4 == 3) continue;
+        const float v = img.pixels[i];
+        if (!std::isfinite(v)) {
+            ++s.nonFinite;
+            continue;
+        }
+        s.lo = std::min(s.lo, double(v));
+        s.hi = std::max(s.hi, double(v));
+    }
+    return s;
+}
+
+double luminance(const float* p) { return (p[0] + p[1] + p[2]) / 3.0; }
+
+class Stability : public test::VulkanTest {
+protected:
+    ImageRGBA render(const std::string& text) { return render(parseScene(text, "stability.scene")); }
+    ImageRGBA render(const Scene& scene) {
+        Renderer renderer(context());
+        RenderResult r = renderer.render(scene);
+        const Stats s = stats(r.image);
+        EXPECT_EQ(s.nonFinite, 0) << "non-finite values in " << scene.name;
+        EXPECT_GE(s.lo, 0.0) << "negative radiance in " << scene.name;
+        return r.image;
+    }
+};
+
+struct Ray {
+    glm::dvec3 origin, dir;
+};
+
+// The camera ray through the centre of pixel (x, y), as view_init.comp builds it.
+Ray pixelRay(const Scene& s, int x, int y) {
+    const glm::dvec3 f = glm::normalize(s.camera.target - s.camera.eye);
+    const glm::dvec3 r = glm::normalize(glm::cross(f, s.camera.up));
+    const glm::dvec3 u = glm::cross(r, f);
+    const double t = std::tan(glm::radians(s.camera.fov) * 0.5);
+    const double aspect = double(s.render.width) / s.render.height;
+    const double nx = (x + 0.5) / s.render.width * 2.0 - 1.0;
+    const double ny = (y + 0.5) / s.render.height * 2.0 - 1.0;
+    return {s.camera.eye, glm::normalize(f + nx * t * aspect * r - ny * t * u)};
+}
+
+// Floor flux over the region |x|, |z| <= half seen by the pixels: sum of pi L * footprint.
+// Also the brightest floor radiance and the smallest pixel footprint there.
+struct FloorFlux {
+    double flux = 0.0, peak = 0.0, minArea = 1e300;
+    int pixels = 0;
+};
+
+FloorFlux floorFlux(const Scene& s, const ImageRGBA& img, double half, glm::dvec4 keepOut) {
+    FloorFlux out;
+    const glm::dvec3 f = glm::normalize(s.camera.target - s.camera.eye);
+    const double side = 2.0 * std::tan(glm::radians(s.camera.fov) * 0.5) / s.render.height;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const Ray ray = pixelRay(s, x, y);
+            if (ray.dir.y >= 0.0) continue;
+            // Pixels that see the lens (inside a sphere around it) are left out of both renders.
+            const glm::dvec3 oc = ray.origin - glm::dvec3(keepOut);
+            const double bq = glm::dot(oc, ray.dir), cq = glm::dot(oc, oc) - keepOut.w * keepOut.w;
+            if (bq * bq - cq >= 0.0) continue;
+            const double t = -ray.origin.y / ray.dir.y;
+            const glm::dvec3 p = ray.origin + t * ray.dir;
+            if (std::abs(p.x) > half || std::abs(p.z) > half) continue;
+            const double c = glm::dot(ray.dir, f);
+            const double area = side * side * c * c * c * t * t / std::abs(ray.dir.y);
+            const double l = luminance(img.at(x, y));
+            out.flux += kPi * l * area;
+            out.peak = std::max(out.peak, l);
+            out.minArea = std::min(out.minArea, area);
+            ++out.pixels;
+        }
+    return out;
+}
+
+// A lens above a white floor, lit straight down (irradiance 1), seen from the side so that the
+// lens is outside the view and every pixel sees the floor around the focus directly.
+std::string lensScene(const std::string& objects, int slices = 40, int w = 64, int h = 48) {
+    return fmt::format(R"(
+render {{ width {} height {} slices {}  light_scale 0.25 }}
+camera {{ eye 1.3 0.9 0.001  target 0 0 0  up 0 1 0  fov 24 }}
+light {{ direction 0 -1 0  irradiance 1 1 1 }}
+bounds {{ min -0.6 -0.05 -0.6  max 0.6 0.8 0.6 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+{}
+)",
+                       w, h, slices, objects);
+}
+
+// Runs a lens scene with and without its objects; checks that the floor flux over the focal
+// region is not created (<= the flux without the lens, +1%), is at least the flux without it
+// less `maxLoss` times the light the lens intercepts (aperture, irradiance 1), and that no
+// floor pixel is brighter than all the light through the aperture landing on one pixel's
+// footprint allows. Returns with/without.
+// The lens bends light over the index band, w = 1.5 max(delta, texel) beyond its surface, so its
+// effective aperture is its outline grown by w: `radius` > 0 for a round outline, `side` > 0 for a
+// square one. The region (|x|, |z| <= 0.45) holds the whole grown outline.
+double checkLens(Stability&, const std::string& objects, double radius, double side, glm::dvec4 keepOut, double maxLoss,
+                 const char* what, double* peakOut = nullptr, int slices = 40) {
+    const Scene with = parseScene(lensScene(objects, slices), "lens.scene");
+    const Scene without = parseScene(lensScene("", slices), "lens.scene");
+    const double w = makeFrameParams(with).sweep.w;
+    const double aperture = radius > 0 ? kPi * (radius + w) * (radius + w) : (side + 2 * w) * (side + 2 * w);
+    Renderer renderer(test::sharedContext());
+    const ImageRGBA a = renderer.render(with).image, b = renderer.render(without).image;
+    const Stats sa = stats(a);
+    EXPECT_EQ(sa.nonFinite, 0) << what;
+    EXPECT_GE(sa.lo, 0.0) << what;
+    const FloorFlux fa = floorFlux(with, a, 0.45, keepOut), fb = floorFlux(without, b, 0.45, keepOut);
+    EXPECT_GT(fb.pixels, 200) << what;
+    EXPECT_LT(fa.flux, fb.flux * 1.01) << what << ": energy created";
+    EXPECT_GT(fa.flux, fb.flux - maxLoss * aperture) << what << ": energy lost";
+    const double bound = (aperture / fa.minArea + 1.0) / kPi;
+    EXPECT_LT(fa.peak, bound) << what << ": brighter than all the entering flux on one pixel";
+    if (peakOut) *peakOut = fa.peak;
+    std::printf("[stability] %s: region flux %.4f of %.4f (ratio %.4f, lens intercepts %.4f with band w = %.3f; lost %.2f of it), peak %.3f (E/pi = %.3f, bound %.1f)\n",
+                what, fa.flux, fb.flux, fa.flux / fb.flux, aperture, w, (fb.flux - fa.flux) / aperture, fa.peak, 1.0 / kPi, bound);
+    return fa.flux / fb.flux;
+}
+
+}  // namespace
+
+// The pixels that see a ball lens (radius 0.2, centre 0.3 above the floor) are left out.
+const glm::dvec4 kBallKeepOut(0, 0.3, 0, 0.21);
+
+// --- index contrast ---------------------------------------------------------------------------
+
+// A glass ball (radius 0.2, centre 0.3 above the floor) of index 1.0001 .. 4: finite, no energy
+// created over the focal region, and at most the Fresnel and turned-back losses lost.
+TEST_F(Stability, IndexContrastBallStaysFiniteAndBounded) {
+    for (double n : {1.0001, 1.33, 2.4, 4.0}) {
+        const std::string obj = fmt::format(
+            "material glass {{ ior {} }}\nobject ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.2 }} }}\n", n);
+        const std::string what = fmt::format("ior {}", n);
+        // Index 4 reflects 36% at normal incidence on each face and turns much of the rest
+        // back by total internal reflection: nearly everything it intercepts may leave.
+        checkLens(*this, obj, 0.2, 0.0, kBallKeepOut, n > 2 ? 1.05 : 0.5, what.c_str(), nullptr, 32);
+    }
+}
+
+// An air bubble inside a water ball (the inner index below its surroundings) and three nested
+// media (1.33, 1.6, 2.0).
+TEST_F(Stability, BubbleAndNestedMediaStayFiniteAndBounded) {
+    checkLens(*this, R"(
+material water { ior 1.33 }
+material air { ior 1 }
+object ball { material water  sphere { center 0 0.3 0  radius 0.2 } }
+object bubble { material air  sphere { center 0.03 0.32 0  radius 0.09 } }
+)",
+              0.2, 0.0, kBallKeepOut, 0.5, "air bubble in water", nullptr, 32);
+    checkLens(*this, R"(
+material water { ior 1.33 }
+material glass { ior 1.6 }
+material diamondish { ior 2.0 }
+object outer { material water  sphere { center 0 0.3 0  radius 0.2 } }
+object middle { material glass  sphere { center 0 0.3 0  radius 0.13 } }
+object core { material diamondish  sphere { center 0 0.3 0  radius 0.06 } }
+)",
+              0.2, 0.0, kBallKeepOut, 0.6, "nested 1.33/1.6/2.0", nullptr, 32);
+}
+
+// --- total internal reflection ----------------------------------------------------------------
+
+// A right-angle prism (index 1.5) lit through one face: the light meets the hypotenuse at 45
+// degrees, beyond the critical angle (41.8), and is reflected inside (light TIR). A slab seen at a grazing
+// angle from inside (the camera in the glass) shows total internal reflection of view rays.
+TEST_F(Stability, TotalInternalReflectionStaysFiniteAndBounded) {
+    // The prism's cross-section is the right triangle (-0.1, 0.7), (0.1, 0.7), (0.1, 0.5), cut at
+    // |z| <= 0.1: light enters the flat top head on and meets the hypotenuse from inside at 45
+    // degrees; reflected, it leaves sideways, against the sweep, and is dropped.
+    checkLens(*this, R"(
+material glass { ior 1.5 }
+object prism { material glass  intersect {
+  plane { point 0 0.7 0  normal 0 1 0 }
+  plane { point 0.1 0 0  normal 1 0 0 }
+  plane { point 0 0.6 0  normal -0.70710678 -0.70710678 0 }
+  plane { point 0 0 0.1  normal 0 0 1 }
+  plane { point 0 0 -0.1  normal 0 0 -1 } } }
+)",
+              0.0, 0.2, glm::dvec4(0, 0.6, 0, 0.19), 1.05, "prism (light TIR)", nullptr, 32);
+    checkLens(*this, "material glass { ior 2.4 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
+              0.2, 0.0, kBallKeepOut, 1.05, "ball 2.4 (light TIR near the rim)", nullptr, 32);
+
+    // View TIR: the camera inside a glass slab (index 1.5) looks up at 70 degrees from the
+    // normal, beyond the critical angle: every ray is reflected back down, none leaves.
+    const ImageRGBA img = render(R"(
+render { width 32 height 24 slices 24 }
+camera { eye 0 0.2 0  target 1 0.56 0  up 0 1 0  fov 10 }
+light { direction 0.5 -0.3 0  irradiance 1e-6 1e-6 1e-6 }
+environment { radiance 1 1 1 }
+bounds { min -1 -0.05 -1  max 3 1 1 }
+material glass { ior 1.5 }
+object slab { material glass  intersect { plane { point 0 0.4 0  normal 0 1 0 } plane { point 0 0 0  normal 0 -1 0 } } }
+)");
+    const Stats s = stats(img);
+    EXPECT_LE(s.hi, 1.0 + 1e-3) << "brighter than the environment";
+}
+
+// --- grazing light ----------------------------------------------------------------------------
+
+// A floor seen straight down, lit at 0, 60, 85 and 89.9 degrees from the camera's forward axis:
+// radiance E cos(theta)/pi. Exactly perpendicular light is refused.
+TEST_F(Stability, GrazingLightFollowsLambertOrIsRefused) {
+    auto scene = [](double deg) {
+        const double a = glm::radians(deg);
+        return fmt::format(R"(
+render {{ width 32 height 24 slices 16 }}
+camera {{ eye 0 3 0  target 0 0 0  up 0 0 -1  fov 30 }}
+light {{ direction {} {} 0  irradiance 2 2 2 }}
+bounds {{ min -1.5 -0.1 -1.5  max 1.5 0.5 1.5 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                           std::sin(a), -std::cos(a));
+    };
+    for (double deg : {0.0, 60.0, 85.0, 89.9}) {
+        const ImageRGBA img = render(scene(deg));
+        const double expected = 2.0 * std::cos(glm::radians(deg)) / kPi;
+        double worst = 0.0;
+        for (int y = 4; y < img.height - 4; ++y)
+            for (int x = 4; x < img.width - 4; ++x)
+                worst = std::max(worst, std::abs(img.at(x, y)[1] - expected) / expected);
+        std::printf("[stability] grazing %.1f deg: worst relative error %.2e\n", deg, worst);
+        EXPECT_LT(worst, 0.02) << deg << " deg";
+        EXPECT_LE(stats(img).hi, 2.0 / kPi * 1.001);
+    }
+    for (const char* dir : {"1 0 0", "0 0 1"}) {
+        try {
+            std::string text = scene(0.0);
+            text.replace(text.find("direction ") + 10, text.find(" irradiance") - text.find("direction ") - 10, dir);
+            parseScene(text, "perpendicular.scene");
+            ADD_FAILURE() << "light " << dir << " across the view was accepted";
+        } catch (const SceneError& e) {
+            EXPECT_NE(std::string(e.what()).find("light travels across the view direction"), std::string::npos) << e.what();
+        }
+    }
+    try {
+        std::string text = scene(0.0);
+        text.replace(text.find("direction ") + 10, text.find(" irradiance") - text.find("direction ") - 10, "0 1 0");
+        parseScene(text, "behind.scene");
+        ADD_FAILURE() << "light towards the camera was accepted";
+    } catch (const SceneError& e) {
+        EXPECT_NE(std::string(e.what()).find("light travels towards the camera"), std::string::npos) << e.what();
+    }
+}
+
+// --- stiff absorption -------------------------------------------------------------------------
+
+namespace {
+
+// Seen straight down through an absorbing slab of thickness 0.3 onto a white floor lit straight
+// down: radiance exp(-2 sigma d)/pi per channel. The planes are delta = 1.0/15 apart, and so is
+// the light's step through the slab.
+std::string absorbingSlab(glm::dvec3 sigma, double top, double bottom, int slices = 16) {
+    return fmt::format(R"(
+render {{ width 16 height 16 slices {} }}
+camera {{ eye 0 3 0.001  target 0 0 0  up 0 0 -1  fov 10 }}
+light {{ direction 0 -1 0  irradiance 1 1 1 }}
+bounds {{ min -0.8 -0.2 -0.8  max 0.8 0.8 0.8 }}
+material tinted {{ ior 1  absorption {} {} {} }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object slab {{ material tinted  intersect {{ plane {{ point 0 {} 0  normal 0 1 0 }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                       slices, sigma.x, sigma.y, sigma.z, top, bottom);
+}
+
+constexpr double kSlabDelta = 1.0 / 15;
+
+}  // namespace
+
+// sigma * delta from 1e-6 to 1e4: the result follows exp(-sigma d), never negative or NaN.
+TEST_F(Stability, StiffAbsorptionFollowsBeerLambert) {
+    const double d = 0.3;
+    for (glm::dvec3 sd : {glm::dvec3(1e-6, 1e-4, 1e-2), glm::dvec3(0.1, 1.0, 3.0), glm::dvec3(10.0, 1e2, 1e4)}) {
+        const glm::dvec3 sigma = sd / kSlabDelta;
+        const ImageRGBA img = render(absorbingSlab(sigma, 0.5, 0.5 - d));
+        const float* c = img.at(img.width / 2, img.height / 2);
+        for (int k = 0; k < 3; ++k) {
+            const double expected = std::exp(-2.0 * sigma[k] * d) / kPi;
+            std::printf("[stability] sigma*delta %.0e: %.6e, expected %.6e\n", sd[k], c[k], expected);
+            EXPECT_GE(c[k], 0.0f);
+            EXPECT_NEAR(c[k], expected, 0.02 * expected + 1e-7) << "sigma*delta " << sd[k];
+        }
+    }
+}
+
+// --- thin shells and sub-texel features -------------------------------------------------------
+
+// An absorbing shell 0.2 delta thick: where it straddles a plane it is found and absorbs as
+// exp(-2 sigma t); where it lies between two planes the view rays and the light step over it
+// (docs/method.md, "Thin features"): a documented limit, asserted here as it is.
+TEST_F(Stability, ThinShellFoundWhenItStraddlesAPlaneMissedBetweenPlanes) {
+    const double t = 0.2 * kSlabDelta, sigma = 0.5 / t;  // sigma t = 0.5
+    const double expected = std::exp(-2.0 * sigma * t) / kPi, open = 1.0 / kPi;
+    // Plane j lies at y = 0.8 - j delta.
+    const double straddle = 0.8 - 7.0 * kSlabDelta, between = 0.8 - 7.5 * kSlabDelta;
+    const ImageRGBA a = render(absorbingSlab(glm::dvec3(sigma), straddle + 0.5 * t, straddle - 0.5 * t));
+    const ImageRGBA b = render(absorbingSlab(glm::dvec3(sigma), between + 0.5 * t, between - 0.5 * t));
+    const double va = a.at(a.width / 2, a.height / 2)[1], vb = b.at(b.width / 2, b.height / 2)[1];
+    std::printf("[stability] thin shell: straddling %.5f, between planes %.5f; exp(-2 sigma t)/pi = %.5f, open %.5f\n", va,
+                vb, expected, open);
+    EXPECT_NEAR(va, expected, 0.05 * expected);
+    EXPECT_NEAR(vb, open, 0.02 * open) << "a shell between two planes is now found: update docs/stability.md";
+}
+
+// An opaque ball of a third of a texel over the floor, and a glass shell thinner than a plane:
+// finite, never brighter than the lit floor.
+TEST_F(Stability, SubTexelFeaturesStayFinite) {
+    const std::string base = R"(
+render { width 32 height 24 slices 16 }
+camera { eye 0 3 0  target 0 0 0  up 0 0 -1  fov 30 }
+light { direction 0.2 -1 0  irradiance 2 2 2 }
+bounds { min -1.5 -0.1 -1.5  max 1.5 0.8 1.5 }
+material white { albedo 1 1 1  schlick 1 }
+material black { albedo 0 0 0 }
+material glass { ior 1.5 }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)";
+    const ImageRGBA a = render(base + "object dot { material black  sphere { center 0.1 0.4 0.1  radius 0.02 } }\n");
+    const ImageRGBA b = render(base + R"(object shell { material glass  subtract {
+  sphere { center 0 0.4 0  radius 0.3 }  sphere { center 0 0.4 0  radius 0.295 } } }
+)");
+    const double lit = 2.0 / std::sqrt(1.04) / kPi;
+    EXPECT_LE(stats(a).hi, lit * 1.02);
+    EXPECT_LE(stats(b).hi, lit * 8.0) << "a thin glass shell focuses little";
+}
+
+// --- focal singularities ----------------------------------------------------------------------
+
+// A ball lens (index 1.5, radius 0.2) whose focus f = n R / (2 (n - 1)) = 0.3 lies exactly on the
+// floor, and a plano-convex paraboloid lens (focal length 2 f_p / (n - 1) = 0.5, onto the floor):
+// the intensity at the focus is finite and the power through the focal region is the power that
+// entered less the Fresnel losses and what the index band loses at the rim (at most 30% of the
+// intercepted light here, measured; see docs/stability.md).
+TEST_F(Stability, FocusOnTheFloorIsFiniteAndConservesPower) {
+    double peakBall = 0.0, peakPara = 0.0;
+    const double rb = checkLens(*this, "material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
+                                0.2, 0.0, kBallKeepOut, 0.5, "ball lens, focus on the floor", &peakBall);
+    const double rp = checkLens(*this, R"(
+material glass { ior 1.5 }
+object lens { material glass  intersect { paraboloid { vertex 0 0.5 0  axis 0 1 0  focal 0.125 }
+  plane { point 0 0.58 0  normal 0 1 0 } } }
+)",
+                                0.2, 0.0, glm::dvec4(0, 0.54, 0, 0.22), 0.5, "paraboloid lens, focus on the floor", &peakPara);
+    EXPECT_GT(peakBall, 3.0 / kPi) << "no caustic";
+    EXPECT_GT(peakPara, 3.0 / kPi) << "no caustic";
+    (void)rb;
+    (void)rp;
+}
+
+// --- degenerate and extreme geometry ----------------------------------------------------------
+
+namespace {
+
+// What the forward transport can deliver at most: a light texel holds at most the flux that
+// enters the grid, E times the grid's area, so a receiver's radiance is at most
+// albedo E (light texels) / pi, plus the environment.
+double splatBound(const Scene& scene) {
+    const SweepSize size = sweepSize(makeFrameParams(scene), packScene(scene));
+    double e = 0.0;
+    for (const Light& l : scene.lights) e += std::max({l.irradiance.x, l.irradiance.y, l.irradiance.z});
+    const double env = std::max({scene.environment.x, scene.environment.y, scene.environment.z});
+    return e * double(size.lightWidth) * double(size.lightHeight) / kPi + env + 1.0;
+}
+
+}  // namespace
+
+// Every scene in tests/scenes/extreme: infinite shapes clipped by the bounds, coefficients from
+// 1e-8 to 1e8, form factors of 1e20, a perturbation apart from its base, an object larger than
+// the bounds, the camera inside an object and inside the bounds, objects behind the camera.
+TEST_F(Stability, ExtremeGeometryScenesStayFiniteAndBounded) {
+    int rendered = 0;
+    for (const auto& entry :
+         std::filesystem::directory_iterator(std::string(CAUSTICA_SOURCE_DIR) + "/tests/scenes/extreme")) {
+        if (entry.path().extension() != ".scene") continue;
+        const Scene scene = loadScene(entry.path().string());
+        const ImageRGBA img = render(scene);
+        const Stats s = stats(img);
+        const double bound = splatBound(scene);
+        std::printf("[stability] %s: radiance %.3g .. %.3g (bound %.3g)\n", entry.path().filename().c_str(), s.lo, s.hi,
+                    bound);
+        EXPECT_LT(s.hi, bound) << entry.path();
+        ++rendered;
+    }
+    EXPECT_GE(rendered, 7);
+}
+
+// --- sweep extremes ---------------------------------------------------------------------------
+
+TEST_F(Stability, SweepSettingExtremes) {
+    auto scene = [](int w, int h, int slices, double fov) {
+        return fmt::format(R"(
+render {{ width {} height {} slices {} }}
+camera {{ eye 0.3 2 1.5  target 0 0.2 0  up 0 1 0  fov {} }}
+light {{ direction 0.2 -1 -0.3  irradiance 1 1 1 }}
+bounds {{ min -1 -0.05 -1  max 1 1 1 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+material glass {{ ior 1.5 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+object ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.25 }} }}
+)",
+                           w, h, slices, fov);
+    };
+    for (int slices : {1, 2, 4096}) {
+        try {
+            const Scene s = parseScene(scene(8, 6, slices, 40), "slices.scene");
+            const ImageRGBA img = render(s);
+            std::printf("[stability] %d slices: max %.3g\n", slices, stats(img).hi);
+            EXPECT_LT(stats(img).hi, splatBound(s));
+            // A documented limit: with one or two planes, both at the faces of the bounds, no
+            // plane lies inside any object, so nothing is found and only the environment (black
+            // here) is seen (docs/stability.md, "thin features").
+            if (slices <= 2) EXPECT_EQ(stats(img).hi, 0.0) << "objects now found with " << slices << " planes: update docs";
+        } catch (const SceneError& e) {
+            std::printf("[stability] %d slices refused: %s\n", slices, e.what());
+            EXPECT_NE(std::string(e.what()).find("slices"), std::string::npos) << e.what();
+        }
+    }
+    for (double fov : {1.0, 179.0}) {
+        const Scene s = parseScene(scene(16, 12, 16, fov), "fov.scene");
+        const ImageRGBA img = render(s);
+        EXPECT_LT(stats(img).hi, splatBound(s)) << "fov " << fov;
+    }
+    {
+        const Scene s = parseScene(scene(1, 1, 16, 40), "pixel.scene");
+        const ImageRGBA img = render(s);
+        EXPECT_EQ(img.width, 1);
+        EXPECT_LT(stats(img).hi, splatBound(s));
+    }
+    // 4096 x 4096 (and the language's limit, 8192 x 8192): refused before anything is allocated
+    // when the device cannot hold it, naming the setting to lower; otherwise it fits (it is not
+    // rendered here: too slow on a CPU device).
+    for (int size : {4096, 8192}) {
+        const Scene s = parseScene(scene(size, size, 16, 40), "huge.scene");
+        const SweepSize sweep = sweepSize(makeFrameParams(s), packScene(s));
+        const MemoryEstimate m = estimateMemory(sweep);
+        try {
+            checkResources(context(), sweep);
+            std::printf("[stability] %dx%d fits (%.2f GiB)\n", size, size, m.totalBytes() / double(1u << 30));
+        } catch (const ResourceError& e) {
+            std::printf("[stability] %dx%d refused (%.2f GiB): %s [%s]\n", size, size, m.totalBytes() / double(1u << 30),
+                        e.what(), e.setting().c_str());
+            EXPECT_FALSE(e.setting().empty());
+            EXPECT_GT(std::string(e.what()).size(), 20u);
+        }
+    }
+}
+
+// --- convergence in the number of planes ------------------------------------------------------
+
+namespace {
+
+double meanAbsDiff(const ImageRGBA& a, const ImageRGBA& b) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        if (i % 4 == 3) continue;
+        sum += std::abs(double(a.pixels[i]) - double(b.pixels[i]));
+        ++n;
+    }
+    return sum / n;
+}
+
+}  // namespace
+
+// As the planes go 8 -> 16 -> 32 -> 64, the error against a 128-plane sweep falls or settles,
+// never grows without bound: a glass slab under light at 40 degrees shadowing a rod (Snell
+// displacement), and a glass ball focusing onto the floor. The order of convergence is printed.
+TEST_F(Stability, ErrorFallsAsPlanesGrow) {
+    const std::string slab = R"(
+render { width 48 height 12 slices %d }
+camera { eye 0.3 3 0  target 0.3 0 0  up 0 0 -1  fov 12 }
+light { direction 0.64278761 -0.76604444 0  irradiance 1 1 1 }
+bounds { min -1.2 -0.05 -0.6  max 1.2 1 0.6 }
+material glass { ior 1.5 }
+material white { albedo 1 1 1  schlick 1 }
+object rod { material white  cylinder { center 0 0.8 0  axis 0 0 1  radius 0.03 } }
+object slab { material glass  intersect { plane { point 0 0.4 0  normal 0 1 0 }  plane { point 0 0.1 0  normal 0 -1 0 } } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)";
+    const std::string ball = lensScene("material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
+                                       16, 32, 24);
+    for (int k = 0; k < 2; ++k) {
+        auto make = [&](int slices) {
+            Scene s = parseScene(k == 0 ? std::string(slab).replace(slab.find("%d"), 2, std::to_string(slices)) : ball,
+                                 "conv.scene");
+            s.render.slices = slices;
+            return s;
+        };
+        const ImageRGBA ref = render(make(128));
+        double errors[4];
+        int i = 0;
+        for (int slices : {8, 16, 32, 64}) errors[i++] = meanAbsDiff(render(make(slices)), ref);
+        const char* name = k == 0 ? "slab (Snell)" : "ball lens";
+        std::printf("[stability] %s, mean |error| vs 128 planes: 8 %.4g  16 %.4g  32 %.4g  64 %.4g; orders %.2f %.2f %.2f\n", name,
+                    errors[0], errors[1], errors[2], errors[3], std::log2(errors[0] / errors[1]),
+                    std::log2(errors[1] / errors[2]), std::log2(errors[2] / errors[3]));
+        EXPECT_LT(errors[3], errors[0]) << name;
+        // Settles: a shadow edge that moves by a pixel between counts may add a little, never more
+        // than 1.5x the step before or 0.01 (3% of the lit floor's radiance).
+        for (int j = 1; j < 4; ++j)
+            EXPECT_LT(errors[j], std::max(1.5 * errors[j - 1], 0.01)) << name << " grows at step " << j;
+    }
+}
+
+// Beer-Lambert through a slab does not depend on the planes: the light's crossing is bisected.
+TEST_F(Stability, AbsorptionIsExactAtEveryPlaneCount) {
+    const glm::dvec3 sigma(0.5, 2.0, 8.0);
+    for (int slices : {8, 16, 32, 64}) {
+        const ImageRGBA img = render(absorbingSlab(sigma, 0.5, 0.2, slices));
+        const float* c = img.at(img.width / 2, img.height / 2);
+        double worst = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            const double expected = std::exp(-2.0 * sigma[k] * 0.3) / kPi;
+            worst = std::max(worst, std::abs(c[k] - expected) / expected);
+        }
+        std::printf("[stability] absorption, %d planes: worst relative error %.2e\n", slices, worst);
+        EXPECT_LT(worst, 0.02) << slices << " planes";
+    }
+}
+
+// The paper's gather transport (`gather 1`) at the same focus: its caustic gain is bounded by
+// max_gain (64 by default), so no floor pixel exceeds max_gain E / pi.
+TEST_F(Stability, GatherTransportFocusIsBoundedByMaxGain) {
+    std::string text =
+        lensScene("material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n", 32);
+    text.replace(text.find("light_scale 0.25"), 16, "light_scale 0.25  gather 1");
+    const Scene scene = parseScene(text, "gather.scene");
+    const ImageRGBA img = render(scene);
+    const double peak = stats(img).hi;
+    std::printf("[stability] gather transport, focus on the floor: peak %.3f, bound max_gain E/pi = %.3f\n", peak,
+                scene.render.maxGain / kPi);
+    EXPECT_LE(peak, scene.render.maxGain / kPi * 1.001);
+}
