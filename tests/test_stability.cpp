@@ -569,3 +569,25 @@ TEST_F(Stability, GatherTransportFocusIsBoundedByMaxGain) {
                 scene.render.maxGain / kPi);
     EXPECT_LE(peak, scene.render.maxGain / kPi * 1.001);
 }
+
+// A documented limit of the same kind: a floor whose inside within the bounds (here 0.05 deep)
+// is thinner than the plane spacing (0.85 / 15 = 0.057) lies between the last two planes, and
+// the last plane is at the bounds' face, where nothing is inside any object: no view ray finds
+// it and the image is the environment. Deepening the bounds below the floor (0.2) finds it.
+TEST_F(Stability, FloorThinnerThanAPlaneWithinTheBoundsIsMissed) {
+    auto scene = [](double bottom) {
+        return fmt::format(R"(
+render {{ width 16 height 16 slices 16 }}
+camera {{ eye 0 3 0.001  target 0 0 0  up 0 0 -1  fov 10 }}
+light {{ direction 0 -1 0  irradiance 1 1 1 }}
+bounds {{ min -0.8 {} -0.8  max 0.8 0.8 0.8 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                           bottom);
+    };
+    const double missed = stats(render(scene(-0.05))).hi, found = stats(render(scene(-0.2))).hi;
+    std::printf("[stability] floor 0.05 deep in the bounds: %.4f; 0.2 deep: %.4f (E/pi = %.4f)\n", missed, found, 1 / kPi);
+    EXPECT_EQ(missed, 0.0) << "a floor thinner than a plane is now found: update docs/stability.md";
+    EXPECT_NEAR(found, 1.0 / kPi, 1e-3);
+}
