@@ -44,6 +44,10 @@ void main() {
     if (dot(d, fwd) <= 1e-3) return;  // turned back against the sweep: it cannot be followed
 
     vec2 f = lightTexelCoord(b, j, light);
+    // Light that was not refracted lands on its own texel (the grid is sheared along the light):
+    // snap float noise away, so that one texel takes the flux instead of four.
+    vec2 nearest = round(f);
+    if (all(lessThan(abs(f - nearest), vec2(1e-3)))) f = nearest;
     vec2 fb = floor(f);
     vec2 w = f - fb;
     ivec2 base = ivec2(fb);
