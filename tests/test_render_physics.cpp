@@ -13,13 +13,17 @@
 #include <caustica/dsl/parser.hpp>
 #include <caustica/renderer.hpp>
 
+#include "sweep_test.hpp"
 #include "vk_test.hpp"
 
 using namespace caustica;
+using caustica::test::kPi;
+using caustica::test::luminance;
+using caustica::test::pixelRay;
+using caustica::test::Ray;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 class SweepPhysics : public test::VulkanTest {
 protected:
@@ -35,26 +39,10 @@ protected:
     }
 };
 
-// The camera ray through the centre of pixel (x, y), as view_init.comp builds it.
-struct Ray {
-    glm::dvec3 origin, dir;
-};
-
-Ray pixelRay(const Scene& s, int x, int y) {
-    const glm::dvec3 f = glm::normalize(s.camera.target - s.camera.eye);
-    const glm::dvec3 r = glm::normalize(glm::cross(f, s.camera.up));
-    const glm::dvec3 u = glm::cross(r, f);
-    const double t = std::tan(glm::radians(s.camera.fov) * 0.5);
-    const double aspect = double(s.render.width) / s.render.height;
-    const double nx = (x + 0.5) / s.render.width * 2.0 - 1.0;
-    const double ny = (y + 0.5) / s.render.height * 2.0 - 1.0;
-    return {s.camera.eye, glm::normalize(f + nx * t * aspect * r - ny * t * u)};
-}
 
 // Where a ray meets the plane y = height (a negative t when it does not).
 double hitHeight(const Ray& ray, double height) { return (height - ray.origin.y) / ray.dir.y; }
 
-double luminance(const float* p) { return (p[0] + p[1] + p[2]) / 3.0; }
 
 std::string floorScene(double lightDeg, int slices = 16) {
     const double a = glm::radians(lightDeg);

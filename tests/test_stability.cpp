@@ -16,13 +16,17 @@
 #include <caustica/pack.hpp>
 #include <caustica/renderer.hpp>
 
+#include "sweep_test.hpp"
 #include "vk_test.hpp"
 
 using namespace caustica;
+using caustica::test::kPi;
+using caustica::test::luminance;
+using caustica::test::pixelRay;
+using caustica::test::Ray;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct Stats {
     double lo = 1e300, hi = -1e300;
@@ -44,7 +48,6 @@ Stats stats(const ImageRGBA& img) {
     return s;
 }
 
-double luminance(const float* p) { return (p[0] + p[1] + p[2]) / 3.0; }
 
 class Stability : public test::VulkanTest {
 protected:
@@ -59,21 +62,6 @@ protected:
     }
 };
 
-struct Ray {
-    glm::dvec3 origin, dir;
-};
-
-// The camera ray through the centre of pixel (x, y), as view_init.comp builds it.
-Ray pixelRay(const Scene& s, int x, int y) {
-    const glm::dvec3 f = glm::normalize(s.camera.target - s.camera.eye);
-    const glm::dvec3 r = glm::normalize(glm::cross(f, s.camera.up));
-    const glm::dvec3 u = glm::cross(r, f);
-    const double t = std::tan(glm::radians(s.camera.fov) * 0.5);
-    const double aspect = double(s.render.width) / s.render.height;
-    const double nx = (x + 0.5) / s.render.width * 2.0 - 1.0;
-    const double ny = (y + 0.5) / s.render.height * 2.0 - 1.0;
-    return {s.camera.eye, glm::normalize(f + nx * t * aspect * r - ny * t * u)};
-}
 
 // Floor flux over the region |x|, |z| <= half seen by the pixels: sum of pi L * footprint.
 // Also the brightest floor radiance and the smallest pixel footprint there.
