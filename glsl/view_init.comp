@@ -9,7 +9,8 @@ void main() {
     vec2 ndc = (vec2(px) + 0.5) / vec2(frame.image.xy) * 2.0 - 1.0;
     float tanHalf = frame.eye.w, aspect = frame.right.w;
     vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
-    vec3 x = frame.eye.xyz + d * (planeDepth(0u) / dot(d, frame.forward.xyz));
+    // On plane 0, or at the eye when plane 0 lies behind it (the camera is inside the bounds).
+    vec3 x = frame.eye.xyz + d * (max(planeDepth(0u), 0.0) / dot(d, frame.forward.xyz));
     int o = classify(x);
     bool blocked = isOpaque(o);  // the first plane starts inside an opaque object: nothing is seen
     // Empty-space skipping: a ray outside every object that meets no object's box sees only the

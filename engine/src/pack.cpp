@@ -179,9 +179,13 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
         hi = glm::max(hi, cs);
     }
     const double extent = glm::length(scene.bounds.max - scene.bounds.min);
-    const double nearest = 1e-4 * extent;  // the planes start just in front of the eye
-    const double z0 = std::max(lo.z, nearest);
-    const double z1 = std::max(hi.z, z0 + nearest);
+    // The planes cover the whole depth range of the bounds, behind the eye too when the camera is
+    // inside them: light that reaches the view has crossed what lies behind the camera (a camera
+    // inside a glass block sees light that entered the block's far side). View rays start at the
+    // eye and wait for the planes in front of it.
+    const double nearest = 1e-4 * extent;
+    const double z0 = lo.z;
+    const double z1 = std::max(hi.z, std::max(z0, 0.0) + nearest);
     const int slices = std::max(1, scene.render.slices);
     const double spacing = slices > 1 ? (z1 - z0) / double(slices - 1) : (z1 - z0);
     f.sweep = gpu::vec4(float(z0), float(spacing), float(slices), 0.0f);
