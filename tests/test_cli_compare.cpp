@@ -13,29 +13,16 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_test.hpp"
+
 namespace fs = std::filesystem;
 using caustica::ImageRGBA;
 using caustica::writeImage;
 
 namespace {
 
-struct RunResult {
-    int exitCode = -1;
-    std::string output;  // stdout and stderr together
-};
-
-RunResult runCaustica(const std::string& arguments) {
-    const std::string command = std::string("'") + CAUSTICA_BINARY + "' " + arguments + " 2>&1";
-    RunResult result;
-    FILE* pipe = ::popen(command.c_str(), "r");
-    if (!pipe) return result;
-    char buffer[4096];
-    std::size_t n;
-    while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) result.output.append(buffer, n);
-    const int status = ::pclose(pipe);
-    result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return result;
-}
+using caustica::test::RunResult;
+using caustica::test::runCaustica;
 
 std::string quoted(const fs::path& path) { return "'" + path.string() + "'"; }
 
