@@ -124,6 +124,9 @@ void main() {
                 neeBeta = beta;
             }
             if (beforeFirstReceiver) specularBefore = true;
+            // The lights' highlight on an interface seen from inside a medium (light that came in
+            // through glass) is not rendered either: the pixel is incomplete, as behind a receiver.
+            if (beforeFirstReceiver && medium >= 0 && lights > 0u) behindSpecular = 1.0;
             float fr = fresnelDielectric(dot(n, v), n1, n2);
             if (rand() < fr) {
                 d = reflect(d, n);

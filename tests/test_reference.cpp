@@ -290,6 +290,27 @@ TEST_F(ReferenceTest, CoverageMarksPixelsSeenThroughGlass) {
     EXPECT_GT(coverage.at(coverage.width - 1, 0)[0], 0.99f);
 }
 
+// A ball seen against the sky: its pixels reach no receiver, but inside the glass the reference
+// leaves out the lights' highlight on the inner faces (light that came in through glass), so they
+// are not covered either. The sky around it is.
+TEST_F(ReferenceTest, CoverageMarksInnerFacesLitThroughGlass) {
+    Scene scene = parseScene(kBallLensScene, "ball.scene");
+    scene.render.width = 32;
+    scene.render.height = 24;
+    scene.objects.pop_back();  // no floor: every ray ends in the environment
+    scene.camera.eye = glm::dvec3(0.05, 1.0, 1.3);
+    scene.camera.target = glm::dvec3(0.05, 0.375, -0.03);
+    const TestCamera camera(scene);
+    const glm::dvec2 centre = camera.project({0.05, 0.375, -0.03});
+    ReferenceOptions options;
+    options.spp = 8;
+    options.lightPass = false;
+    ReferenceRenderer reference(context());
+    reference.render(scene, options);
+    EXPECT_LT(reference.lastCoverage().at(int(centre.x), int(centre.y))[0], 0.2f);
+    EXPECT_GT(reference.lastCoverage().at(0, 0)[0], 0.99f);
+}
+
 TEST_F(ReferenceTest, FixedSeedIsDeterministicAndSeedsDiffer) {
     Scene scene = parseScene(kBallLensScene, "ball.scene");
     scene.render.width = 32;
