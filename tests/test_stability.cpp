@@ -13,7 +13,9 @@
 #include <fmt/format.h>
 
 #include <caustica/dsl/parser.hpp>
+#include <caustica/metrics.hpp>
 #include <caustica/pack.hpp>
+#include <caustica/reference.hpp>
 #include <caustica/renderer.hpp>
 
 #include "sweep_test.hpp"
@@ -525,6 +527,68 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
         // than 1.5x the step before or 0.01 (3% of the lit floor's radiance).
         for (int j = 1; j < 4; ++j)
             EXPECT_LT(errors[j], std::max(1.5 * errors[j - 1], 0.01)) << name << " grows at step " << j;
+    }
+}
+
+// The same convergence against the reference renderer (docs/reference.md), over the pixels it
+// covers: a glass slab above a floor, lit at 40 degrees, with a rod above it whose shadow the slab
+// displaces (Snell), seen from under the slab; and the ball lens focusing onto the floor. As the
+// planes go 8 -> 128 the error falls or settles, never growing by more than the reference's own
+// noise (measured from a second seed) beyond half again the step before; at 64 planes the sweep is
+// within the stated distance of the reference. The errors and orders are printed.
+TEST_F(Stability, ErrorAgainstTheReferenceFallsAsPlanesGrow) {
+    const std::string slab = R"(
+render { width 48 height 36 slices 64 }
+camera { eye 1.1 0.5 0  target -0.7 0 0  up 0 1 0  fov 26 }
+light { direction -0.64278761 -0.76604444 0  irradiance 1 1 1 }
+bounds { min -1.2 -0.05 -0.6  max 1.2 1.5 0.6 }
+material glass { ior 1.5 }
+material white { albedo 1 1 1  schlick 1 }
+object rod { material white  cylinder { center 0.2 1.25 0  axis 0 0 1  radius 0.1 } }
+object slab { material glass  intersect { plane { point 0 0.9 0  normal 0 1 0 }  plane { point 0 0.7 0  normal 0 -1 0 } } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)";
+    std::string ball = lensScene("material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
+                                 40, 48, 36);
+    ball.replace(ball.find("light_scale 0.25"), 16, "light_scale 1");
+    struct Case {
+        const char* name;
+        const std::string& text;
+        double maxRmse64, maxRelError64;
+    };
+    // Bounds at 64 planes: measured 0.071 / 0.50 (slab: the shadow's penumbra and the floor's
+    // bands; the relative error is large in the dark shadow) and 0.33 / 0.24 (ball: its focus is
+    // spread over a texel and the index band, the reference's peak is ten times higher).
+    const Case cases[] = {{"slab under light at 40 degrees", slab, 0.1, 0.65}, {"ball lens focus", ball, 0.4, 0.35}};
+    for (const Case& c : cases) {
+        Scene scene = parseScene(c.text, "reference-convergence.scene");
+        ReferenceRenderer reference(context());
+        ReferenceOptions options;
+        options.spp = 16;
+        options.lightPathsPerPixel = 16;
+        const ImageRGBA truth = reference.render(scene, options);
+        const ImageRGBA coverage = reference.lastCoverage();
+        options.seed = 2;
+        const double noise = compareImages(reference.render(scene, options), truth, &coverage).rmse;
+        double rmse[5], rel[5];
+        const int counts[5] = {8, 16, 32, 64, 128};
+        for (int i = 0; i < 5; ++i) {
+            scene.render.slices = counts[i];
+            const ImageMetrics m = compareImages(render(scene), truth, &coverage);
+            ASSERT_GT(m.pixels, 1000u) << c.name;
+            rmse[i] = m.rmse;
+            rel[i] = m.meanRelError;
+        }
+        std::printf("[stability] %s, RMSE against the reference (its noise %.3g): 8 %.3g  16 %.3g  32 %.3g  64 %.3g  128 %.3g; "
+                    "mean rel. error %.3g %.3g %.3g %.3g %.3g; RMSE orders %.2f %.2f %.2f %.2f\n",
+                    c.name, noise, rmse[0], rmse[1], rmse[2], rmse[3], rmse[4], rel[0], rel[1], rel[2], rel[3], rel[4],
+                    std::log2(rmse[0] / rmse[1]), std::log2(rmse[1] / rmse[2]), std::log2(rmse[2] / rmse[3]),
+                    std::log2(rmse[3] / rmse[4]));
+        EXPECT_LT(rmse[4], rmse[0]) << c.name;
+        for (int i = 1; i < 5; ++i)
+            EXPECT_LT(rmse[i], 1.5 * rmse[i - 1] + noise) << c.name << " grows at " << counts[i] << " planes";
+        EXPECT_LT(rmse[3], c.maxRmse64) << c.name;
+        EXPECT_LT(rel[3], c.maxRelError64) << c.name;
     }
 }
 
