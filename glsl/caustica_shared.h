@@ -123,6 +123,13 @@ struct SweepPush {
     uint light;   // light index (light pass only)
     uint pad0;
     uint pad1;
+    // Light passes: the texels this dispatch runs over (x0, y0, x1, y1; x1, y1 exclusive; the
+    // dispatch covers x1 - x0 by y1 - y0 invocations from x0, y0), and the texels of plane j that
+    // are swept (the light grid's texels near the bounds' cross-section with the plane: the others
+    // hold light that has not entered the bounds yet, unchanged, or light that has left them for
+    // good). View passes: unused.
+    uvec4 texels;
+    uvec4 swept;
 };
 
 #ifdef __cplusplus
@@ -135,7 +142,7 @@ static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, image) == 160);
 static_assert(offsetof(FrameParams, lights) == 192);
 static_assert(sizeof(FrameParams) == 192 + 48 * MAX_LIGHTS);
-static_assert(sizeof(SweepPush) == 16);
+static_assert(sizeof(SweepPush) == 48);
 }  // namespace caustica::gpu
 #endif
 

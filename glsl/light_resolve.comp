@@ -9,8 +9,9 @@
 layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
 
 void main() {
-    ivec2 t = ivec2(gl_GlobalInvocationID.xy);
-    if (!inLightGrid(t)) return;
+    bool run;
+    ivec2 t = dispatchTexel(run);  // the swept texels of plane j
+    if (!run) return;
     uint light = push.light, j = push.plane;
     ivec2 size = lightGridSize();
     uint texels = uint(size.x * size.y);

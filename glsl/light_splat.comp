@@ -12,7 +12,9 @@
 layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
 
 void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
-    if (!inLightGrid(t) || w <= 0.0) return;
+    // Flux landing outside the swept texels of plane j has left the bounds (it was refracted
+    // inside them): it never comes back and no receiver sees it.
+    if (!inLightGrid(t) || !sweptTexel(t) || w <= 0.0) return;
     ivec2 size = lightGridSize();
     uint texels = uint(size.x * size.y);
     uint base = light * LIGHT_FLUX_CHANNELS * texels + uint(t.y * size.x + t.x);
@@ -26,8 +28,9 @@ void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
 }
 
 void main() {
-    ivec2 t = ivec2(gl_GlobalInvocationID.xy);
-    if (!inLightGrid(t)) return;
+    bool run;
+    ivec2 t = dispatchTexel(run);  // the texels of plane j-1 whose light can land on swept ones
+    if (!run) return;
     uint light = push.light, j = push.plane;
     int prev = lightLayer(light, j - 1u);
     vec4 I = imageLoad(lightIntensity, ivec3(t, prev));

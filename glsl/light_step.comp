@@ -10,9 +10,9 @@
 const ivec2 kNeighbours[5] = ivec2[5](ivec2(0, 0), ivec2(-1, 0), ivec2(1, 0), ivec2(0, -1), ivec2(0, 1));
 
 void main() {
-    ivec2 t = ivec2(gl_GlobalInvocationID.xy);
-    ivec2 size = lightGridSize();
-    if (!inLightGrid(t)) return;
+    bool run;
+    ivec2 t = dispatchTexel(run);  // the swept texels of plane j
+    if (!run) return;
     uint light = push.light, j = push.plane;
     int prev = lightLayer(light, j - 1u), cur = lightLayer(light, j);
     vec3 fwd = frame.forward.xyz;

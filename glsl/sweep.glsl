@@ -81,6 +81,15 @@ vec2 lightTexelCoord(vec3 p, uint j, uint light) {
 
 ivec2 lightGridSize() { return ivec2(frame.image.zw); }
 bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, lightGridSize())); }
+
+// The texel of this invocation of a light pass (push.texels), and whether it is one to run.
+ivec2 dispatchTexel(out bool run) {
+    ivec2 t = ivec2(gl_GlobalInvocationID.xy) + ivec2(push.texels.xy);
+    run = all(lessThan(t, ivec2(push.texels.zw))) && inLightGrid(t);
+    return t;
+}
+// Whether texel t of plane push.plane is swept (push.swept).
+bool sweptTexel(ivec2 t) { return all(greaterThanEqual(t, ivec2(push.swept.xy))) && all(lessThan(t, ivec2(push.swept.zw))); }
 int lightLayer(uint light, uint j) { return int(2u * light + (j & 1u)); }
 
 struct LightSample {

@@ -34,6 +34,7 @@ RenderOptions general() {
     o.specialize = false;
     o.skipEmptyPlanes = false;
     o.skipEmptyPixels = false;
+    o.skipLightOutsideBounds = false;
     return o;
 }
 
@@ -95,11 +96,12 @@ TEST_P(SampleSpecialization, SpecializedEqualsGeneral) {
 TEST_P(SampleSpecialization, EachOptimisationAloneKeepsTheImage) {
     const Scene scene = sample(GetParam(), 48, 36, 16);
     const RenderResult reference = render(scene, general());
-    for (int which = 0; which < 3; ++which) {
+    const char* names[] = {"specialize", "skipEmptyPlanes", "skipEmptyPixels", "skipLightOutsideBounds"};
+    for (int which = 0; which < 4; ++which) {
         RenderOptions o = general();
-        (which == 0 ? o.specialize : which == 1 ? o.skipEmptyPlanes : o.skipEmptyPixels) = true;
-        expectSame(reference.image, render(scene, o).image,
-                   fmt::format("{} with {}", GetParam(), which == 0 ? "specialize" : which == 1 ? "skipEmptyPlanes" : "skipEmptyPixels"));
+        bool* flags[] = {&o.specialize, &o.skipEmptyPlanes, &o.skipEmptyPixels, &o.skipLightOutsideBounds};
+        *flags[which] = true;
+        expectSame(reference.image, render(scene, o).image, fmt::format("{} with {}", GetParam(), names[which]));
     }
 }
 
@@ -169,6 +171,32 @@ TEST_F(Specialization, SkipsPlanesAndPixelsTheSceneCannotShow) {
     EXPECT_GT(skipped.firstPlane, 1);
     EXPECT_LE(skipped.lastPlane, 63);
     EXPECT_LT(skipped.dispatches, all.dispatches);
+}
+
+// The light texels outside the bounds' cross-section with each plane are not swept: for every
+// sample a large part of the sheared grids (their union over the planes covers much more than one
+// cross-section); with the option off every texel is.
+TEST_F(Specialization, SweepsOnlyTheLightTexelsNearTheBounds) {
+    for (const char* name : {"fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"}) {
+        const Scene scene = sample(name, 48, 36, 16);
+        RenderOptions o = general();
+        const RenderResult all = render(scene, o);
+        EXPECT_EQ(all.lightTexelsSwept, all.lightTexelsInGrid) << name;
+        o.skipLightOutsideBounds = true;
+        const RenderResult part = render(scene, o);
+        EXPECT_EQ(part.lightTexelsInGrid, all.lightTexelsInGrid) << name;
+        const double fraction = double(part.lightTexelsSwept) / double(part.lightTexelsInGrid);
+        std::printf("[specialization] %s: %.2f of the light texels swept\n", name, fraction);
+        EXPECT_LT(fraction, 0.8) << name;
+        EXPECT_GT(fraction, 0.05) << name;
+        // The paper's gather transport reads its neighbours on the plane before: the same image too.
+        Scene gather = scene;
+        gather.render.gather = true;
+        o.skipLightOutsideBounds = false;
+        const RenderResult gatherAll = render(gather, o);
+        o.skipLightOutsideBounds = true;
+        expectSame(gatherAll.image, render(gather, o).image, fmt::format("{} gather", name));
+    }
 }
 
 TEST_F(Specialization, PassTimingsSplitTheSweep) {

@@ -182,6 +182,7 @@ int runBench(const BenchCliOptions& options) {
                 general.render.specialize = false;
                 general.render.skipEmptyPlanes = false;
                 general.render.skipEmptyPixels = false;
+                general.render.skipLightOutsideBounds = false;
                 modes.push_back(std::move(general));
             }
             modes.push_back({"specialized", {}, {}, {}});

@@ -73,6 +73,78 @@ std::pair<int, int> occupiedPlanes(const gpu::FrameParams& frame, const PackedSc
     return {first, last};
 }
 
+// Texels x0 <= x < x1, y0 <= y < y1 of a light grid.
+struct TexelRect {
+    std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    std::uint64_t area() const { return std::uint64_t(x1 - x0) * std::uint64_t(y1 - y0); }
+    bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
+TexelRect unite(const TexelRect& a, const TexelRect& b) {
+    if (a.empty()) return b;
+    if (b.empty()) return a;
+    return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+// Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'
+// cross-section with the plane. A texel column follows the light and the bounds are convex, so
+// a column is inside them over one run of planes: before it the light there has met nothing (it
+// is what light_init wrote), after it the light has left the bounds for good. The cross-section
+// is taken over the depths from plane j-1 to j+1 (its extent is piecewise linear in depth, with
+// breaks at the corners' depths, which are included) and grown by `margin` texels for the
+// lookups around points inside the bounds.
+std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin) {
+    const glm::dvec3 eye(f.eye), right(f.right), up(f.up), forward(f.forward);
+    const glm::dvec3 lo(f.boundsMin), hi(f.boundsMax);
+    std::array<glm::dvec3, 8> corners;
+    for (int i = 0; i < 8; ++i) {
+        const glm::dvec3 c((i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z);
+        corners[std::size_t(i)] = {glm::dot(c - eye, right), glm::dot(c - eye, up), glm::dot(c - eye, forward)};
+    }
+    const double z0 = f.sweep.x, dz = f.sweep.y, texel = f.lightGrid.z;
+    const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
+    const auto gridW = std::int64_t(f.image.z), gridH = std::int64_t(f.image.w);
+    std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
+    for (int j = 0; j < planes; ++j) {
+        glm::dvec2 gmin(std::numeric_limits<double>::infinity()), gmax(-std::numeric_limits<double>::infinity());
+        auto section = [&](double z) {  // the cross-section at depth z, in grid coordinates
+            const double column = dz > 0.0 ? (z - z0) / dz : 0.0;
+            for (int a = 0; a < 8; ++a)
+                for (int bit = 1; bit < 8; bit <<= 1) {
+                    if (a & bit) continue;
+                    const glm::dvec3& p = corners[std::size_t(a)];
+                    const glm::dvec3& q = corners[std::size_t(a | bit)];
+                    const double ez = q.z - p.z;
+                    double t = 0.0;
+                    if (std::abs(ez) < 1e-12) {
+                        if (std::abs(p.z - z) > 1e-9) continue;
+                    } else {
+                        t = (z - p.z) / ez;
+                        if (t < 0.0 || t > 1.0) continue;
+                    }
+                    const glm::dvec2 x = glm::dvec2(p) + t * (glm::dvec2(q) - glm::dvec2(p));
+                    const glm::dvec2 g = (x - origin - column * shear) / texel;
+                    gmin = glm::min(gmin, g);
+                    gmax = glm::max(gmax, g);
+                }
+        };
+        const double za = z0 + dz * (j - 1), zb = z0 + dz * (j + 1);
+        section(za);
+        section(z0 + dz * j);
+        section(zb);
+        for (const glm::dvec3& c : corners)
+            if (c.z > za && c.z < zb) section(c.z);
+        if (!(gmin.x <= gmax.x)) continue;  // the plane misses the bounds: nothing to sweep
+        auto clampTo = [](double v, std::int64_t n) { return std::uint32_t(std::clamp<std::int64_t>(std::int64_t(v), 0, n)); };
+        TexelRect& r = rects[std::size_t(j)];
+        r.x0 = clampTo(std::floor(gmin.x) - margin, gridW);
+        r.y0 = clampTo(std::floor(gmin.y) - margin, gridH);
+        r.x1 = clampTo(std::ceil(gmax.x) + margin + 1, gridW);
+        r.y1 = clampTo(std::ceil(gmax.y) + margin + 1, gridH);
+    }
+    return rects;
+}
+
 }  // namespace
 
 SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
@@ -338,6 +410,15 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         options.skipEmptyPlanes ? occupiedPlanes(frame, packed, planes) : std::pair<int, int>{1, planes - 1};
     result.firstPlane = firstPlane;
     result.lastPlane = lastPlane;
+    // The light texels each plane sweeps: near the bounds' cross-section, or the whole grid. The
+    // margin covers the lookups around points inside the bounds (bilinear, the filter's taps, the
+    // back-trace of lightAt).
+    std::vector<std::vector<TexelRect>> sweptTexels(size.lights);
+    const int lookupMargin = 3 + int(std::ceil(std::max(0.0f, frame.shading.x)));
+    for (std::uint32_t l = 0; l < size.lights; ++l)
+        sweptTexels[l] = options.skipLightOutsideBounds
+                             ? sweptLightTexels(frame, l, planes, lookupMargin)
+                             : std::vector<TexelRect>(std::size_t(planes), TexelRect{0, 0, size.lightWidth, size.lightHeight});
     const bool timed = bool(r.queries);
     const bool passTimed = timed && options.passTimings;
     if (passTimed) r.ensurePassQueries();
@@ -376,9 +457,19 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
                             std::uint32_t h) {
             rec.bindPipeline(pipeline);
-            const gpu::SweepPush push{plane, light, 0, 0};
+            const gpu::SweepPush push{plane, light, 0, 0, gpu::uvec4(0, 0, w, h), gpu::uvec4(0, 0, w, h)};
             rec.push(pipelineLayout, &push, sizeof push);
             rec.dispatchCovering(w, h, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+        };
+        // A light pass over `texels` of plane `plane`, whose swept texels are `swept`.
+        auto dispatchLight = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
+                                 const TexelRect& swept) {
+            if (texels.empty()) return;
+            rec.bindPipeline(pipeline);
+            const gpu::SweepPush push{plane, light, 0, 0, gpu::uvec4(texels.x0, texels.y0, texels.x1, texels.y1),
+                                      gpu::uvec4(swept.x0, swept.y0, swept.x1, swept.y1)};
+            rec.push(pipelineLayout, &push, sizeof push);
+            rec.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
         };
 
         int plane = first;
@@ -400,16 +491,21 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             initialised = true;
         }
         for (; plane < last; ++plane) {
+            auto swept = [&](std::uint32_t l, int j) -> const TexelRect& { return sweptTexels[l][std::size_t(j)]; };
             if (splat) {
+                // Sources: the texels of plane j-1 whose light can land on plane j's swept ones.
                 for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatch(lightSplat, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+                    dispatchLight(lightSplat, std::uint32_t(plane), l, unite(swept(l, plane - 1), swept(l, plane)),
+                                  swept(l, plane));
                 rec.computeToCompute();  // flux splatted onto plane j -> its resolve
                 for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatch(lightResolve, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+                    dispatchLight(lightResolve, std::uint32_t(plane), l, swept(l, plane), swept(l, plane));
             } else {
                 for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatch(lightStep, std::uint32_t(plane), l, size.lightWidth, size.lightHeight);
+                    dispatchLight(lightStep, std::uint32_t(plane), l, swept(l, plane), swept(l, plane));
             }
+            for (std::uint32_t l = 0; l < size.lights; ++l) result.lightTexelsSwept += swept(l, plane).area();
+            result.lightTexelsInGrid += std::uint64_t(size.lights) * size.lightWidth * size.lightHeight;
             rec.computeToCompute();  // light of plane j -> view pass of plane j
             mark(0);
             dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);

@@ -80,6 +80,10 @@ struct RenderOptions {
     // End view rays that, outside every object, meet no object's box: they see the environment.
     // Gives the same image.
     bool skipEmptyPixels = true;
+    // Sweep only the light texels near the bounds' cross-section with each plane: outside the
+    // bounds the light is either still what it was on entering the grid or has left the bounds
+    // for good. Gives the same image.
+    bool skipLightOutsideBounds = true;
     // Timestamps around every light pass and view pass (RenderResult::lightMs, viewMs).
     bool passTimings = false;
 };
@@ -96,6 +100,8 @@ struct RenderResult {
     double lightMs = -1.0;              // with RenderOptions::passTimings: GPU time of the light passes
     double viewMs = -1.0;               // ... and of the view passes (initialisation and finish included)
     std::string specialization;         // the specialization constants used ("" = general)
+    std::uint64_t lightTexelsSwept = 0;   // light texels swept, summed over the stepped planes and lights
+    std::uint64_t lightTexelsInGrid = 0;  // ... and the texels of the whole grids on those planes
     MemoryEstimate memory;
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
 };
