@@ -10,6 +10,86 @@
 
 const int kMaxCrossings = 4;  // surfaces one ray may cross between two planes
 
+// Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
+// returns the new owner, with a, b narrowed around the crossing.
+int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
+    for (int k = 0; k < steps; ++k) {
+        vec3 m = 0.5 * (a + b);
+        int om = classify(m);
+        if (om == medium) a = m;
+        else { b = m; objectB = om; }
+    }
+    return objectB;
+}
+
+// The fraction of light l that reaches p straight, outside the sweep: 0 behind an opaque object,
+// Beer-Lambert through media (their refraction is not followed).
+vec3 straightLight(vec3 p, uint l, float h) {
+    vec3 toLight = -frame.lights[l].direction.xyz;
+    vec3 tr = vec3(1.0);
+    for (int k = 1; k < 512; ++k) {
+        vec3 q = p + toLight * (h * float(k));
+        if (!inBounds(q)) return tr;
+        int o = classify(q);
+        if (isOpaque(o)) return vec3(0.0);
+        tr *= exp(-absorptionOf(o) * h);
+    }
+    return tr;
+}
+
+// A view ray that can no longer reach the next plane (totally reflected inside glass, it turns
+// back toward the camera or runs along the planes) leaves the sweep: its light buffers are gone.
+// It is finished by marching it through the scene: refraction and Fresnel at interfaces as in the
+// sweep, and at the receiver it meets, the environment and the lights as they arrive straight
+// (shadowed by opaque objects, absorbed by media, not refracted); after four more total
+// reflections it takes the environment. Returns the radiance it adds, before the path's
+// throughput. Paths reflected several times inside glass are chaotic: the smallest change of
+// where they start moves where they end.
+vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
+    float h = length(frame.boundsMax.xyz - frame.boundsMin.xyz) / 256.0;
+    vec3 sum = vec3(0.0), beta = vec3(1.0);
+    int reflections = 0;
+    for (int k = 0; k < 1024; ++k) {
+        vec3 y = x + d * h;
+        if (!inBounds(y)) return sum + beta * env;
+        int objectY = classify(y);
+        if (objectY == medium) {
+            beta *= exp(-absorptionOf(medium) * h);
+            x = y;
+            continue;
+        }
+        vec3 a = x, b = y;
+        int objectB = bisectOwner(a, b, medium, objectY, bisections);
+        vec3 hit = 0.5 * (a + b);
+        beta *= exp(-absorptionOf(medium) * length(hit - x));
+        int surface = interfaceObject(medium, objectB);
+        vec3 nOut = outwardNormal(surface, hit);
+        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;
+        if (isOpaque(objectB)) {
+            GpuMaterial m = materials[materialOf(objectB)];
+            vec3 lit = m.albedo.rgb * env;
+            for (uint l = 0u; l < lightCount(); ++l)
+                lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *
+                       receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, -d, -frame.lights[l].direction.xyz);
+            return sum + beta * lit;
+        }
+        float n1 = iorOf(medium), n2 = iorOf(objectB);
+        float fr = fresnelDielectric(dot(n, -d), n1, n2);
+        if (fr >= 1.0) {
+            if (++reflections > 4) return sum + beta * env;
+            d = reflect(d, n);
+            x = a;
+        } else {
+            sum += beta * fr * env;
+            beta *= 1.0 - fr;
+            d = refract(d, n, n1 / n2);
+            x = b;
+            medium = objectB;
+        }
+    }
+    return sum + beta * env;
+}
+
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
@@ -30,7 +110,7 @@ void main() {
     for (int crossing = 0; crossing <= kMaxCrossings && !done; ++crossing) {
         float df = dot(d, fwd);
         if (df <= 1e-4) {  // it cannot reach the next plane: it leaves the sweep sideways or back
-            radiance.rgb += throughput * env;
+            radiance.rgb += throughput * finishOffSweep(x, d, medium, env, bisections);
             done = true;
             break;
         }
@@ -45,13 +125,7 @@ void main() {
         }
         // Locate the first change of owner on [x, y].
         vec3 a = x, b = y;
-        int objectB = objectY;
-        for (int k = 0; k < bisections; ++k) {
-            vec3 m = 0.5 * (a + b);
-            int om = classify(m);
-            if (om == medium) a = m;
-            else { b = m; objectB = om; }
-        }
+        int objectB = bisectOwner(a, b, medium, objectY, bisections);
         vec3 hit = 0.5 * (a + b);
         throughput *= exp(-absorptionOf(medium) * length(hit - x));
         int surface = interfaceObject(medium, objectB);

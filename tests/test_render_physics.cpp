@@ -462,3 +462,80 @@ TEST_F(SweepPhysics, SamplesRender) {
     }
     EXPECT_GE(rendered, 3);
 }
+
+namespace {
+
+// Roots t0 <= t1 of the ray o + t d on the ellipsoid (x - c)/r; false when it misses.
+bool ellipsoidHits(glm::dvec3 o, glm::dvec3 d, glm::dvec3 c, glm::dvec3 r, double& t0, double& t1) {
+    const glm::dvec3 oc = (o - c) / r, dd = d / r;
+    const double a = glm::dot(dd, dd), b = 2.0 * glm::dot(oc, dd), cc = glm::dot(oc, oc) - 1.0;
+    const double disc = b * b - 4.0 * a * cc;
+    if (disc < 0.0) return false;
+    t0 = (-b - std::sqrt(disc)) / (2.0 * a);
+    t1 = (-b + std::sqrt(disc)) / (2.0 * a);
+    return true;
+}
+
+}  // namespace
+
+// View rays that are totally reflected inside glass and turn back toward the camera leave the
+// plane sweep; they are finished off the sweep and see what lies there. A glass ellipsoid over a
+// white floor (Fig. 4a's, Lambertian): an exact trace finds the pixels whose ray is reflected
+// inside, leaves toward the camera and lands on the lit floor; the sweep shows the lit floor
+// there (E cos(theta)/pi less the Fresnel losses), not the environment.
+TEST_F(SweepPhysics, ViewRaysTurnedBackByGlassSeeTheLitFloor) {
+    const Scene scene = parseScene(R"(
+render { width 128 height 96 slices 96 }
+camera { eye 0 1.6 3.2  target 0 0.35 0  up 0 1 0  fov 40 }
+light { direction -0.25 -1 -0.45  irradiance 1 1 1 }
+environment { radiance 0.05 0.05 0.05 }
+bounds { min -2 -0.05 -2  max 2 1.5 2 }
+material glass { ior 1.5 }
+material white { albedo 1 1 1  schlick 1 }
+object lens { material glass  ellipsoid { center 0 0.5 0  radii 0.6 0.4 0.4 } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)",
+                                   "turned-back.scene");
+    const glm::dvec3 c(0, 0.5, 0), r(0.6, 0.4, 0.4);
+    const glm::dvec3 light = glm::normalize(glm::dvec3(-0.25, -1, -0.45));
+    const glm::dvec3 forward = glm::normalize(scene.camera.target - scene.camera.eye);
+    const double n = 1.5, lit = -light.y / kPi;
+    auto normalAt = [&](glm::dvec3 p) { return glm::normalize((p - c) / (r * r)); };
+    const ImageRGBA img = render(scene);
+    double sum = 0.0;
+    int count = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const Ray ray = pixelRay(scene, x, y);
+            double t0, t1;
+            if (!ellipsoidHits(ray.origin, ray.dir, c, r, t0, t1) || t0 <= 0.0) continue;
+            glm::dvec3 p = ray.origin + t0 * ray.dir;
+            glm::dvec3 d = glm::refract(ray.dir, normalAt(p), 1.0 / n);
+            bool reflected = false, out = false;
+            for (int k = 0; k < 8 && !out; ++k) {
+                if (!ellipsoidHits(p, d, c, r, t0, t1)) break;
+                p += t1 * d;
+                const glm::dvec3 inward = -normalAt(p);
+                const glm::dvec3 e = glm::refract(d, inward, n);
+                if (glm::dot(e, e) == 0.0) {
+                    d = glm::reflect(d, inward);
+                    reflected = true;
+                } else {
+                    d = glm::normalize(e);
+                    out = true;
+                }
+            }
+            if (!out || !reflected || glm::dot(d, forward) > -0.05 || d.y >= 0.0) continue;
+            const glm::dvec3 floor = p + (-p.y / d.y) * d;
+            if (std::abs(floor.x) > 1.9 || std::abs(floor.z) > 1.9) continue;
+            if (ellipsoidHits(floor, -light, c, r, t0, t1) && t1 > 0.0) continue;  // in the lens's shadow
+            sum += luminance(img.at(x, y));
+            ++count;
+        }
+    ASSERT_GE(count, 5) << "no pixel of this kind";
+    const double mean = sum / count;
+    std::printf("[physics] %d pixels turned back onto the lit floor: mean radiance %.3f (floor E cos/pi = %.3f)\n", count,
+                mean, lit);
+    EXPECT_GT(mean, 0.5 * lit);
+    EXPECT_LT(mean, 1.1 * (lit + 0.05));
+}
