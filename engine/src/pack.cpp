@@ -147,6 +147,43 @@ PackedScene packScene(const Scene& scene) {
     return out;
 }
 
+CameraCorners cameraSpaceCorners(const glm::dvec3& boundsMin, const glm::dvec3& boundsMax, const glm::dvec3& eye,
+                                 const glm::dvec3& right, const glm::dvec3& up, const glm::dvec3& forward) {
+    CameraCorners corners;
+    for (int i = 0; i < 8; ++i) {
+        const glm::dvec3 c((i & 1) ? boundsMax.x : boundsMin.x, (i & 2) ? boundsMax.y : boundsMin.y,
+                           (i & 4) ? boundsMax.z : boundsMin.z);
+        const glm::dvec3 d = c - eye;
+        corners[std::size_t(i)] = {glm::dot(d, right), glm::dot(d, up), glm::dot(d, forward)};
+    }
+    return corners;
+}
+
+bool crossSectionBox(const CameraCorners& corners, double z, glm::dvec2& lo, glm::dvec2& hi) {
+    bool any = false;
+    for (int a = 0; a < 8; ++a) {
+        for (int bit = 1; bit < 8; bit <<= 1) {
+            if (a & bit) continue;
+            const glm::dvec3& p = corners[std::size_t(a)];
+            const glm::dvec3& q = corners[std::size_t(a | bit)];
+            const double dz = q.z - p.z;
+            double t;
+            if (std::abs(dz) < 1e-12) {
+                if (std::abs(p.z - z) > 1e-9) continue;
+                t = 0.0;
+            } else {
+                t = (z - p.z) / dz;
+                if (t < 0.0 || t > 1.0) continue;
+            }
+            const glm::dvec2 x = glm::dvec2(p) + t * (glm::dvec2(q) - glm::dvec2(p));
+            lo = any ? glm::min(lo, x) : x;
+            hi = any ? glm::max(hi, x) : x;
+            any = true;
+        }
+    }
+    return any;
+}
+
 int lightGridSize(int imageSize, double lightScale) {
     return std::max(1, int(std::lround(double(imageSize) * lightScale)));
 }
@@ -168,15 +205,11 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.boundsMax = gpu::vec4(glm::vec3(scene.bounds.max), 0);
 
     // Camera-space extent of the bounds: depth range of the planes and the light grid.
+    const CameraCorners corners = cameraSpaceCorners(scene.bounds.min, scene.bounds.max, cam.eye, right, up, forward);
     glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-    for (int i = 0; i < 8; ++i) {
-        const glm::dvec3 c((i & 1) ? scene.bounds.max.x : scene.bounds.min.x,
-                           (i & 2) ? scene.bounds.max.y : scene.bounds.min.y,
-                           (i & 4) ? scene.bounds.max.z : scene.bounds.min.z);
-        const glm::dvec3 d = c - cam.eye;
-        const glm::dvec3 cs(glm::dot(d, right), glm::dot(d, up), glm::dot(d, forward));
-        lo = glm::min(lo, cs);
-        hi = glm::max(hi, cs);
+    for (const glm::dvec3& c : corners) {
+        lo = glm::min(lo, c);
+        hi = glm::max(hi, c);
     }
     const double extent = glm::length(scene.bounds.max - scene.bounds.min);
     // The planes cover the whole depth range of the bounds, behind the eye too when the camera is
@@ -190,40 +223,7 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     const double spacing = slices > 1 ? (z1 - z0) / double(slices - 1) : (z1 - z0);
     f.sweep = gpu::vec4(float(z0), float(spacing), float(slices), 0.0f);
 
-    // Camera-space bounds corners, for the cross-sections of the bounds with each plane.
-    std::array<glm::dvec3, 8> corners;
-    for (int i = 0; i < 8; ++i) {
-        const glm::dvec3 c((i & 1) ? scene.bounds.max.x : scene.bounds.min.x,
-                           (i & 2) ? scene.bounds.max.y : scene.bounds.min.y,
-                           (i & 4) ? scene.bounds.max.z : scene.bounds.min.z);
-        const glm::dvec3 d = c - cam.eye;
-        corners[std::size_t(i)] = {glm::dot(d, right), glm::dot(d, up), glm::dot(d, forward)};
-    }
-    // Box of the bounds' cross-section with the plane at depth z, in camera x/y (empty if none).
-    auto crossSection = [&](double z, glm::dvec2& lo2, glm::dvec2& hi2) {
-        bool any = false;
-        for (int a = 0; a < 8; ++a) {
-            for (int bit = 1; bit < 8; bit <<= 1) {
-                if (a & bit) continue;
-                const glm::dvec3& p = corners[std::size_t(a)];
-                const glm::dvec3& q = corners[std::size_t(a | bit)];
-                const double dz = q.z - p.z;
-                double t;
-                if (std::abs(dz) < 1e-12) {
-                    if (std::abs(p.z - z) > 1e-9) continue;
-                    t = 0.0;
-                } else {
-                    t = (z - p.z) / dz;
-                    if (t < 0.0 || t > 1.0) continue;
-                }
-                const glm::dvec2 x = glm::dvec2(p) + t * (glm::dvec2(q) - glm::dvec2(p));
-                lo2 = any ? glm::min(lo2, x) : x;
-                hi2 = any ? glm::max(hi2, x) : x;
-                any = true;
-            }
-        }
-        return any;
-    };
+    auto crossSection = [&](double z, glm::dvec2& lo2, glm::dvec2& hi2) { return crossSectionBox(corners, z, lo2, hi2); };
 
     // One grid per light, sheared along the light so that unrefracted light keeps its texel from
     // plane to plane; each covers the union over the planes of the bounds' cross-section, so that

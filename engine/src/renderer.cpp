@@ -94,13 +94,8 @@ TexelRect unite(const TexelRect& a, const TexelRect& b) {
 // breaks at the corners' depths, which are included) and grown by `margin` texels for the
 // lookups around points inside the bounds.
 std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin) {
-    const glm::dvec3 eye(f.eye), right(f.right), up(f.up), forward(f.forward);
-    const glm::dvec3 lo(f.boundsMin), hi(f.boundsMax);
-    std::array<glm::dvec3, 8> corners;
-    for (int i = 0; i < 8; ++i) {
-        const glm::dvec3 c((i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z);
-        corners[std::size_t(i)] = {glm::dot(c - eye, right), glm::dot(c - eye, up), glm::dot(c - eye, forward)};
-    }
+    const CameraCorners corners = cameraSpaceCorners(glm::dvec3(f.boundsMin), glm::dvec3(f.boundsMax), glm::dvec3(f.eye),
+                                                     glm::dvec3(f.right), glm::dvec3(f.up), glm::dvec3(f.forward));
     const double z0 = f.sweep.x, dz = f.sweep.y, texel = f.lightGrid.z;
     const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
     const auto gridW = std::int64_t(f.image.z), gridH = std::int64_t(f.image.w);
@@ -108,25 +103,11 @@ std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t
     for (int j = 0; j < planes; ++j) {
         glm::dvec2 gmin(std::numeric_limits<double>::infinity()), gmax(-std::numeric_limits<double>::infinity());
         auto section = [&](double z) {  // the cross-section at depth z, in grid coordinates
-            const double column = dz > 0.0 ? (z - z0) / dz : 0.0;
-            for (int a = 0; a < 8; ++a)
-                for (int bit = 1; bit < 8; bit <<= 1) {
-                    if (a & bit) continue;
-                    const glm::dvec3& p = corners[std::size_t(a)];
-                    const glm::dvec3& q = corners[std::size_t(a | bit)];
-                    const double ez = q.z - p.z;
-                    double t = 0.0;
-                    if (std::abs(ez) < 1e-12) {
-                        if (std::abs(p.z - z) > 1e-9) continue;
-                    } else {
-                        t = (z - p.z) / ez;
-                        if (t < 0.0 || t > 1.0) continue;
-                    }
-                    const glm::dvec2 x = glm::dvec2(p) + t * (glm::dvec2(q) - glm::dvec2(p));
-                    const glm::dvec2 g = (x - origin - column * shear) / texel;
-                    gmin = glm::min(gmin, g);
-                    gmax = glm::max(gmax, g);
-                }
+            glm::dvec2 lo, hi;
+            if (!crossSectionBox(corners, z, lo, hi)) return;
+            const glm::dvec2 offset = origin + (dz > 0.0 ? (z - z0) / dz : 0.0) * shear;
+            gmin = glm::min(gmin, (lo - offset) / texel);
+            gmax = glm::max(gmax, (hi - offset) / texel);
         };
         const double za = z0 + dz * (j - 1), zb = z0 + dz * (j + 1);
         section(za);

@@ -2,7 +2,10 @@
 // (glsl/caustica_shared.h), and the per-frame parameters of a sweep.
 #pragma once
 
+#include <array>
 #include <vector>
+
+#include <glm/glm.hpp>
 
 #include <caustica/dsl/scene.hpp>
 #include <caustica_shared.h>
@@ -29,6 +32,15 @@ PackedScene packScene(const Scene& scene);
 // Camera basis, depth range of the planes over the bounds, light grid over the bounds, lights in
 // world space, image sizes from scene.render.
 gpu::FrameParams makeFrameParams(const Scene& scene);
+
+// The bounds' eight corners in camera space (x = right, y = up, z = depth along forward), from
+// the frame's eye and basis, and the box, in camera x and y, of their cross-section with the plane
+// at depth z (false when the plane misses the bounds). The planes and the light grids are laid
+// out over these; the renderer sweeps only the light texels near each plane's cross-section.
+using CameraCorners = std::array<glm::dvec3, 8>;
+CameraCorners cameraSpaceCorners(const glm::dvec3& boundsMin, const glm::dvec3& boundsMax, const glm::dvec3& eye,
+                                 const glm::dvec3& right, const glm::dvec3& up, const glm::dvec3& forward);
+bool crossSectionBox(const CameraCorners& corners, double z, glm::dvec2& lo, glm::dvec2& hi);
 
 // Size of the light grid for the given image size and scene.render.lightScale.
 int lightGridSize(int imageSize, double lightScale);
