@@ -31,15 +31,19 @@ CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, 
 CAUSTICA_CONST BINDING_VIEW_RADIANCE = 10;   // image2D rgba32f: rgb accumulated radiance, a = opacity
 CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path
 CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
+CAUSTICA_CONST BINDING_LIGHT_RAYS = 13;      // vec4[]: the forward transport's light rays (LIGHT_RAY_VEC4S per ray, two planes per light)
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;
 
 CAUSTICA_CONST MAX_LIGHTS = 8;
 CAUSTICA_CONST LIGHT_FLUX_CHANNELS = 6;  // rgb flux, then the flux-weighted direction xyz
+// A light ray of the forward transport: (grid position uv on its plane, flux r, g), (direction xyz, flux b).
+CAUSTICA_CONST LIGHT_RAY_VEC4S = 2;
+CAUSTICA_CONST MAX_SPLAT_RADIUS = 4;     // widest footprint of a light ray's splat, in texels either side
 
 // How light is carried from plane to plane (FrameParams.shading.w).
-CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: each texel's flux is splatted onto the next plane (conserves energy)
+CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: light rays keep their own state and splat their flux onto each plane (conserves energy)
 CAUSTICA_CONST LIGHT_GATHER = 1;  // backward: the paper's back-trace and per-plane area ratio
 CAUSTICA_CONST CSG_STACK = 8;   // deepest postfix stack an object program may need
 
@@ -130,6 +134,9 @@ struct SweepPush {
     // good). View passes: unused.
     uvec4 texels;
     uvec4 swept;
+    // Forward light pass: the texels of plane j-1 whose unrefracted light can land on swept ones
+    // of plane j (a light ray still on its own texel outside them is unchanged by this plane).
+    uvec4 sources;
 };
 
 #ifdef __cplusplus
@@ -142,7 +149,7 @@ static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, image) == 160);
 static_assert(offsetof(FrameParams, lights) == 192);
 static_assert(sizeof(FrameParams) == 192 + 48 * MAX_LIGHTS);
-static_assert(sizeof(SweepPush) == 48);
+static_assert(sizeof(SweepPush) == 64);
 }  // namespace caustica::gpu
 #endif
 

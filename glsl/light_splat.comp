@@ -1,12 +1,14 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_float : require
-// Light pass for plane j, forward (LIGHT_SPLAT): every texel of plane j-1 sends its flux along
-// its direction to plane j, bent by the index gradient and attenuated on the way, and splats it
-// bilinearly onto the texels there (light_resolve.comp turns the sums into intensity and
-// direction). Splatting is the adjoint of bilinear lookup: the flux leaving a plane is the flux
-// arriving at the next, whatever the rays do, so caustics keep their energy through focal points
-// and folds, where a backward lookup sees only one of the paths that meet.
+// Light pass for plane j, forward (LIGHT_SPLAT): every light ray moves from plane j-1 to plane j
+// along its own direction, bent by the index gradient and attenuated on the way, and splats its
+// flux onto the texels around where it lands, over a footprint as wide as the spacing of its
+// neighbouring rays (light_resolve.comp turns the sums into intensity and direction).
+// Splatting is the adjoint of lookup: the flux leaving a plane is the flux arriving at the next,
+// so caustics keep their energy through focal points and folds. Because each ray keeps its own
+// direction, rays that meet at a focus part again behind it, and beams that cross pass through
+// each other.
 #include "sweep.glsl"
 
 layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
@@ -27,35 +29,96 @@ void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
     atomicAdd(lightFlux[base + 5u * texels], w * lum * d.z);
 }
 
+bool inRect(ivec2 t, uvec4 r) { return all(greaterThanEqual(t, ivec2(r.xy))) && all(lessThan(t, ivec2(r.zw))); }
+
+// Where a ray of plane j-1 lands on plane j if it goes straight on (grid coordinates): the grid is
+// sheared along the light, so light that is not refracted stays on its texel.
+vec2 straightOn(LightRay r, uint light) {
+    float df = max(dot(r.dir, frame.forward.xyz), 1e-3);
+    vec2 lateral = vec2(dot(r.dir, frame.right.xyz), dot(r.dir, frame.up.xyz)) * (frame.sweep.y / df);
+    return r.pos + (lateral - frame.lights[light].grid.zw) / frame.lightGrid.zw;
+}
+
+// The spacing on plane j of the rays next to ray t along `axis`: the shorter of the two one-sided
+// differences, so that at the rim of a lens (one neighbour refracted, the other not) the ray's
+// footprint follows the side it belongs with. Without a live neighbour: one texel.
+vec2 neighbourSpacing(ivec2 t, ivec2 axis, vec2 here, uint light, uint j) {
+    vec2 best = vec2(axis);
+    float bestLen = 3.0e38;
+    for (int s = -1; s <= 1; s += 2) {
+        ivec2 n = t + s * axis;
+        if (!inLightGrid(n)) continue;
+        LightRay r = loadLightRay(n, light, j - 1u);
+        if (!lightRayAlive(r)) continue;
+        vec2 e = float(s) * (straightOn(r, light) - here);
+        float len = dot(e, e);
+        if (len < bestLen) {
+            bestLen = len;
+            best = e;
+        }
+    }
+    return best;
+}
+
+// Tent weight of tap k around x with half-width h.
+float tent(float k, float x, float h) { return max(0.0, 1.0 - abs(k - x) / h); }
+
 void main() {
     bool run;
-    ivec2 t = dispatchTexel(run);  // the texels of plane j-1 whose light can land on swept ones
+    ivec2 t = dispatchTexel(run);  // the rays that may be refracted by now, by their first texel
     if (!run) return;
     uint light = push.light, j = push.plane;
-    int prev = lightLayer(light, j - 1u);
-    vec4 I = imageLoad(lightIntensity, ivec3(t, prev));
-    if (I.a <= 0.0 || max(I.r, max(I.g, I.b)) <= 0.0) return;  // inside an opaque object, or dark
-    vec3 d = imageLoad(lightDirection, ivec3(t, prev)).xyz;
+    LightRay ray = loadLightRay(t, light, j - 1u);
+    vec3 lightDir = frame.lights[light].direction.xyz;
+    bool straight = ray.pos == vec2(t) && ray.dir == lightDir;
+    // Unrefracted (or dead) light outside the bounds: unchanged in both planes of the pair.
+    if (straight && !inRect(t, push.sources)) return;
+    LightRay dead = ray;
+    dead.flux = vec3(0.0);
+    if (!lightRayAlive(ray)) {
+        storeLightRay(t, light, j, dead);
+        return;
+    }
+
     vec3 fwd = frame.forward.xyz;
+    vec3 d = ray.dir;
     float cosIn = dot(d, fwd);
-    if (cosIn <= 1e-3) return;
-
-    vec3 a = lightTexelPoint(t, j - 1u, light);
-    vec3 b = a + d * (frame.sweep.y / cosIn);
-    // Flux per texel area through plane j-1: I (d.f).
-    vec3 flux = I.rgb * cosIn * propagateThroughMedia(a, b, d);
-    if (dot(d, fwd) <= 1e-3) return;  // turned back against the sweep: it cannot be followed
-
+    vec3 a = lightGridPoint(ray.pos, j - 1u, light);
+    vec3 b = a + d * (frame.sweep.y / max(cosIn, 1e-3));
+    vec3 flux = ray.flux * propagateThroughMedia(a, b, d);
     vec2 f = lightTexelCoord(b, j, light);
-    // Light that was not refracted lands on its own texel (the grid is sheared along the light):
-    // snap float noise away, so that one texel takes the flux instead of four.
+    // Light that was not refracted lands on its own texel: snap float noise away, so that one
+    // texel takes the flux instead of four.
     vec2 nearest = round(f);
     if (all(lessThan(abs(f - nearest), vec2(1e-3)))) f = nearest;
-    vec2 fb = floor(f);
-    vec2 w = f - fb;
-    ivec2 base = ivec2(fb);
-    splat(base, light, (1.0 - w.x) * (1.0 - w.y), flux, d);
-    splat(base + ivec2(1, 0), light, w.x * (1.0 - w.y), flux, d);
-    splat(base + ivec2(0, 1), light, (1.0 - w.x) * w.y, flux, d);
-    splat(base + ivec2(1, 1), light, w.x * w.y, flux, d);
+    // Turned back against the sweep (it cannot be followed) or left the bounds (it never comes
+    // back): the ray ends. One that lands inside an opaque object still splats onto plane j, where
+    // light_resolve.comp absorbs what lands on texels inside it, and ends there.
+    if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3 || !sweptTexel(ivec2(nearest))) {
+        storeLightRay(t, light, j, dead);
+        return;
+    }
+    LightRay next;
+    next.pos = f;
+    next.dir = d;
+    next.flux = flux;
+    storeLightRay(t, light, j, isOpaque(classify(b)) ? dead : next);
+
+    // The ray's footprint on plane j, from where its neighbours land going straight on (their
+    // bend on this plane is left out: it is small against their spacing). Converging rays splat
+    // bilinearly (half-width one texel); diverging ones spread over the gap between them.
+    vec2 here = straightOn(ray, light);
+    vec2 eu = neighbourSpacing(t, ivec2(1, 0), here, light, j);
+    vec2 ev = neighbourSpacing(t, ivec2(0, 1), here, light, j);
+    vec2 h = clamp(abs(eu) + abs(ev), vec2(1.0), vec2(float(MAX_SPLAT_RADIUS)));
+    ivec2 lo = ivec2(ceil(f - h)), hi = ivec2(floor(f + h));
+    float sumX = 0.0, sumY = 0.0;
+    for (int x = lo.x; x <= hi.x; ++x) sumX += tent(float(x), f.x, h.x);
+    for (int y = lo.y; y <= hi.y; ++y) sumY += tent(float(y), f.y, h.y);
+    if (sumX <= 0.0 || sumY <= 0.0) return;
+    for (int y = lo.y; y <= hi.y; ++y) {
+        float wy = tent(float(y), f.y, h.y) / sumY;
+        if (wy <= 0.0) continue;
+        for (int x = lo.x; x <= hi.x; ++x) splat(ivec2(x, y), light, wy * tent(float(x), f.x, h.x) / sumX, flux, d);
+    }
 }

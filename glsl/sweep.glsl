@@ -65,12 +65,14 @@ bool nearTransparent(vec3 a, vec3 b, float margin) {
 float planeDepth(uint j) { return frame.sweep.x + float(j) * frame.sweep.y; }
 float depthOf(vec3 p) { return dot(p - frame.eye.xyz, frame.forward.xyz); }
 
-// Centre of texel t of light `light`'s grid on plane j (see GpuLight.grid).
-vec3 lightTexelPoint(ivec2 t, uint j, uint light) {
+// The point at continuous grid coordinates f of light `light`'s grid on plane j (texel centres at
+// integers; see GpuLight.grid).
+vec3 lightGridPoint(vec2 f, uint j, uint light) {
     vec4 g = frame.lights[light].grid;
-    vec2 c = g.xy + vec2(t) * frame.lightGrid.zw + float(j) * g.zw;
+    vec2 c = g.xy + f * frame.lightGrid.zw + float(j) * g.zw;
     return frame.eye.xyz + c.x * frame.right.xyz + c.y * frame.up.xyz + planeDepth(j) * frame.forward.xyz;
 }
+vec3 lightTexelPoint(ivec2 t, uint j, uint light) { return lightGridPoint(vec2(t), j, light); }
 
 // Continuous grid coordinates of p on plane j (texel centres at integers).
 vec2 lightTexelCoord(vec3 p, uint j, uint light) {
@@ -91,6 +93,38 @@ ivec2 dispatchTexel(out bool run) {
 // Whether texel t of plane push.plane is swept (push.swept).
 bool sweptTexel(ivec2 t) { return all(greaterThanEqual(t, ivec2(push.swept.xy))) && all(lessThan(t, ivec2(push.swept.zw))); }
 int lightLayer(uint light, uint j) { return int(2u * light + (j & 1u)); }
+
+// The forward transport's light rays: one per texel of the grid's first plane, each with its own
+// position on the plane (grid coordinates), direction and flux (per texel area, through the
+// plane), kept for two planes (by parity) so that a pass reads plane j-1 and writes plane j.
+layout(std430, set = 0, binding = BINDING_LIGHT_RAYS) buffer LightRayBuffer { vec4 lightRays[]; };
+
+struct LightRay {
+    vec2 pos;
+    vec3 dir;
+    vec3 flux;
+};
+
+uint lightRayIndex(ivec2 t, uint light, uint j) {
+    ivec2 size = lightGridSize();
+    uint texels = uint(size.x * size.y);
+    return ((2u * light + (j & 1u)) * texels + uint(t.y * size.x + t.x)) * LIGHT_RAY_VEC4S;
+}
+LightRay loadLightRay(ivec2 t, uint light, uint j) {
+    uint i = lightRayIndex(t, light, j);
+    vec4 a = lightRays[i], b = lightRays[i + 1u];
+    LightRay r;
+    r.pos = a.xy;
+    r.dir = b.xyz;
+    r.flux = vec3(a.zw, b.w);
+    return r;
+}
+void storeLightRay(ivec2 t, uint light, uint j, LightRay r) {
+    uint i = lightRayIndex(t, light, j);
+    lightRays[i] = vec4(r.pos, r.flux.rg);
+    lightRays[i + 1u] = vec4(r.dir, r.flux.b);
+}
+bool lightRayAlive(LightRay r) { return max(r.flux.r, max(r.flux.g, r.flux.b)) > 0.0; }
 
 struct LightSample {
     vec3 intensity;  // beam irradiance, on a surface perpendicular to the direction

@@ -592,6 +592,54 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
     }
 }
 
+// Behind a focus the light spreads again. A glass ball (n 1.5, radius 0.4, paraxial focus 0.6
+// from its centre) lit at 35 degrees from the camera's axis, before a white wall 1.1 behind it:
+// the wall is well past the focus, where the true caustic is a wide dim disc that fills the ball's
+// shadow (the reference's brightest pixel is about 1.25 x the open wall). Each light ray keeps its
+// own direction from plane to plane, so the rays that meet at the focus part behind it. A
+// transport with one direction per texel merges them there and carries them on as a narrow beam:
+// a spot many times brighter than the open wall, and the rest of the shadow dark.
+TEST_F(Stability, LightSpreadsAgainBehindAFocus) {
+    const Scene scene = parseScene(R"(
+render { width 64 height 48 slices 128 light_scale 1 }
+camera { eye 0 0 3  target 0 0 0  up 0 1 0  fov 40 }
+light { direction -0.57357644 0 -0.81915204  irradiance 1 1 1 }
+bounds { min -1.6 -1.2 -1.2  max 1.6 1.2 0.6 }
+material glass { ior 1.5 }
+material white { albedo 1 1 1  schlick 1 }
+object ball { material glass  sphere { center 0 0 0  radius 0.4 } }
+object wall { material white  plane { point 0 0 -1.1  normal 0 0 1 } }
+)",
+                                   "behind-the-focus.scene");
+    const ImageRGBA sweep = render(scene);
+    ReferenceRenderer reference(context());
+    ReferenceOptions options;
+    options.spp = 16;
+    options.lightPathsPerPixel = 16;
+    const ImageRGBA truth = reference.render(scene, options);
+    const ImageRGBA coverage = reference.lastCoverage();
+    const double open = 0.81915204 / kPi;  // the open wall: E cos(35 degrees) / pi
+    double sweepPeak = 0.0, truthPeak = 0.0, sweepSum = 0.0, truthSum = 0.0;
+    int pixels = 0;
+    for (int y = 0; y < sweep.height; ++y)
+        for (int x = 0; x < sweep.width; ++x) {
+            if (coverage.at(x, y)[0] < 0.5f) continue;  // the ball itself
+            sweepPeak = std::max(sweepPeak, luminance(sweep.at(x, y)));
+            truthPeak = std::max(truthPeak, luminance(truth.at(x, y)));
+            sweepSum += luminance(sweep.at(x, y));
+            truthSum += luminance(truth.at(x, y));
+            ++pixels;
+        }
+    const ImageMetrics m = compareImages(sweep, truth, &coverage);
+    std::printf("[stability] wall behind a ball lens's focus: peak %.3f (reference %.3f, open wall %.3f), mean %.4f "
+                "(reference %.4f), RMSE %.4f over %d pixels\n",
+                sweepPeak, truthPeak, open, sweepSum / pixels, truthSum / pixels, m.rmse, pixels);
+    ASSERT_GT(pixels, 2000);
+    EXPECT_LT(sweepPeak, 1.6 * open) << "the light stays concentrated behind the focus";
+    EXPECT_NEAR(sweepSum / truthSum, 1.0, 0.08);
+    EXPECT_LT(m.rmse, 0.05);
+}
+
 // Beer-Lambert through a slab does not depend on the planes: the light's crossing is bisected.
 TEST_F(Stability, AbsorptionIsExactAtEveryPlaneCount) {
     const glm::dvec3 sigma(0.5, 2.0, 8.0);

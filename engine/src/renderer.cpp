@@ -136,6 +136,7 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     s.lightHeight = frame.image.w;
     s.lights = frame.counts.y;
     s.planes = std::uint32_t(std::max(1.0f, std::round(frame.sweep.z)));
+    s.lightRays = frame.shading.w == float(gpu::LIGHT_SPLAT);
     s.bufferBytes[gpu::BINDING_FRAME] = sizeof(gpu::FrameParams);
     s.bufferBytes[gpu::BINDING_SHAPES] = arrayBytes(packed.shapes);
     s.bufferBytes[gpu::BINDING_PERTURBATIONS] = arrayBytes(packed.perturbations);
@@ -151,6 +152,14 @@ static VkDeviceSize lightFluxBytes(const SweepSize& s) {
            std::max<std::uint32_t>(1, s.lights);
 }
 
+// The forward transport's light rays: one per texel and light, on two planes (the backward
+// transport binds a token buffer).
+static VkDeviceSize lightRayBytes(const SweepSize& s) {
+    if (!s.lightRays) return sizeof(gpu::vec4);
+    return VkDeviceSize(gpu::LIGHT_RAY_VEC4S) * sizeof(gpu::vec4) * 2 * s.lightWidth * s.lightHeight *
+           std::max<std::uint32_t>(1, s.lights);
+}
+
 MemoryEstimate estimateMemory(const SweepSize& s) {
     MemoryEstimate m;
     const std::uint64_t pixels = std::uint64_t(s.width) * s.height;
@@ -159,7 +168,7 @@ MemoryEstimate estimateMemory(const SweepSize& s) {
     m.lightImages = 2 * std::uint64_t(s.lightWidth) * s.lightHeight * lightLayers * kTexel;
     for (auto b : s.bufferBytes) m.buffers += b;
     m.readback = pixels * kTexel;
-    m.buffers += lightFluxBytes(s);
+    m.buffers += lightFluxBytes(s) + lightRayBytes(s);
     return m;
 }
 
@@ -192,6 +201,13 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
                                 fmt::format("storage buffer {} needs {} bytes, {} allows {} (maxStorageBufferRange); "
                                             "simplify the scene",
                                             b, s.bufferBytes[b], device, limits.maxStorageBufferRange));
+    for (const auto& [name, bytes] : {std::pair{"light flux", lightFluxBytes(s)}, std::pair{"light rays", lightRayBytes(s)}})
+        if (bytes > limits.maxStorageBufferRange)
+            throw ResourceError("light_scale",
+                                fmt::format("the {} buffer of a {}x{} light grid for {} light(s) needs {} bytes, {} allows "
+                                            "{} (maxStorageBufferRange); lower `light_scale` {}",
+                                            name, s.lightWidth, s.lightHeight, s.lights, bytes, device,
+                                            limits.maxStorageBufferRange, howTo));
 
     const std::string bigSide = s.width >= s.height ? "width" : "height";
     const std::uint64_t viewImage = std::uint64_t(s.width) * s.height * kTexel;
@@ -249,7 +265,7 @@ struct Renderer::Impl {
     std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
     std::array<std::optional<vk::Buffer>, 6> buffers;
     std::optional<vk::Buffer> readback;
-    std::optional<vk::Buffer> lightFlux;
+    std::optional<vk::Buffer> lightFlux, lightRays;
     vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
 
     explicit Impl(vk::Context& c)
@@ -281,6 +297,12 @@ struct Renderer::Impl {
             lightFlux.emplace(context, lightFluxBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                               vk::MemoryUse::DeviceLocal, "light flux");
             layout.bind(gpu::BINDING_LIGHT_FLUX, *lightFlux);
+        }
+        if (!lightRays || lightRays->size() != lightRayBytes(s)) {
+            lightRays.reset();
+            lightRays.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
+                              "light rays");
+            layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRays);
         }
         if (!viewPosition || viewPosition->width() != s.width || viewPosition->height() != s.height) {
             viewPosition.reset();
@@ -400,6 +422,9 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         sweptTexels[l] = options.skipLightOutsideBounds
                              ? sweptLightTexels(frame, l, planes, lookupMargin)
                              : std::vector<TexelRect>(std::size_t(planes), TexelRect{0, 0, size.lightWidth, size.lightHeight});
+    // Per light, the texels whose rays the forward transport runs: the union of the planes' sources
+    // so far (grown plane by plane in the loop below).
+    std::vector<TexelRect> rayTexels(size.lights);
     const bool timed = bool(r.queries);
     const bool passTimed = timed && options.passTimings;
     if (passTimed) r.ensurePassQueries();
@@ -438,17 +463,19 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
                             std::uint32_t h) {
             rec.bindPipeline(pipeline);
-            const gpu::SweepPush push{plane, light, 0, 0, gpu::uvec4(0, 0, w, h), gpu::uvec4(0, 0, w, h)};
+            const gpu::SweepPush push{plane, light, 0, 0, gpu::uvec4(0, 0, w, h), gpu::uvec4(0, 0, w, h),
+                                      gpu::uvec4(0, 0, w, h)};
             rec.push(pipelineLayout, &push, sizeof push);
             rec.dispatchCovering(w, h, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
         };
-        // A light pass over `texels` of plane `plane`, whose swept texels are `swept`.
+        // A light pass over `texels` of plane `plane`, whose swept texels are `swept` (and whose
+        // unrefracted light comes from `sources` of the plane before).
         auto dispatchLight = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
-                                 const TexelRect& swept) {
+                                 const TexelRect& swept, const TexelRect& sources) {
             if (texels.empty()) return;
             rec.bindPipeline(pipeline);
-            const gpu::SweepPush push{plane, light, 0, 0, gpu::uvec4(texels.x0, texels.y0, texels.x1, texels.y1),
-                                      gpu::uvec4(swept.x0, swept.y0, swept.x1, swept.y1)};
+            auto corners = [](const TexelRect& t) { return gpu::uvec4(t.x0, t.y0, t.x1, t.y1); };
+            const gpu::SweepPush push{plane, light, 0, 0, corners(texels), corners(swept), corners(sources)};
             rec.push(pipelineLayout, &push, sizeof push);
             rec.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
         };
@@ -474,16 +501,20 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         for (; plane < last; ++plane) {
             auto swept = [&](std::uint32_t l, int j) -> const TexelRect& { return sweptTexels[l][std::size_t(j)]; };
             if (splat) {
-                // Sources: the texels of plane j-1 whose light can land on plane j's swept ones.
-                for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatchLight(lightSplat, std::uint32_t(plane), l, unite(swept(l, plane - 1), swept(l, plane)),
-                                  swept(l, plane));
+                for (std::uint32_t l = 0; l < size.lights; ++l) {
+                    // Sources: the texels of plane j-1 whose unrefracted light can land on plane
+                    // j's swept ones. The rays run by the texel they started from: a ray that has
+                    // been refracted started within the sources of some earlier plane.
+                    const TexelRect sources = unite(swept(l, plane - 1), swept(l, plane));
+                    rayTexels[l] = unite(rayTexels[l], sources);
+                    dispatchLight(lightSplat, std::uint32_t(plane), l, rayTexels[l], swept(l, plane), sources);
+                }
                 rec.computeToCompute();  // flux splatted onto plane j -> its resolve
                 for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatchLight(lightResolve, std::uint32_t(plane), l, swept(l, plane), swept(l, plane));
+                    dispatchLight(lightResolve, std::uint32_t(plane), l, swept(l, plane), swept(l, plane), swept(l, plane));
             } else {
                 for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatchLight(lightStep, std::uint32_t(plane), l, swept(l, plane), swept(l, plane));
+                    dispatchLight(lightStep, std::uint32_t(plane), l, swept(l, plane), swept(l, plane), swept(l, plane));
             }
             for (std::uint32_t l = 0; l < size.lights; ++l) result.lightTexelsSwept += swept(l, plane).area();
             result.lightTexelsInGrid += std::uint64_t(size.lights) * size.lightWidth * size.lightHeight;
