@@ -27,7 +27,10 @@ void main() {
     vec3 p = lightTexelPoint(t, j, light);
     int o = classify(p);
     int layer = lightLayer(light, j);
-    if (isOpaque(o)) {
+    // Inside an opaque object the light is not valid; nor is it outside the bounds, where every
+    // object is cut off: a receiver clipped by the bounds (a floor a little thicker than nothing)
+    // would otherwise see its own shadow beyond them as light of its lit side.
+    if (isOpaque(o) || !inBounds(p)) {
         imageStore(lightIntensity, ivec3(t, layer), vec4(0.0));
         imageStore(lightDirection, ivec3(t, layer), vec4(d, 1.0));
         return;

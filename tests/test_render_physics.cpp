@@ -74,6 +74,45 @@ TEST_F(SweepPhysics, LambertianFloorRadiance) {
     }
 }
 
+// A floor seen from just above it, lit at 40 degrees, with light texels coarser than the floor's
+// thickness inside the bounds (0.05): the texels just below it lie outside the bounds, where
+// nothing is opaque, and hold the floor's shadow. The lookups at the floor must not take them for
+// light of its lit side (they once darkened it in bands up to a third, changing with the depth of
+// the planes against the texels). Every floor pixel: E cos 40 / pi.
+TEST_F(SweepPhysics, FloorSeenAtGrazingViewIsEvenAtACoarseLightGrid) {
+    for (double lightScale : {0.25, 0.5, 2.0}) {
+        const Scene scene = parseScene(fmt::format(R"(
+render {{ width 48 height 36 slices 64  light_scale {} }}
+camera {{ eye 1.1 0.5 0  target -0.7 0 0  up 0 1 0  fov 26 }}
+light {{ direction -0.64278761 -0.76604444 0  irradiance 1 1 1 }}
+bounds {{ min -1.2 -0.05 -0.6  max 1.2 1.5 0.6 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                                   lightScale),
+                                       "grazing-floor.scene");
+        const ImageRGBA img = render(scene);
+        const double expected = 0.76604444 / kPi;
+        int checked = 0;
+        double worst = 0.0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                const Ray ray = pixelRay(scene, x, y);
+                if (ray.dir.y >= 0.0) continue;
+                const glm::dvec3 p = ray.origin - ray.dir * (ray.origin.y / ray.dir.y);
+                // Well inside the bounds (a pixel's footprint from their edges).
+                if (std::abs(p.x) > 1.1 || std::abs(p.z) > 0.5) continue;
+                const double rel = std::abs(luminance(img.at(x, y)) - expected) / expected;
+                worst = std::max(worst, rel);
+                EXPECT_LT(rel, 0.01) << "light_scale " << lightScale << " at " << x << "," << y;
+                ++checked;
+            }
+        std::printf("[physics] floor at a grazing view, light_scale %.2f: worst relative error %.2g over %d pixels\n",
+                    lightScale, worst, checked);
+        EXPECT_GT(checked, 500);
+    }
+}
+
 // Several lights: one light sweep each, summed. Two lights at 0 and 50 degrees give
 // (E1 cos 0 + E2 cos 50) / pi on a white Lambertian floor, per channel.
 TEST_F(SweepPhysics, SeveralLightsAddUp) {
