@@ -31,7 +31,8 @@ CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, 
 CAUSTICA_CONST BINDING_VIEW_RADIANCE = 10;   // image2D rgba32f: rgb accumulated radiance, a = opacity
 CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path
 CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
-CAUSTICA_CONST BINDING_LIGHT_RAYS = 13;      // vec4[]: the forward transport's light rays (LIGHT_RAY_VEC4S per ray, two planes per light)
+CAUSTICA_CONST BINDING_LIGHT_RAYS = 13;      // vec4[]: the forward transport's light rays on even planes (LIGHT_RAY_VEC4S per ray and light)
+CAUSTICA_CONST BINDING_LIGHT_RAYS_ODD = 14;  // vec4[]: the same on odd planes (two buffers: each stays within maxStorageBufferRange longer)
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;

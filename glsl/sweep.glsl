@@ -96,8 +96,10 @@ int lightLayer(uint light, uint j) { return int(2u * light + (j & 1u)); }
 
 // The forward transport's light rays: one per texel of the grid's first plane, each with its own
 // position on the plane (grid coordinates), direction and flux (per texel area, through the
-// plane), kept for two planes (by parity) so that a pass reads plane j-1 and writes plane j.
-layout(std430, set = 0, binding = BINDING_LIGHT_RAYS) buffer LightRayBuffer { vec4 lightRays[]; };
+// plane), kept for two planes (by parity, one buffer each) so that a pass reads plane j-1 and
+// writes plane j.
+layout(std430, set = 0, binding = BINDING_LIGHT_RAYS) buffer LightRayBufferEven { vec4 lightRaysEven[]; };
+layout(std430, set = 0, binding = BINDING_LIGHT_RAYS_ODD) buffer LightRayBufferOdd { vec4 lightRaysOdd[]; };
 
 struct LightRay {
     vec2 pos;
@@ -105,14 +107,14 @@ struct LightRay {
     vec3 flux;
 };
 
-uint lightRayIndex(ivec2 t, uint light, uint j) {
+uint lightRayIndex(ivec2 t, uint light) {
     ivec2 size = lightGridSize();
-    uint texels = uint(size.x * size.y);
-    return ((2u * light + (j & 1u)) * texels + uint(t.y * size.x + t.x)) * LIGHT_RAY_VEC4S;
+    return (light * uint(size.x * size.y) + uint(t.y * size.x + t.x)) * LIGHT_RAY_VEC4S;
 }
 LightRay loadLightRay(ivec2 t, uint light, uint j) {
-    uint i = lightRayIndex(t, light, j);
-    vec4 a = lightRays[i], b = lightRays[i + 1u];
+    uint i = lightRayIndex(t, light);
+    bool odd = (j & 1u) != 0u;
+    vec4 a = odd ? lightRaysOdd[i] : lightRaysEven[i], b = odd ? lightRaysOdd[i + 1u] : lightRaysEven[i + 1u];
     LightRay r;
     r.pos = a.xy;
     r.dir = b.xyz;
@@ -120,9 +122,15 @@ LightRay loadLightRay(ivec2 t, uint light, uint j) {
     return r;
 }
 void storeLightRay(ivec2 t, uint light, uint j, LightRay r) {
-    uint i = lightRayIndex(t, light, j);
-    lightRays[i] = vec4(r.pos, r.flux.rg);
-    lightRays[i + 1u] = vec4(r.dir, r.flux.b);
+    uint i = lightRayIndex(t, light);
+    vec4 a = vec4(r.pos, r.flux.rg), b = vec4(r.dir, r.flux.b);
+    if ((j & 1u) != 0u) {
+        lightRaysOdd[i] = a;
+        lightRaysOdd[i + 1u] = b;
+    } else {
+        lightRaysEven[i] = a;
+        lightRaysEven[i + 1u] = b;
+    }
 }
 bool lightRayAlive(LightRay r) { return max(r.flux.r, max(r.flux.g, r.flux.b)) > 0.0; }
 
@@ -249,8 +257,9 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     }
     int oa = classify(a), ob = classify(b);
     if (!bends && HAS_ABSORPTION) {  // without absorption tau stays 0
-        if (oa == ob) {
-            tau = absorptionOf(oa) * len;
+        vec3 sa = absorptionOf(oa), sb = absorptionOf(ob);
+        if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
+            tau = sa * len;
         } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
             float lo = 0.0, hi = 1.0;
             for (int k = 0; k < 10; ++k) {
@@ -259,7 +268,7 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
                 else hi = m;
             }
             float split = 0.5 * (lo + hi);
-            tau = absorptionOf(oa) * (split * len) + absorptionOf(ob) * ((1.0 - split) * len);
+            tau = sa * (split * len) + sb * ((1.0 - split) * len);
         }
     }
     transmittance *= exp(-tau);

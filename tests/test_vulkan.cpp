@@ -356,14 +356,14 @@ TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
     EXPECT_EQ(m.viewImages, 4ull * 640 * 480 * 16);
     EXPECT_EQ(m.lightImages, 2ull * 320 * 200 * 6 * 16);
     // The scene buffers, the forward transport's splat targets (6 floats per texel and light) and
-    // its light rays (two vec4 per texel and light, on two planes).
+    // its light rays (two vec4 per texel and light, in two buffers for even and odd planes).
     const std::uint64_t scene = sizeof(gpu::FrameParams) + 5 * 16, flux = 6ull * 4 * 320 * 200 * 3;
     EXPECT_EQ(m.buffers, scene + flux + 2ull * 16 * 2 * 320 * 200 * 3);
     EXPECT_EQ(m.readback, 640ull * 480 * 16);
     EXPECT_EQ(m.totalBytes(), m.viewImages + m.lightImages + m.buffers + m.readback);
-    // The backward transport keeps no rays (a token buffer is bound).
+    // The backward transport keeps no rays (token buffers are bound).
     s.lightRays = false;
-    EXPECT_EQ(estimateMemory(s).buffers, scene + flux + 16);
+    EXPECT_EQ(estimateMemory(s).buffers, scene + flux + 2 * 16);
 }
 
 // ---------------------------------------------------------------------------------------------

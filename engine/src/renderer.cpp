@@ -86,16 +86,13 @@ TexelRect unite(const TexelRect& a, const TexelRect& b) {
     return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
-// Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'
-// cross-section with the plane. A texel column follows the light and the bounds are convex, so
-// a column is inside them over one run of planes: before it the light there has met nothing (it
-// is what light_init wrote), after it the light has left the bounds for good. The cross-section
-// is taken over the depths from plane j-1 to j+1 (its extent is piecewise linear in depth, with
-// breaks at the corners' depths, which are included) and grown by `margin` texels for the
-// lookups around points inside the bounds.
-std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin) {
-    const CameraCorners corners = cameraSpaceCorners(glm::dvec3(f.boundsMin), glm::dvec3(f.boundsMax), glm::dvec3(f.eye),
-                                                     glm::dvec3(f.right), glm::dvec3(f.up), glm::dvec3(f.forward));
+// Per plane, the texels of light `light`'s grid near the cross-section of the box lo..hi with the
+// plane: taken over the depths from plane j-1 to j+1 (the extent is piecewise linear in depth,
+// with breaks at the corners' depths, which are included) and grown by `margin` texels.
+std::vector<TexelRect> texelsNearBox(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
+                                     const glm::dvec3& lo, const glm::dvec3& hi) {
+    const CameraCorners corners = cameraSpaceCorners(lo, hi, glm::dvec3(f.eye), glm::dvec3(f.right), glm::dvec3(f.up),
+                                                     glm::dvec3(f.forward));
     const double z0 = f.sweep.x, dz = f.sweep.y, texel = f.lightGrid.z;
     const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
     const auto gridW = std::int64_t(f.image.z), gridH = std::int64_t(f.image.w);
@@ -126,6 +123,34 @@ std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t
     return rects;
 }
 
+// Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'
+// cross-section with the plane, grown by `margin` texels for the lookups around points inside
+// the bounds. A texel column follows the light and the bounds are convex, so a column is inside
+// them over one run of planes: before it the light there has met nothing (it is what light_init
+// wrote), after it the light has left the bounds for good.
+std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin) {
+    return texelsNearBox(f, light, planes, margin, glm::dvec3(f.boundsMin), glm::dvec3(f.boundsMax));
+}
+
+// Per plane, the texels from which a light ray can be refracted on its way from plane j-1 to j: a
+// ray only bends (or is reflected) within the index band of a transparent object's box, and until
+// then it stays on the texel it started from. The boxes are grown by the band and one step of the
+// light (and a texel), so a ray whose step comes near the band counts.
+std::vector<TexelRect> refractingLightTexels(const gpu::FrameParams& f, const PackedScene& packed, std::uint32_t light,
+                                             int planes) {
+    std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
+    const double cosine = std::max(1e-3, double(glm::dot(glm::vec3(f.lights[light].direction), glm::vec3(f.forward))));
+    const double grow = double(f.sweep.w) + double(f.sweep.y) / cosine + double(f.lightGrid.z);
+    for (const gpu::GpuObject& o : packed.objects) {
+        if (packed.materials[o.info.z].absorption.w <= 0.0f) continue;  // opaque: nothing bends
+        const glm::dvec3 lo = glm::dvec3(o.boxMin) - grow, hi = glm::dvec3(o.boxMax) + grow;
+        if (!(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z)) continue;
+        const std::vector<TexelRect> near = texelsNearBox(f, light, planes, 1, lo, hi);
+        for (std::size_t j = 0; j < rects.size(); ++j) rects[j] = unite(rects[j], near[j]);
+    }
+    return rects;
+}
+
 }  // namespace
 
 SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
@@ -152,11 +177,11 @@ static VkDeviceSize lightFluxBytes(const SweepSize& s) {
            std::max<std::uint32_t>(1, s.lights);
 }
 
-// The forward transport's light rays: one per texel and light, on two planes (the backward
-// transport binds a token buffer).
+// The forward transport's light rays on one plane: one per texel and light (two such buffers, for
+// even and odd planes; the backward transport binds token buffers).
 static VkDeviceSize lightRayBytes(const SweepSize& s) {
     if (!s.lightRays) return sizeof(gpu::vec4);
-    return VkDeviceSize(gpu::LIGHT_RAY_VEC4S) * sizeof(gpu::vec4) * 2 * s.lightWidth * s.lightHeight *
+    return VkDeviceSize(gpu::LIGHT_RAY_VEC4S) * sizeof(gpu::vec4) * s.lightWidth * s.lightHeight *
            std::max<std::uint32_t>(1, s.lights);
 }
 
@@ -168,7 +193,7 @@ MemoryEstimate estimateMemory(const SweepSize& s) {
     m.lightImages = 2 * std::uint64_t(s.lightWidth) * s.lightHeight * lightLayers * kTexel;
     for (auto b : s.bufferBytes) m.buffers += b;
     m.readback = pixels * kTexel;
-    m.buffers += lightFluxBytes(s) + lightRayBytes(s);
+    m.buffers += lightFluxBytes(s) + 2 * lightRayBytes(s);
     return m;
 }
 
@@ -265,7 +290,7 @@ struct Renderer::Impl {
     std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
     std::array<std::optional<vk::Buffer>, 6> buffers;
     std::optional<vk::Buffer> readback;
-    std::optional<vk::Buffer> lightFlux, lightRays;
+    std::optional<vk::Buffer> lightFlux, lightRaysEven, lightRaysOdd;
     vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
 
     explicit Impl(vk::Context& c)
@@ -298,11 +323,15 @@ struct Renderer::Impl {
                               vk::MemoryUse::DeviceLocal, "light flux");
             layout.bind(gpu::BINDING_LIGHT_FLUX, *lightFlux);
         }
-        if (!lightRays || lightRays->size() != lightRayBytes(s)) {
-            lightRays.reset();
-            lightRays.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
-                              "light rays");
-            layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRays);
+        if (!lightRaysEven || lightRaysEven->size() != lightRayBytes(s)) {
+            lightRaysEven.reset();
+            lightRaysOdd.reset();
+            lightRaysEven.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
+                                  "light rays, even planes");
+            lightRaysOdd.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
+                                 "light rays, odd planes");
+            layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRaysEven);
+            layout.bind(gpu::BINDING_LIGHT_RAYS_ODD, *lightRaysOdd);
         }
         if (!viewPosition || viewPosition->width() != s.width || viewPosition->height() != s.height) {
             viewPosition.reset();
@@ -416,15 +445,17 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     // The light texels each plane sweeps: near the bounds' cross-section, or the whole grid. The
     // margin covers the lookups around points inside the bounds (bilinear, the filter's taps, the
     // back-trace of lightAt).
-    std::vector<std::vector<TexelRect>> sweptTexels(size.lights);
+    std::vector<std::vector<TexelRect>> sweptTexels(size.lights), refractingTexels(size.lights);
     const int lookupMargin = 3 + int(std::ceil(std::max(0.0f, frame.shading.x)));
-    for (std::uint32_t l = 0; l < size.lights; ++l)
-        sweptTexels[l] = options.skipLightOutsideBounds
-                             ? sweptLightTexels(frame, l, planes, lookupMargin)
-                             : std::vector<TexelRect>(std::size_t(planes), TexelRect{0, 0, size.lightWidth, size.lightHeight});
-    // Per light, the texels whose rays the forward transport runs: the union of the planes' sources
-    // so far (grown plane by plane in the loop below).
-    std::vector<TexelRect> rayTexels(size.lights);
+    const std::vector<TexelRect> wholeGrid(std::size_t(planes), TexelRect{0, 0, size.lightWidth, size.lightHeight});
+    for (std::uint32_t l = 0; l < size.lights; ++l) {
+        sweptTexels[l] = options.skipLightOutsideBounds ? sweptLightTexels(frame, l, planes, lookupMargin) : wholeGrid;
+        if (splat) refractingTexels[l] = options.skipLightOutsideBounds ? refractingLightTexels(frame, packed, l, planes) : wholeGrid;
+    }
+    // Per light, the texels (where they started) of the rays that may have been refracted by now:
+    // the union of the texels they can be refracted from on the planes so far (grown plane by
+    // plane in the loop below). The others are still on their own texels.
+    std::vector<TexelRect> refractedRays(size.lights);
     const bool timed = bool(r.queries);
     const bool passTimed = timed && options.passTimings;
     if (passTimed) r.ensurePassQueries();
@@ -503,11 +534,12 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             if (splat) {
                 for (std::uint32_t l = 0; l < size.lights; ++l) {
                     // Sources: the texels of plane j-1 whose unrefracted light can land on plane
-                    // j's swept ones. The rays run by the texel they started from: a ray that has
-                    // been refracted started within the sources of some earlier plane.
+                    // j's swept ones. The rays run by the texel they started from: those there,
+                    // and those that may have been refracted before.
                     const TexelRect sources = unite(swept(l, plane - 1), swept(l, plane));
-                    rayTexels[l] = unite(rayTexels[l], sources);
-                    dispatchLight(lightSplat, std::uint32_t(plane), l, rayTexels[l], swept(l, plane), sources);
+                    refractedRays[l] = unite(refractedRays[l], refractingTexels[l][std::size_t(plane)]);
+                    dispatchLight(lightSplat, std::uint32_t(plane), l, unite(sources, refractedRays[l]), swept(l, plane),
+                                  sources);
                 }
                 rec.computeToCompute();  // flux splatted onto plane j -> its resolve
                 for (std::uint32_t l = 0; l < size.lights; ++l)
