@@ -140,6 +140,16 @@ TEST_F(CliCompareTest, UnreadableFileExitsTwo) {
     EXPECT_NE(r.output.find("caustica compare: error: "), std::string::npos) << r.output;
 }
 
+// A mask that covers no pixel leaves nothing to measure: an error, not a line of NaNs.
+TEST_F(CliCompareTest, EmptyMaskExitsTwo) {
+    writeImage((dir / "empty.png").string(), constant(8, 4, 0.0f));
+    RunResult r = runCaustica("compare " + quoted(dir / "test.exr") + " " + quoted(dir / "ref.exr") + " --mask " +
+                              quoted(dir / "empty.png"));
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find("covers no pixel"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("rmse"), std::string::npos) << r.output;
+}
+
 TEST_F(CliCompareTest, SizeMismatchExitsTwo) {
     RunResult r = runCaustica("compare " + quoted(dir / "small.exr") + " " + quoted(dir / "ref.exr"));
     EXPECT_EQ(r.exitCode, 2) << r.output;

@@ -38,6 +38,10 @@ int runCompare(const CompareOptions& options) {
         ImageRGBA mask;
         if (!options.mask.empty()) mask = readImage(options.mask);
         m = compareImages(test, reference, options.mask.empty() ? nullptr : &mask, options.epsilon);
+        if (!options.mask.empty() && m.pixels == 0)
+            throw std::invalid_argument(fmt::format("the mask {} covers no pixel (none has a luminance above 0.5): "
+                                                    "there is nothing to compare",
+                                                    options.mask));
     } catch (const ImageIoError& e) {
         fmt::print(stderr, "caustica compare: error: {}\n", e.what());
         return kExitInvalid;
