@@ -16,7 +16,7 @@ layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { f
 void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
     // Flux landing outside the swept texels of plane j has left the bounds (it was refracted
     // inside them): it never comes back and no receiver sees it.
-    if (!inLightGrid(t) || !sweptTexel(t) || w <= 0.0) return;
+    if (!sweptTexel(t) || w <= 0.0) return;
     ivec2 size = lightGridSize();
     uint texels = uint(size.x * size.y);
     uint base = light * LIGHT_FLUX_CHANNELS * texels + uint(t.y * size.x + t.x);
@@ -28,8 +28,6 @@ void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
     atomicAdd(lightFlux[base + 4u * texels], w * lum * d.y);
     atomicAdd(lightFlux[base + 5u * texels], w * lum * d.z);
 }
-
-bool inRect(ivec2 t, uvec4 r) { return all(greaterThanEqual(t, ivec2(r.xy))) && all(lessThan(t, ivec2(r.zw))); }
 
 // Where a ray of plane j-1 lands on plane j if it goes straight on (grid coordinates): the grid is
 // sheared along the light, so light that is not refracted stays on its texel.
@@ -72,7 +70,7 @@ void main() {
     vec3 lightDir = frame.lights[light].direction.xyz;
     bool straight = ray.pos == vec2(t) && ray.dir == lightDir;
     // Unrefracted (or dead) light outside the bounds: unchanged in both planes of the pair.
-    if (straight && !inRect(t, push.sources)) return;
+    if (straight && !inTexelRect(t, push.sources)) return;
     LightRay dead = ray;
     dead.flux = vec3(0.0);
     if (!lightRayAlive(ray)) {

@@ -90,8 +90,10 @@ ivec2 dispatchTexel(out bool run) {
     run = all(lessThan(t, ivec2(push.texels.zw))) && inLightGrid(t);
     return t;
 }
-// Whether texel t of plane push.plane is swept (push.swept).
-bool sweptTexel(ivec2 t) { return all(greaterThanEqual(t, ivec2(push.swept.xy))) && all(lessThan(t, ivec2(push.swept.zw))); }
+// Whether texel t lies in the rectangle r (x0, y0, x1, y1; x1, y1 exclusive), and whether it is
+// one of the swept texels of plane push.plane (push.swept, which lies within the grid).
+bool inTexelRect(ivec2 t, uvec4 r) { return all(greaterThanEqual(t, ivec2(r.xy))) && all(lessThan(t, ivec2(r.zw))); }
+bool sweptTexel(ivec2 t) { return inTexelRect(t, push.swept); }
 int lightLayer(uint light, uint j) { return int(2u * light + (j & 1u)); }
 
 // The forward transport's light rays: one per texel of the grid's first plane, each with its own

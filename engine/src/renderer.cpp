@@ -491,14 +491,6 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
                                  std::uint32_t(marks.size()));
         };
         rec.bindDescriptorSet(pipelineLayout, r.layout.set());
-        auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
-                            std::uint32_t h) {
-            rec.bindPipeline(pipeline);
-            const gpu::SweepPush push{plane, light, 0, 0, gpu::uvec4(0, 0, w, h), gpu::uvec4(0, 0, w, h),
-                                      gpu::uvec4(0, 0, w, h)};
-            rec.push(pipelineLayout, &push, sizeof push);
-            rec.dispatchCovering(w, h, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
-        };
         // A light pass over `texels` of plane `plane`, whose swept texels are `swept` (and whose
         // unrefracted light comes from `sources` of the plane before).
         auto dispatchLight = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
@@ -509,6 +501,12 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             const gpu::SweepPush push{plane, light, 0, 0, corners(texels), corners(swept), corners(sources)};
             rec.push(pipelineLayout, &push, sizeof push);
             rec.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+        };
+        // A pass over all of a w x h grid (the view passes, and light_init over the light grid).
+        auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
+                            std::uint32_t h) {
+            const TexelRect all{0, 0, w, h};
+            dispatchLight(pipeline, plane, light, all, all, all);
         };
 
         int plane = first;
