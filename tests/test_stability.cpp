@@ -144,6 +144,16 @@ double checkLens(Stability&, const std::string& objects, double radius, double s
     return fa.flux / fb.flux;
 }
 
+// The reference the sweep is compared with in these tests: 16 passes of 16 light paths per pixel
+// (a few seconds at 48 x 36 or 64 x 48); the coverage is reference.lastCoverage() after it.
+ImageRGBA referenceImage(ReferenceRenderer& reference, const Scene& scene, std::uint64_t seed = 1) {
+    ReferenceOptions options;
+    options.spp = 16;
+    options.lightPathsPerPixel = 16;
+    options.seed = seed;
+    return reference.render(scene, options);
+}
+
 }  // namespace
 
 // The pixels that see a ball lens (radius 0.2, centre 0.3 above the floor) are left out.
@@ -563,13 +573,9 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
     for (const Case& c : cases) {
         Scene scene = parseScene(c.text, "reference-convergence.scene");
         ReferenceRenderer reference(context());
-        ReferenceOptions options;
-        options.spp = 16;
-        options.lightPathsPerPixel = 16;
-        const ImageRGBA truth = reference.render(scene, options);
+        const ImageRGBA truth = referenceImage(reference, scene);
         const ImageRGBA coverage = reference.lastCoverage();
-        options.seed = 2;
-        const double noise = compareImages(reference.render(scene, options), truth, &coverage).rmse;
+        const double noise = compareImages(referenceImage(reference, scene, 2), truth, &coverage).rmse;
         double rmse[5], rel[5];
         const int counts[5] = {8, 16, 32, 64, 128};
         for (int i = 0; i < 5; ++i) {
@@ -613,10 +619,7 @@ object wall { material white  plane { point 0 0 -1.1  normal 0 0 1 } }
                                    "behind-the-focus.scene");
     const ImageRGBA sweep = render(scene);
     ReferenceRenderer reference(context());
-    ReferenceOptions options;
-    options.spp = 16;
-    options.lightPathsPerPixel = 16;
-    const ImageRGBA truth = reference.render(scene, options);
+    const ImageRGBA truth = referenceImage(reference, scene);
     const ImageRGBA coverage = reference.lastCoverage();
     const double open = 0.81915204 / kPi;  // the open wall: E cos(35 degrees) / pi
     double sweepPeak = 0.0, truthPeak = 0.0, sweepSum = 0.0, truthSum = 0.0;
