@@ -13,6 +13,8 @@ layout(local_size_x = REF_WORKGROUP) in;
 layout(std430, set = 0, binding = BINDING_REF_PARAMS) readonly buffer ReferenceParamBuffer { ReferenceParams ref; };
 layout(std430, set = 0, binding = BINDING_REF_CAMERA) buffer CameraAccumulation { vec4 cameraSum[]; };
 layout(std430, set = 0, binding = BINDING_REF_SPLAT) buffer SplatAccumulation { uvec4 splatSum[]; };
+layout(std430, set = 0, binding = BINDING_REF_VISIBLE) buffer VisiblePoints { VisiblePoint visible[]; };
+layout(std430, set = 0, binding = BINDING_REF_GRID) buffer VisibleGrid { uint grid[]; };
 
 layout(push_constant) uniform ReferencePushConstants { ReferencePush push; };
 
@@ -39,6 +41,19 @@ float rand() {
     uint word = ((rngState >> ((rngState >> 28u) + 4u)) ^ rngState) * 277803737u;
     word = (word >> 22u) ^ word;
     return float(word >> 8) * (1.0 / 16777216.0);  // [0, 1)
+}
+
+// ---------------------------------------------------------------------------------------------
+// The hash grid of visible points: cells twice the pass's photon radius wide, so that the points
+// within the radius of a photon lie in at most 2 x 2 x 2 cells. Each cell's head (grid[hash]) is
+// the first point in it plus one (0: none), and grid[heads + point] links to the next.
+
+bool densityEstimation() { return ref.grid.x != 0u; }
+
+ivec3 gridCell(vec3 p) { return ivec3(floor(p / (2.0 * push.radius))); }
+
+uint gridHash(ivec3 c) {
+    return pcgHash(uint(c.x) ^ pcgHash(uint(c.y) ^ pcgHash(uint(c.z)))) & ref.grid.x;
 }
 
 // ---------------------------------------------------------------------------------------------

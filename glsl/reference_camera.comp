@@ -8,7 +8,19 @@
 // the sweep shades it), then Fresnel-weighted choice of reflection or refraction (Snell; total
 // internal reflection), radiance scaled by (n1/n2)^2 on refraction. Media absorb by
 // Beer-Lambert. The radiance is added to the pixel's sum; the pixel owns its sum, so no atomics.
+// Where the path needs light that came through glass (its first receiver reached through glass or
+// inside a medium, its first interface met from inside a medium), it leaves a visible point in the
+// hash grid for this pass's photons (reference_light.comp).
 #include "reference.glsl"
+
+// Records visible point `slot` of `pixel` and links it into its grid cell.
+void addVisiblePoint(uint pixel, uint slot, int object, vec3 p, vec3 n, vec3 v, vec3 beta, float etaSide,
+                     float etaBeyond) {
+    uint point = REF_VISIBLE_SLOTS * pixel + slot;
+    visible[point] = VisiblePoint(vec4(p, float(object + 1)), vec4(n, etaSide), vec4(v, etaBeyond), vec4(beta, 0.0));
+    uint previous = atomicExchange(grid[gridHash(gridCell(p))], point + 1u);
+    grid[ref.grid.x + 1u + point] = previous;
+}
 
 // Every ray of a path, the shadow rays included, is traced by the one call of traceEvent below:
 // lavapipe compiles a shader with one inlined root search many times faster than one with three.
@@ -52,9 +64,12 @@ void main() {
     GpuMaterial neeMaterial;
     float neeN1 = 1.0, neeN2 = 1.0;
     int depth = 0;
-    // Whether the path met a dielectric interface before its first receiver: such pixels lack the
-    // caustics seen through glass (class (c) of docs/reference.md), which the coverage reports.
-    bool beforeFirstReceiver = true, specularBefore = false;
+    // Whether the path met a dielectric interface before its first receiver. Without density
+    // estimation such pixels lack the caustics seen through glass (class (c) of
+    // docs/reference.md), which the coverage reports; with it, only the inner faces after the
+    // first one (whose highlight of light from inside is not estimated) leave a pixel incomplete.
+    bool beforeFirstReceiver = true, specularBefore = false, innerFaceSeen = false;
+    bool density = densityEstimation();
     float behindSpecular = 0.0;
 
     for (int step = 0; step < 4096; ++step) {
@@ -94,7 +109,12 @@ void main() {
         if (isOpaque(e.owner)) {
             GpuMaterial m = materials[materialOf(e.owner)];
             vec3 origin = before + n * offset;
-            if (beforeFirstReceiver && specularBefore) behindSpecular = 1.0;
+            if (beforeFirstReceiver && (specularBefore || medium >= 0)) {
+                // Light reaches it through glass only (inside a medium there is no next-event
+                // estimation): the photons bring it.
+                if (density) addVisiblePoint(pixel, REF_VISIBLE_RECEIVER, e.owner, before, n, v, beta, 0.0, 0.0);
+                else behindSpecular = 1.0;
+            }
             beforeFirstReceiver = false;
             if (lightNee && medium < 0) {
                 neeLight = 0u;
@@ -125,8 +145,14 @@ void main() {
             }
             if (beforeFirstReceiver) specularBefore = true;
             // The lights' highlight on an interface seen from inside a medium (light that came in
-            // through glass) is not rendered either: the pixel is incomplete, as behind a receiver.
-            if (beforeFirstReceiver && medium >= 0 && lights > 0u) behindSpecular = 1.0;
+            // through glass): by the photons at the first such face, not at later ones.
+            if (beforeFirstReceiver && medium >= 0 && lights > 0u) {
+                if (density && !innerFaceSeen)
+                    addVisiblePoint(pixel, REF_VISIBLE_INTERFACE, surface, before, n, v, beta, n1, n2);
+                else
+                    behindSpecular = 1.0;
+                innerFaceSeen = true;
+            }
             float fr = fresnelDielectric(dot(n, v), n1, n2);
             if (rand() < fr) {
                 d = reflect(d, n);

@@ -17,14 +17,14 @@
 #include "reference.glsl"
 
 // Adds value (>= 0, already scaled to fixed point) to 64-bit sums held as (lo, hi) uint pairs,
-// rounding stochastically so that the fixed point is unbiased; integer addition is associative,
-// so the result does not depend on the order in which photons arrive.
-void splatChannel(uint base, uint channel, float value) {
+// rounding stochastically with `dither` in [0, 1) so that the fixed point is unbiased; integer
+// addition is associative, so the result does not depend on the order in which photons arrive.
+void splatChannel(uint base, uint channel, float value, float dither) {
     if (!(value > 0.0)) return;
     value = min(value, 1e18);
     float hiF = floor(value * (1.0 / 4294967296.0));
     float loF = value - hiF * 4294967296.0;
-    uint lo = uint(min(floor(loF + rand()), 4294967295.0));
+    uint lo = uint(min(floor(loF + dither), 4294967295.0));
     uint hi = uint(hiF);
     uint old = atomicAdd(splatSum[base][channel], lo);
     if (old + lo < old) hi += 1u;  // carry out of the low word
@@ -63,6 +63,56 @@ bool eyeConnection(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3
     return true;
 }
 
+void splat(uint base, vec3 value, float dither) {
+    float scale = ref.trace.z;
+    splatChannel(base, 0u, value.r * scale, dither);
+    splatChannel(base, 1u, value.g * scale, dither);
+    splatChannel(base, 2u, value.b * scale, dither);
+}
+
+// Photon density estimation at the visible points of this pass's camera paths: a photon of flux
+// `flux` that reached `p` on `object` (of the given kind) from direction `toLight` adds
+// flux f(toLight, v) / (pi r^2) times the camera path's throughput to the pixel of every visible
+// point of that kind within the radius r on the same surface and side (normals facing alike).
+// The points of a cell are visited in whatever order the camera pass linked them; the rounding
+// of each addition is dithered by the photon and the point, not by the photon's random stream, so
+// the sums stay independent of that order.
+void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, uint photon) {
+    float r = push.radius;
+    float norm = 1.0 / (PI * r * r);
+    uint heads = ref.grid.x + 1u;
+    ivec3 lo = gridCell(p - vec3(r)), hi = gridCell(p + vec3(r));
+    for (int cz = lo.z; cz <= hi.z; ++cz)
+        for (int cy = lo.y; cy <= hi.y; ++cy)
+            for (int cx = lo.x; cx <= hi.x; ++cx) {
+                uint link = grid[gridHash(ivec3(cx, cy, cz))];
+                for (int guard = 0; link != 0u && guard < 65536; ++guard) {
+                    uint point = link - 1u;
+                    link = grid[heads + point];
+                    if (point % REF_VISIBLE_SLOTS != kind) continue;
+                    VisiblePoint vp = visible[point];
+                    if (int(vp.position.w) - 1 != object) continue;
+                    vec3 w = vp.position.xyz - p;
+                    if (dot(w, w) >= r * r || dot(vp.normal.xyz, n) <= 0.5) continue;
+                    float nl = dot(vp.normal.xyz, toLight);
+                    if (nl <= 0.0) continue;
+                    vec3 f;
+                    if (kind == REF_VISIBLE_RECEIVER) {
+                        GpuMaterial m = materials[materialOf(object)];
+                        f = receiverBrdfCos(m.albedo.rgb, m.albedo.w, vp.normal.xyz, vp.view.xyz, toLight) / nl;
+                    } else {
+                        float alpha = materials[materialOf(object)].surface.x;
+                        f = vec3(cookTorrance(vp.normal.xyz, vp.view.xyz, toLight, alpha, vp.normal.w, vp.view.w) / nl);
+                    }
+                    vec3 value = flux * f * vp.throughput.rgb * norm;
+                    if (!any(greaterThan(value, vec3(0.0)))) continue;
+                    uint pixel = point / REF_VISIBLE_SLOTS;
+                    float dither = float(pcgHash(photon ^ pcgHash(point ^ 0x9e3779b9u)) >> 8) * (1.0 / 16777216.0);
+                    splat(2u * pixel, value, dither);
+                }
+            }
+}
+
 void main() {
     uint item = gl_GlobalInvocationID.x;
     if (item >= push.count) return;
@@ -77,7 +127,7 @@ void main() {
     vec3 flux0 = frame.lights[light].irradiance.rgb * (launch.origin.w * float(lights));
     vec3 beta = vec3(1.0);  // throughput: the photon's flux is flux0 * beta
     float offset = surfaceOffset();
-    float scale = ref.trace.z;
+    bool density = densityEstimation();
     bool splatDirect = (ref.config.z & REF_FLAG_LIGHT_TRACE_DIRECT) != 0u;
 
     bool entering;
@@ -97,11 +147,7 @@ void main() {
         Event e = traceEvent(connect ? connectOrigin : x, connect ? connectDir : d, connect ? medium : medium,
                              connect ? connectDistance : INF, !connect && entering);
         if (connect) {
-            if (!e.hit) {
-                splatChannel(connectBase, 0u, connectValue.r * scale);
-                splatChannel(connectBase, 1u, connectValue.g * scale);
-                splatChannel(connectBase, 2u, connectValue.b * scale);
-            }
+            if (!e.hit) splat(connectBase, connectValue, rand());
             connect = false;
             continue;
         }
@@ -114,6 +160,7 @@ void main() {
 
         if (isOpaque(e.owner)) {
             if (!counts) break;  // a directly lit receiver: the camera pass's
+            if (density) gatherAt(REF_VISIBLE_RECEIVER, e.owner, before, n, toLight, flux0 * beta, photon);
             GpuMaterial m = materials[materialOf(e.owner)];
             vec3 origin = before + n * offset;
             vec3 toEye;
@@ -129,6 +176,8 @@ void main() {
             x = origin;
         } else {
             counts = true;
+            if (density && medium >= 0)
+                gatherAt(REF_VISIBLE_INTERFACE, interfaceObject(medium, e.owner), before, n, toLight, flux0 * beta, photon);
             float n1 = iorOf(medium), n2 = iorOf(e.owner);
             float fr = fresnelDielectric(dot(n, toLight), n1, n2);
             if (rand() < fr) {

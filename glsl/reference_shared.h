@@ -14,9 +14,18 @@ namespace caustica::gpu {
 CAUSTICA_CONST BINDING_REF_PARAMS = 12;  // ReferenceParams
 CAUSTICA_CONST BINDING_REF_CAMERA = 13;  // vec4 x 2 per pixel: (rgb sum of camera-path radiance, samples), (samples seen through glass, 0, 0, 0)
 CAUSTICA_CONST BINDING_REF_SPLAT = 14;   // uvec4 x 2 per pixel: 64-bit fixed-point sums (lo.rgb, hi.rgb)
+CAUSTICA_CONST BINDING_REF_VISIBLE = 15; // VisiblePoint x REF_VISIBLE_SLOTS per pixel, written by the camera pass
+CAUSTICA_CONST BINDING_REF_GRID = 16;    // uint: hash-grid heads (ReferenceParams.grid.x + 1 of them), then one link per visible point
 
 CAUSTICA_CONST REF_WORKGROUP = 64;        // 1D workgroups: one camera path or one light path each
 CAUSTICA_CONST REF_MAX_PERTURBATIONS = 16; // per shape, held in registers by the root search
+
+// Photon density estimation (docs/reference.md, class (c)): each camera path leaves up to two
+// visible points, the first interface it meets from inside a medium (for the lights' highlight of
+// light that came in through glass) and its first receiver when it got there through glass.
+CAUSTICA_CONST REF_VISIBLE_SLOTS = 2u;
+CAUSTICA_CONST REF_VISIBLE_INTERFACE = 0u;  // slot and kind: an interface seen from inside
+CAUSTICA_CONST REF_VISIBLE_RECEIVER = 1u;   // slot and kind: a receiver seen through glass
 
 // ReferenceParams.config.z
 CAUSTICA_CONST REF_FLAG_LIGHT_TRACE_DIRECT = 1u;  // light paths splat direct light too; camera paths skip NEE (tests)
@@ -30,10 +39,20 @@ struct ReferenceLaunch {
     vec4 edgeV;   // xyz second edge
 };
 
+// A point where a camera path needs the light that came through glass: photons that land within
+// the pass's radius of it, on the same surface and side, add to its pixel.
+struct VisiblePoint {
+    vec4 position;    // xyz on the surface; w = object + 1 (0: no point in this slot this pass)
+    vec4 normal;      // xyz facing the camera path's side; w = index of refraction on that side
+    vec4 view;        // xyz towards the camera along the path; w = index of refraction beyond the surface
+    vec4 throughput;  // rgb of the camera path up to the point
+};
+
 struct ReferenceParams {
     uvec4 config;  // x = max path depth, y = Russian roulette from this depth, z = flags, w = light count
     vec4 trace;    // x = leaf width of the root search (m), y = surface offset (m), z = fixed-point scale, w = pixel area on the image plane at distance 1
     vec4 eye;      // xyz eye; w = object the eye is in + 1 (0: outside every object)
+    uvec4 grid;    // x = hash-grid heads - 1 (a power of two minus one; 0: density estimation off)
     ReferenceLaunch launch[MAX_LIGHTS];
 };
 
@@ -44,14 +63,15 @@ struct ReferencePush {
     uint offset;  // first work item (pixel or photon) of this dispatch
     uint count;   // work items in this dispatch
     uint items;   // work items per pass (pixels, or photons of all lights)
-    uint pad0;
+    float radius; // photon gather radius of this pass (m)
     uint pad1;
 };
 
 #ifdef __cplusplus
 static_assert(sizeof(ReferenceLaunch) == 48);
-static_assert(sizeof(ReferenceParams) == 48 + 48 * MAX_LIGHTS);
-static_assert(offsetof(ReferenceParams, launch) == 48);
+static_assert(sizeof(VisiblePoint) == 64);
+static_assert(sizeof(ReferenceParams) == 64 + 48 * MAX_LIGHTS);
+static_assert(offsetof(ReferenceParams, launch) == 64);
 static_assert(sizeof(ReferencePush) == 32);
 }  // namespace caustica::gpu
 #endif

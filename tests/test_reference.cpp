@@ -12,9 +12,12 @@
 #include <caustica/dsl/parser.hpp>
 #include <caustica/reference.hpp>
 
+#include "optics_test.hpp"
 #include "vk_test.hpp"
 
 using namespace caustica;
+using caustica::test::cookTorrance;
+using caustica::test::fresnel;
 
 namespace {
 
@@ -309,6 +312,104 @@ TEST_F(ReferenceTest, CoverageMarksInnerFacesLitThroughGlass) {
     reference.render(scene, options);
     EXPECT_LT(reference.lastCoverage().at(int(centre.x), int(centre.y))[0], 0.2f);
     EXPECT_GT(reference.lastCoverage().at(0, 0)[0], 0.99f);
+}
+
+// A clear glass plate (n 1.5, 0.1 thick) over a dark Lambertian floor, light straight down, seen
+// from above through the plate at about 20 degrees: every pixel sees the floor through glass, so
+// the floor's light is light -> glass -> floor -> glass -> eye, which neither camera paths nor
+// light tracing can find, and the highlight of the light inside the plate on its lower face is
+// light -> glass -> inner face -> glass -> eye. Both come from the photons' density estimate at
+// the camera paths' visible points. Expected per pixel centre, the camera ray meeting the top at
+// cosine c (inside c'):
+//   floor  (1 - F(c)) (1 - F(c')) T rho E / pi,  T = (1 - R)/(1 + R) the plate's transmittance
+//          to the light (both faces and the light reflected between them), R = F(1);
+//   inner  (1 - F(c)) / n^2 CT(up, v', up; 1.5 -> 1) (1 - R) E   (radiance / n^2 leaves the glass);
+//   outer  CT(up, v, up; 1 -> 1.5) E   (the top face's highlight, next-event estimated).
+// The light reflected between floor and plate (about 1% at albedo 0.1) is left out.
+const char* kPlateScene = R"(
+render      { width 32 height 24 }
+camera      { eye 0 1.4 0.5  target 0 0 0  up 0 1 0  fov 16 }
+light       { direction 0 -1 0  irradiance 1 1 1 }
+environment { radiance 0 0 0 }
+bounds      { min -1 -0.05 -1  max 1 1 1 }
+material glass { ior 1.5  absorption 0 0 0  roughness 0.05 }
+material dark  { albedo 0.1 0.1 0.1  schlick 1 }
+object plate {
+  material glass
+  intersect {
+    plane { point 0 0.7 0  normal 0 1 0 }
+    plane { point 0 0.6 0  normal 0 -1 0 }
+    plane { point 0.8 0 0  normal 1 0 0 }
+    plane { point -0.8 0 0  normal -1 0 0 }
+    plane { point 0 0 0.8  normal 0 0 1 }
+    plane { point 0 0 -0.8  normal 0 0 -1 }
+  }
+}
+object floor { material dark  plane { point 0 0 0  normal 0 1 0 } }
+)";
+
+struct PlateExpectation {
+    double floor = 0.0, inner = 0.0, outer = 0.0;  // image means
+};
+
+PlateExpectation plateExpectation(const Scene& scene, double alpha) {
+    const TestCamera camera(scene);
+    const double n = 1.5, rho = 0.1, r = fresnel(1.0, 1.0, n), transmittance = (1.0 - r) / (1.0 + r);
+    const glm::dvec3 up(0, 1, 0);
+    PlateExpectation e;
+    const int pixels = camera.width * camera.height;
+    for (int y = 0; y < camera.height; ++y)
+        for (int x = 0; x < camera.width; ++x) {
+            const glm::dvec3 v = -camera.direction(x + 0.5, y + 0.5);
+            const double c = glm::dot(v, up);
+            const glm::dvec3 tangent = glm::normalize(v - c * up);
+            const double sinInside = std::sqrt(1.0 - c * c) / n, cInside = std::sqrt(1.0 - sinInside * sinInside);
+            const glm::dvec3 vInside = cInside * up + sinInside * tangent;
+            const double enter = 1.0 - fresnel(c, 1.0, n), leave = 1.0 - fresnel(cInside, n, 1.0);
+            e.floor += enter * leave * transmittance * rho / kPi / pixels;
+            e.inner += enter / (n * n) * cookTorrance(up, vInside, up, alpha, n, 1.0) * (1.0 - r) / pixels;
+            e.outer += cookTorrance(up, v, up, alpha, 1.0, n) / pixels;
+        }
+    return e;
+}
+
+double imageMean(const ImageRGBA& image) {
+    double sum = 0.0;
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x) sum += luminance(image.at(x, y));
+    return sum / (double(image.width) * image.height);
+}
+
+TEST_F(ReferenceTest, PhotonsRenderWhatIsSeenThroughGlass) {
+    Scene scene = parseScene(kPlateScene, "plate.scene");
+    ReferenceOptions options;
+    options.spp = 8;
+    options.lightPathsPerPixel = 32;
+    ReferenceRenderer reference(context());
+    // A sharp highlight (roughness 0.001): the floor alone.
+    scene.materials.front().roughness = 0.001;
+    const PlateExpectation sharp = plateExpectation(scene, 0.001);
+    const ImageRGBA floorOnly = reference.render(scene, options);
+    ASSERT_TRUE(allFinite(floorOnly));
+    EXPECT_NEAR(imageMean(floorOnly), sharp.floor, 0.04 * sharp.floor);
+    // Rendered, so covered, but for the samples reflected inside the plate (a second inner face).
+    EXPECT_GT(imageMean(reference.lastCoverage()), 0.85);
+    // Roughness 0.05: the highlights are a third of the picture, the inner one twice the outer.
+    scene.materials.front().roughness = 0.05;
+    const PlateExpectation rough = plateExpectation(scene, 0.05);
+    const ImageRGBA image = reference.render(scene, options);
+    const double expected = rough.floor + rough.inner + rough.outer;
+    std::printf("[reference] plate: floor %.5f (expected %.5f); with highlights %.5f (expected floor %.5f inner %.5f "
+                "outer %.5f)\n",
+                imageMean(floorOnly), sharp.floor, imageMean(image), rough.floor, rough.inner, rough.outer);
+    ASSERT_GT(rough.inner, 0.25 * expected);
+    EXPECT_NEAR(imageMean(image), expected, 0.04 * expected);
+    // Without density estimation only the outer highlight is left, and the pixels are marked.
+    options.photonRadius = 0.0;
+    options.lightPathsPerPixel = 1;
+    const ImageRGBA without = reference.render(scene, options);
+    EXPECT_NEAR(imageMean(without), rough.outer, 0.1 * rough.outer + 0.05 * rough.floor);
+    EXPECT_LT(imageMean(reference.lastCoverage()), 0.1);
 }
 
 TEST_F(ReferenceTest, FixedSeedIsDeterministicAndSeedsDiffer) {

@@ -13,10 +13,12 @@
 #include <caustica/dsl/parser.hpp>
 #include <caustica/renderer.hpp>
 
+#include "optics_test.hpp"
 #include "sweep_test.hpp"
 #include "vk_test.hpp"
 
 using namespace caustica;
+using caustica::test::fresnel;
 using caustica::test::kPi;
 using caustica::test::luminance;
 using caustica::test::pixelRay;
@@ -298,16 +300,6 @@ TEST_F(SweepPhysics, CausticFocusFollowsTheBallLensFormula) {
         EXPECT_NEAR(best[k], expected, 0.08) << "ior " << n;
     }
     EXPECT_LT(best[1], best[0]);
-}
-
-// Exact Fresnel reflectance of a dielectric interface (unpolarised).
-double fresnel(double cosI, double n1, double n2) {
-    const double sinT2 = (n1 / n2) * (n1 / n2) * (1.0 - cosI * cosI);
-    if (sinT2 >= 1.0) return 1.0;
-    const double cosT = std::sqrt(1.0 - sinT2);
-    const double rs = (n1 * cosI - n2 * cosT) / (n1 * cosI + n2 * cosT);
-    const double rp = (n2 * cosI - n1 * cosT) / (n2 * cosI + n1 * cosT);
-    return 0.5 * (rs * rs + rp * rp);
 }
 
 // The caustic's energy is the energy that entered the lens. Over a floor region holding the whole

@@ -1,8 +1,8 @@
 // `caustica reference SCENE [-o FILE] [--spp N | --time S] [--seed N] [--width W --height H]
-//  [--light-paths K] [--max-depth D] [--coverage FILE] [--set key=value]... [--device D] [--validate]
+//  [--light-paths K] [--photon-radius PX] [--max-depth D] [--coverage FILE] [--set key=value]... [--device D] [--validate]
 //  [--quiet]`:
-// renders the physically based reference of a scene (camera paths with next-event estimation
-// plus light tracing; see docs/reference.md) and writes it (EXR: linear floats; PNG and others:
+// renders the physically based reference of a scene (camera paths with next-event estimation,
+// light tracing and photon density estimation behind glass; see docs/reference.md) and writes it (EXR: linear floats; PNG and others:
 // 8-bit sRGB). A progress bar on stderr shows the passes, the elapsed time and the estimate.
 // Ctrl-C finishes the submission in flight and writes what has been accumulated; a second Ctrl-C
 // ends the program at once. Exit codes: 0 written (also after Ctrl-C); 2 the scene or an option
@@ -44,6 +44,7 @@ struct ReferenceCliOptions {
     std::uint64_t seed = 1;
     std::optional<int> width, height;
     double lightPaths = 1.0;
+    double photonRadius = ReferenceOptions{}.photonRadius;
     int maxDepth = 16;
     std::vector<std::string> sets;
     std::string device;
@@ -104,6 +105,7 @@ int runReference(const ReferenceCliOptions& options) {
     ReferenceOptions reference;
     reference.seed = options.seed;
     reference.lightPathsPerPixel = options.lightPaths;
+    reference.photonRadius = options.photonRadius;
     reference.maxDepth = options.maxDepth;
     if (options.time) {
         reference.timeSeconds = *options.time;
@@ -176,8 +178,8 @@ const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<i
     sub->add_option("-o,--output", options->output,
                     "Image to write: .exr keeps linear floats, .png is 8-bit sRGB (default out/<scene>-reference.exr)");
     sub->add_option("--coverage", options->coverage,
-                    "Also write the pixels the reference covers (1: no glass between the eye and the first "
-                    "receiver; a mask for `caustica compare --mask`)");
+                    "Also write the pixels the reference covers (the fraction of samples its estimators "
+                    "cover completely; a mask for `caustica compare --mask`)");
     auto* spp = sub->add_option("--spp", options->spp, "Passes (camera samples per pixel) to run (default 64)")
                     ->check(CLI::PositiveNumber);
     sub->add_option("--time", options->time, "Run for this many seconds instead (--spp then caps the passes)")
@@ -188,6 +190,11 @@ const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<i
     sub->add_option("--width", options->width, "Image width in pixels (overrides the scene)");
     sub->add_option("--height", options->height, "Image height in pixels (overrides the scene)");
     sub->add_option("--light-paths", options->lightPaths, "Light paths per pixel and pass")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    sub->add_option("--photon-radius", options->photonRadius,
+                    "Photon gather radius of the first pass for what is seen through glass, in pixels at the "
+                    "scene's distance (shrinks as pass^-1/6; 0: off)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     sub->add_option("--max-depth", options->maxDepth, "Interactions per path")

@@ -137,7 +137,8 @@ struct Converged {
 
 Converged convergedReference(ReferenceRenderer& reference, const Scene& scene, const std::string& hash, Size size,
                              int spp, const fs::path& cacheDir) {
-    const std::string stem = fmt::format("{}-{}-{}spp-seed{}", hash, size.str(), spp, kConvergedSeed);
+    const std::string stem =
+        fmt::format("{}-{}-{}spp-seed{}-v{}", hash, size.str(), spp, kConvergedSeed, kReferenceVersion);
     const fs::path imagePath = cacheDir / (stem + ".exr");
     const fs::path coveragePath = cacheDir / (stem + "-coverage.exr");
     const fs::path metaPath = cacheDir / (stem + ".txt");
@@ -260,8 +261,8 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
     md += "# Report: the plane sweep against the reference\n\n";
     md += "Made by `caustica report` (see the end of this page for the command and the settings). Errors are "
           "measured against the converged reference of the same size, only over the pixels the reference covers "
-          "(its coverage image; caustics seen through glass are not rendered by the reference, "
-          "[docs/reference.md](../reference.md)). Times are wall times of the render calls. Data: "
+          "(its coverage image: the reference leaves out the lights' highlight on a second inner face of "
+          "glass, [docs/reference.md](../reference.md)). Times are wall times of the render calls. Data: "
           "[report.csv](report.csv).\n\n";
     md += fmt::format("Device: {}. Machine: {}.\n\n", device, machine);
 

@@ -1,5 +1,5 @@
 // The reference renderer's host side: its descriptor set layout (the scene buffers 0-5 and its
-// own accumulation buffers 12-14), the passes and their adaptive submissions, and the resolve of
+// own buffers 12-16), the passes and their adaptive submissions, and the resolve of
 // the accumulated sums into an image.
 #include <caustica/reference.hpp>
 
@@ -38,10 +38,11 @@ double secondsSince(Clock::time_point start) {
 constexpr std::uint32_t kSceneBindings = gpu::BINDING_MATERIALS + 1;  // 0-5
 const std::uint32_t kBindings[] = {gpu::BINDING_FRAME,   gpu::BINDING_SHAPES,     gpu::BINDING_PERTURBATIONS,
                                    gpu::BINDING_NODES,   gpu::BINDING_OBJECTS,    gpu::BINDING_MATERIALS,
-                                   gpu::BINDING_REF_PARAMS, gpu::BINDING_REF_CAMERA, gpu::BINDING_REF_SPLAT};
+                                   gpu::BINDING_REF_PARAMS, gpu::BINDING_REF_CAMERA, gpu::BINDING_REF_SPLAT,
+                                   gpu::BINDING_REF_VISIBLE, gpu::BINDING_REF_GRID};
 static_assert(kSceneBindings == 6);
 
-// Storage buffers only: bindings 0-5 as the sweep has them, 12-14 the reference's own.
+// Storage buffers only: bindings 0-5 as the sweep has them, 12-16 the reference's own.
 class ReferenceLayout {
 public:
     explicit ReferenceLayout(vk::Context& context) : context_(&context) {
@@ -229,6 +230,24 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     scale = std::clamp(scale, 1e-30, 1e30);
     params.trace = gpu::vec4(float(options.searchLeaf * diagonal), float(options.surfaceOffset * diagonal),
                              float(scale), float(pixelArea));
+    // Photon density estimation: the gather radius starts at photonRadius pixels at the bounds'
+    // distance and shrinks as pass^(-1/6) (alpha = 2/3 of progressive photon mapping), so that
+    // the bias vanishes while every pass still finds photons.
+    const bool lightPassOn = options.lightPass && lights > 0 && options.lightPathsPerPixel > 0.0;
+    const bool density = lightPassOn && options.cameraPass && options.photonRadius > 0.0;
+    const double radius0 = options.photonRadius * distance * 2.0 * tanHalf / height;
+    const std::size_t pixels = std::size_t(width) * std::size_t(height);
+    std::size_t heads = 1024;
+    while (heads < gpu::REF_VISIBLE_SLOTS * pixels) heads *= 2;
+    params.grid = gpu::uvec4(density ? std::uint32_t(heads - 1) : 0u, 0u, 0u, 0u);
+    const VkDeviceSize visibleBytes = density ? VkDeviceSize(gpu::REF_VISIBLE_SLOTS) * pixels * sizeof(gpu::VisiblePoint) : 16;
+    const VkDeviceSize gridBytes = density ? VkDeviceSize(heads + gpu::REF_VISIBLE_SLOTS * pixels) * sizeof(std::uint32_t) : 16;
+    const VkDeviceSize range = context_->limits().maxStorageBufferRange;
+    if (visibleBytes > range || gridBytes > range)
+        throw std::invalid_argument(fmt::format(
+            "the reference's visible points at {}x{} need {} bytes, the device allows {} (maxStorageBufferRange); "
+            "render a smaller image or turn density estimation off (photon radius 0)",
+            width, height, std::max(visibleBytes, gridBytes), range));
     const int eyeObject = classifyPoint(packed, scene.bounds.min, scene.bounds.max, scene.camera.eye);
     params.eye = gpu::vec4(glm::vec3(scene.camera.eye), float(eyeObject + 1));
 
@@ -243,11 +262,12 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     vk::Buffer objects = makeStorage(context, stream, packed.objects, "reference objects");
     vk::Buffer materials = makeStorage(context, stream, packed.materials, "reference materials");
     vk::Buffer paramBuffer = makeStorage(context, stream, std::vector<gpu::ReferenceParams>{params}, "reference params");
-    const std::size_t pixels = std::size_t(width) * std::size_t(height);
     const VkBufferUsageFlags accumulationUsage =
         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
     vk::Buffer cameraSum(context, pixels * 32, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference camera sums");
     vk::Buffer splatSum(context, pixels * 32, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference splat sums");
+    vk::Buffer visible(context, visibleBytes, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference visible points");
+    vk::Buffer grid(context, gridBytes, accumulationUsage, vk::MemoryUse::DeviceLocal, "reference visible-point grid");
 
     layout.bind(gpu::BINDING_FRAME, frameBuffer);
     layout.bind(gpu::BINDING_SHAPES, shapes);
@@ -258,11 +278,15 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     layout.bind(gpu::BINDING_REF_PARAMS, paramBuffer);
     layout.bind(gpu::BINDING_REF_CAMERA, cameraSum);
     layout.bind(gpu::BINDING_REF_SPLAT, splatSum);
+    layout.bind(gpu::BINDING_REF_VISIBLE, visible);
+    layout.bind(gpu::BINDING_REF_GRID, grid);
 
     {
         vk::Recorder rec(stream.begin());
         vkCmdFillBuffer(rec.commands(), cameraSum.get(), 0, VK_WHOLE_SIZE, 0u);
         vkCmdFillBuffer(rec.commands(), splatSum.get(), 0, VK_WHOLE_SIZE, 0u);
+        vkCmdFillBuffer(rec.commands(), visible.get(), 0, VK_WHOLE_SIZE, 0u);
+        vkCmdFillBuffer(rec.commands(), grid.get(), 0, VK_WHOLE_SIZE, 0u);
         rec.transferToCompute();
         stream.submit();
     }
@@ -271,7 +295,6 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     VkPipeline lightPipeline = impl_->pipelines.get(CAUSTICA_SHADER(reference_light));
 
     const std::uint32_t cameraItems = std::uint32_t(pixels);
-    const bool lightPassOn = options.lightPass && lights > 0 && options.lightPathsPerPixel > 0.0;
     const std::uint32_t lightItems =
         lightPassOn ? std::uint32_t(std::clamp(std::llround(double(pixels) * options.lightPathsPerPixel), 1LL,
                                                (long long)(std::numeric_limits<std::int32_t>::max())))
@@ -311,6 +334,7 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     // Runs one pass of `pipeline` over `items` work items; false when stopped part way.
     auto runPass = [&](int kind, VkPipeline pipeline, std::uint32_t items, std::uint32_t pass, double before,
                        double share) {
+        const float radius = float(radius0 * std::pow(double(pass) + 1.0, -1.0 / 6.0));
         std::uint32_t offset = 0;
         while (offset < items) {
             const std::uint32_t count = std::min<std::uint32_t>(
@@ -323,9 +347,12 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
             push.offset = offset;
             push.count = count;
             push.items = items;
+            push.radius = radius;
             const auto t0 = Clock::now();
             vk::Recorder rec(stream.begin());
             rec.computeToCompute();  // the previous submission's sums before this one's
+            // Each pass's camera paths start an empty grid of visible points.
+            if (kind == 0 && offset == 0 && density) rec.rezeroForCompute(grid.get());
             rec.bindPipeline(pipeline);
             rec.bindDescriptorSet(layout.pipelineLayout(), layout.set());
             rec.push(layout.pipelineLayout(), &push, sizeof(push));

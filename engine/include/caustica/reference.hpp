@@ -9,10 +9,11 @@
 //   options.spp = 64;
 //   ImageRGBA image = reference.render(scene, options);
 //
-// Two estimators run on the GPU, pass after pass: camera paths with next-event estimation to the
-// lights (through unoccluded shadow rays only) and BRDF sampling (which finds the environment),
-// and light tracing from the directional lights through specular interfaces, splatted into the
-// pixels it reaches from receivers. Every light path is counted by exactly one of them.
+// Three estimators run on the GPU, pass after pass: camera paths with next-event estimation to
+// the lights (through unoccluded shadow rays only) and BRDF sampling (which finds the
+// environment); light tracing from the directional lights through specular interfaces, splatted
+// into the pixels it reaches from receivers; and photon density estimation at the points camera
+// paths reach through glass. Every light path is counted by exactly one of them.
 #pragma once
 
 #include <atomic>
@@ -28,6 +29,10 @@ namespace caustica {
 namespace vk {
 class Context;
 }
+
+// Changes whenever the estimators change what a render converges to (a new class of paths, a
+// fixed weight): caches of converged references key on it.
+inline constexpr int kReferenceVersion = 2;
 
 struct ReferenceProgress {
     int passes = 0;              // complete passes (samples per pixel) so far
@@ -50,6 +55,11 @@ struct ReferenceOptions {
     int width = 0;
     int height = 0;
     double lightPathsPerPixel = 1.0;
+    // Photon density estimation for the light seen through glass (light -> glass -> receiver ->
+    // glass -> eye, and the highlight on an inner face of light that came in through glass): the
+    // gather radius of the first pass, in pixels at the distance of the bounds' centre; it shrinks
+    // as pass^(-1/6). 0 turns it off (those pixels then lack that light, see lastCoverage()).
+    double photonRadius = 3.0;
     int maxDepth = 16;          // interactions per path
     int rouletteDepth = 4;      // Russian roulette from this depth on
     // Width of the smallest interval the ray-surface search splits down to, and the offset of
@@ -94,10 +104,13 @@ public:
 
     const ReferenceStats& lastStats() const noexcept { return stats_; }
 
-    // Of the last render, per pixel (grey): the fraction of camera samples whose first receiver
-    // was reached without passing a dielectric interface. Where it is below 1 the image lacks the
-    // caustics seen through glass (docs/reference.md, class (c)); `caustica compare --mask` takes
-    // it as a mask of the pixels the reference covers. Zero where the camera pass did not run.
+    // Of the last render, per pixel (grey): the fraction of camera samples that the estimators
+    // cover completely. With density estimation a sample is incomplete only when, before its
+    // first receiver, it met a second interface from inside a medium (the lights' highlight there
+    // is not estimated); without it, also when it reached its first receiver through glass or
+    // inside a medium (the caustics seen through glass, docs/reference.md class (c)).
+    // `caustica compare --mask` takes it as a mask of the pixels the reference covers. Zero where
+    // the camera pass did not run.
     const ImageRGBA& lastCoverage() const noexcept { return coverage_; }
 
 private:

@@ -63,6 +63,9 @@ public:
     void copySourceToCompute(VkImage image);
     // Fills `buffer` with zeros, ordered before later compute-shader access.
     void zeroForCompute(VkBuffer buffer);
+    // The same for a buffer that compute shaders used before: their reads and writes are ordered
+    // before the fill too (a buffer cleared between passes).
+    void rezeroForCompute(VkBuffer buffer);
 
     std::uint64_t dispatches() const noexcept { return dispatches_; }
     std::uint64_t barriers() const noexcept { return barriers_; }
