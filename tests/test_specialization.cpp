@@ -37,6 +37,7 @@ RenderOptions general() {
     o.skipEmptyPlanes = false;
     o.skipEmptyPixels = false;
     o.skipLightOutsideBounds = false;
+    o.skipInvisibleLight = false;
     return o;
 }
 
@@ -111,10 +112,12 @@ TEST_P(SampleSpecialization, SpecializedEqualsGeneral) {
 TEST_P(SampleSpecialization, EachOptimisationAloneKeepsTheImage) {
     const Scene scene = sample(GetParam(), 48, 36, 16);
     const RenderResult reference = render(scene, general());
-    const char* names[] = {"specialize", "skipEmptyPlanes", "skipEmptyPixels", "skipLightOutsideBounds"};
-    for (int which = 0; which < 4; ++which) {
+    const char* names[] = {"specialize", "skipEmptyPlanes", "skipEmptyPixels", "skipLightOutsideBounds",
+                           "skipInvisibleLight"};
+    for (int which = 0; which < 5; ++which) {
         RenderOptions o = general();
-        bool* flags[] = {&o.specialize, &o.skipEmptyPlanes, &o.skipEmptyPixels, &o.skipLightOutsideBounds};
+        bool* flags[] = {&o.specialize, &o.skipEmptyPlanes, &o.skipEmptyPixels, &o.skipLightOutsideBounds,
+                         &o.skipInvisibleLight};
         *flags[which] = true;
         expectSame(reference.image, render(scene, o).image, fmt::format("{} with {}", GetParam(), names[which]));
     }
@@ -211,6 +214,48 @@ TEST_F(Specialization, SweepsOnlyTheLightTexelsNearTheBounds) {
         const RenderResult gatherAll = render(gather, o);
         o.skipLightOutsideBounds = true;
         expectSame(gatherAll.image, render(gather, o).image, fmt::format("{} gather", name));
+    }
+}
+
+// Light that nothing visible receives is not swept: a narrow view of a wide floor, with a ball in
+// view and one far outside it. Without refraction in view, only the texel columns that meet the
+// view frustum (or can still be refracted) are swept, and the picture is the same. A glass ball
+// above the view keeps its columns (its caustic lands in view) and every texel from the planes
+// where light may have been refracted on; one in view keeps every texel.
+TEST_F(Specialization, SkipsLightThatNothingVisibleReceives) {
+    const std::string base = R"(render { width 48 height 36 slices 24 }
+camera { eye 0 1.0 2.5  target 0 0 0  fov 25 }
+light { direction -0.3 -1 -0.4  irradiance 2 2 2 }
+environment { radiance 0.1 0.1 0.1 }
+bounds { min -3 -0.05 -3  max 3 1.5 3 }
+material white { albedo 0.8 0.8 0.8  schlick 0.5 }
+material glass { ior 1.5 }
+object ball { material white  sphere { center 0 0.3 0  radius 0.3 } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)";
+    struct Case {
+        const char* name;
+        std::string extra;
+        double maxFraction;  // swept with the option, against without it
+    };
+    const Case cases[] = {
+        {"opaque ball out of view", "object far { material white  sphere { center 2 0.3 -2  radius 0.3 } }\n", 0.8},
+        // Above the view, its caustic on the floor in view.
+        {"glass ball out of view", "object lens { material glass  sphere { center 0.3 1.3 0.2  radius 0.15 } }\n", 1.0},
+        {"glass ball in view", "object near { material glass  sphere { center -0.4 0.3 0.3  radius 0.15 } }\n", 1.0},
+    };
+    for (const Case& c : cases) {
+        const Scene scene = parseScene(base + c.extra, "invisible-light.scene");
+        RenderOptions o;
+        o.skipInvisibleLight = false;
+        const RenderResult all = render(scene, o);
+        o.skipInvisibleLight = true;
+        const RenderResult part = render(scene, o);
+        const double fraction = double(part.lightTexelsSwept) / double(all.lightTexelsSwept);
+        std::printf("[specialization] %s: %.3f of the light texels near the bounds swept\n", c.name, fraction);
+        EXPECT_LE(fraction, c.maxFraction) << c.name;
+        if (c.extra.find("near") != std::string::npos) EXPECT_EQ(part.lightTexelsSwept, all.lightTexelsSwept) << c.name;
+        expectSame(all.image, part.image, c.name);
     }
 }
 

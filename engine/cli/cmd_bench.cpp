@@ -183,6 +183,7 @@ int runBench(const BenchCliOptions& options) {
                 general.render.skipEmptyPlanes = false;
                 general.render.skipEmptyPixels = false;
                 general.render.skipLightOutsideBounds = false;
+                general.render.skipInvisibleLight = false;
                 modes.push_back(std::move(general));
             }
             modes.push_back({"specialized", {}, {}, {}});

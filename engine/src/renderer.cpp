@@ -8,8 +8,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <optional>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -86,33 +88,40 @@ TexelRect unite(const TexelRect& a, const TexelRect& b) {
     return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
 }
 
-// Per plane, the texels of light `light`'s grid near the cross-section of the box lo..hi with the
-// plane: taken over the depths from plane j-1 to j+1 (the extent is piecewise linear in depth,
-// with breaks at the corners' depths, which are included) and grown by `margin` texels.
-std::vector<TexelRect> texelsNearBox(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
-                                     const glm::dvec3& lo, const glm::dvec3& hi) {
-    const CameraCorners corners = cameraSpaceCorners(lo, hi, glm::dvec3(f.eye), glm::dvec3(f.right), glm::dvec3(f.up),
-                                                     glm::dvec3(f.forward));
+TexelRect intersect(const TexelRect& a, const TexelRect& b) {
+    const TexelRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
+    return r.empty() ? TexelRect{} : r;
+}
+
+// The extent, in camera space (x right, y up), of a convex region's cross-section with the plane
+// at depth z; false where the plane misses it.
+using Section = std::function<bool(double z, glm::dvec2& lo, glm::dvec2& hi)>;
+
+// Per plane, the texels of light `light`'s grid near the cross-section of a convex region with the
+// plane: taken over the depths from plane j-1 to j+1 (the extent is piecewise linear in depth, with
+// breaks at `breaks`, which are included) and grown by `margin` texels.
+std::vector<TexelRect> texelsNear(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
+                                  const Section& section, std::span<const double> breaks) {
     const double z0 = f.sweep.x, dz = f.sweep.y, texel = f.lightGrid.z;
     const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
     const auto gridW = std::int64_t(f.image.z), gridH = std::int64_t(f.image.w);
     std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
     for (int j = 0; j < planes; ++j) {
         glm::dvec2 gmin(std::numeric_limits<double>::infinity()), gmax(-std::numeric_limits<double>::infinity());
-        auto section = [&](double z) {  // the cross-section at depth z, in grid coordinates
+        auto at = [&](double z) {  // the cross-section at depth z, in grid coordinates
             glm::dvec2 lo, hi;
-            if (!crossSectionBox(corners, z, lo, hi)) return;
+            if (!section(z, lo, hi)) return;
             const glm::dvec2 offset = origin + (dz > 0.0 ? (z - z0) / dz : 0.0) * shear;
             gmin = glm::min(gmin, (lo - offset) / texel);
             gmax = glm::max(gmax, (hi - offset) / texel);
         };
         const double za = z0 + dz * (j - 1), zb = z0 + dz * (j + 1);
-        section(za);
-        section(z0 + dz * j);
-        section(zb);
-        for (const glm::dvec3& c : corners)
-            if (c.z > za && c.z < zb) section(c.z);
-        if (!(gmin.x <= gmax.x)) continue;  // the plane misses the bounds: nothing to sweep
+        at(za);
+        at(z0 + dz * j);
+        at(zb);
+        for (double z : breaks)
+            if (z > za && z < zb) at(z);
+        if (!(gmin.x <= gmax.x)) continue;  // the plane misses the region
         auto clampTo = [](double v, std::int64_t n) { return std::uint32_t(std::clamp<std::int64_t>(std::int64_t(v), 0, n)); };
         TexelRect& r = rects[std::size_t(j)];
         r.x0 = clampTo(std::floor(gmin.x) - margin, gridW);
@@ -121,6 +130,39 @@ std::vector<TexelRect> texelsNearBox(const gpu::FrameParams& f, std::uint32_t li
         r.y1 = clampTo(std::ceil(gmax.y) + margin + 1, gridH);
     }
     return rects;
+}
+
+CameraCorners frameCorners(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::dvec3& hi) {
+    return cameraSpaceCorners(lo, hi, glm::dvec3(f.eye), glm::dvec3(f.right), glm::dvec3(f.up), glm::dvec3(f.forward));
+}
+
+// texelsNear for the box lo..hi.
+std::vector<TexelRect> texelsNearBox(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
+                                     const glm::dvec3& lo, const glm::dvec3& hi) {
+    const CameraCorners corners = frameCorners(f, lo, hi);
+    std::array<double, 8> depths{};
+    for (std::size_t i = 0; i < corners.size(); ++i) depths[i] = corners[i].z;
+    return texelsNear(f, light, planes, margin,
+                      [&](double z, glm::dvec2& a, glm::dvec2& b) { return crossSectionBox(corners, z, a, b); }, depths);
+}
+
+// Whether some part of the box lo..hi may be in view: not all of its corners beyond one side of
+// the view frustum or behind the eye.
+bool boxMayBeInView(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::dvec3& hi) {
+    const CameraCorners corners = frameCorners(f, lo, hi);
+    const double tx = double(f.eye.w) * double(f.right.w), ty = f.eye.w;
+    auto allBeyond = [&](auto distance) {
+        return std::all_of(corners.begin(), corners.end(), [&](const glm::dvec3& c) { return distance(c) > 0.0; });
+    };
+    return !(allBeyond([&](const glm::dvec3& c) { return c.x - c.z * tx; }) ||
+             allBeyond([&](const glm::dvec3& c) { return -c.x - c.z * tx; }) ||
+             allBeyond([&](const glm::dvec3& c) { return c.y - c.z * ty; }) ||
+             allBeyond([&](const glm::dvec3& c) { return -c.y - c.z * ty; }) ||
+             allBeyond([&](const glm::dvec3& c) { return -c.z; }));
+}
+
+bool isTransparent(const PackedScene& packed, const gpu::GpuObject& o) {
+    return packed.materials[o.info.z].absorption.w > 0.0f;
 }
 
 // Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'
@@ -142,11 +184,52 @@ std::vector<TexelRect> refractingLightTexels(const gpu::FrameParams& f, const Pa
     const double cosine = std::max(1e-3, double(glm::dot(glm::vec3(f.lights[light].direction), glm::vec3(f.forward))));
     const double grow = double(f.sweep.w) + double(f.sweep.y) / cosine + double(f.lightGrid.z);
     for (const gpu::GpuObject& o : packed.objects) {
-        if (packed.materials[o.info.z].absorption.w <= 0.0f) continue;  // opaque: nothing bends
+        if (!isTransparent(packed, o)) continue;  // opaque: nothing bends
         const glm::dvec3 lo = glm::dvec3(o.boxMin) - grow, hi = glm::dvec3(o.boxMax) + grow;
         if (!(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z)) continue;
         const std::vector<TexelRect> near = texelsNearBox(f, light, planes, 1, lo, hi);
         for (std::size_t j = 0; j < rects.size(); ++j) rects[j] = unite(rects[j], near[j]);
+    }
+    return rects;
+}
+
+// Per plane, the light texels whose light can still reach a point the view rays look up (the
+// forward transport). Light that is not refracted keeps its texel column from plane to plane, so
+// before any light can have been refracted a column matters only if it meets the view frustum on
+// this plane or a later one, or can still be refracted (by a transparent object, which may send
+// it anywhere): the columns outside both carry light that nothing visible receives. From the
+// first plane where light may have been refracted every texel can matter (refracted rays move
+// across columns), and so can every texel on every plane when view rays may be refracted (a
+// transparent object in view sees the scene beyond it in any direction). `refracting` is
+// refractingLightTexels of the light.
+std::vector<TexelRect> visibleLightTexels(const gpu::FrameParams& f, const PackedScene& packed, std::uint32_t light,
+                                          int planes, int margin, const std::vector<TexelRect>& refracting) {
+    const TexelRect whole{0, 0, f.image.z, f.image.w};
+    std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)), whole);
+    const glm::dvec3 grow(f.sweep.w);
+    for (const gpu::GpuObject& o : packed.objects)
+        if (isTransparent(packed, o) && boxMayBeInView(f, glm::dvec3(o.boxMin) - grow, glm::dvec3(o.boxMax) + grow))
+            return rects;
+    const double tx = double(f.eye.w) * double(f.right.w), ty = f.eye.w;
+    const double nearest = 1e-6 * std::max(1.0, double(f.sweep.y));
+    const Section frustum = [&](double z, glm::dvec2& lo, glm::dvec2& hi) {
+        if (z <= 0.0) return false;  // behind the eye
+        lo = {-z * tx, -z * ty};
+        hi = {z * tx, z * ty};
+        return true;
+    };
+    const double breaks[] = {nearest};
+    const std::vector<TexelRect> seen = texelsNear(f, light, planes, margin, frustum, breaks);
+    std::size_t firstRefracting = rects.size();
+    for (std::size_t j = 0; j < rects.size(); ++j)
+        if (!refracting[j].empty()) {
+            firstRefracting = j;
+            break;
+        }
+    TexelRect later;  // over the planes from j on: the columns that meet the view or may be refracted
+    for (std::size_t j = rects.size(); j-- > 0;) {
+        later = unite(later, unite(seen[j], refracting[j]));
+        if (j < firstRefracting) rects[j] = later;
     }
     return rects;
 }
@@ -451,6 +534,15 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     for (std::uint32_t l = 0; l < size.lights; ++l) {
         sweptTexels[l] = options.skipLightOutsideBounds ? sweptLightTexels(frame, l, planes, lookupMargin) : wholeGrid;
         if (splat) refractingTexels[l] = options.skipLightOutsideBounds ? refractingLightTexels(frame, packed, l, planes) : wholeGrid;
+        // Light that nothing visible receives (the forward transport only: the gather's filter
+        // mixes neighbouring columns).
+        if (splat && options.skipInvisibleLight) {
+            const std::vector<TexelRect> refracting =
+                options.skipLightOutsideBounds ? refractingTexels[l] : refractingLightTexels(frame, packed, l, planes);
+            const std::vector<TexelRect> visible = visibleLightTexels(frame, packed, l, planes, lookupMargin, refracting);
+            for (int j = 0; j < planes; ++j)
+                sweptTexels[l][std::size_t(j)] = intersect(sweptTexels[l][std::size_t(j)], visible[std::size_t(j)]);
+        }
     }
     // Per light, the texels (where they started) of the rays that may have been refracted by now:
     // the union of the texels they can be refracted from on the planes so far (grown plane by

@@ -85,6 +85,10 @@ struct RenderOptions {
     // bounds the light is either still what it was on entering the grid or has left the bounds
     // for good. Gives the same image.
     bool skipLightOutsideBounds = true;
+    // Forward transport: sweep only the light texels whose light can still reach a point the view
+    // rays look up (without refraction in view, the texel columns that meet the view frustum on
+    // this plane or a later one, or can still be refracted). Gives the same image.
+    bool skipInvisibleLight = true;
     // Timestamps around every light pass and view pass (RenderResult::lightMs, viewMs).
     bool passTimings = false;
 };
