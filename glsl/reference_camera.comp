@@ -9,14 +9,14 @@
 // internal reflection), radiance scaled by (n1/n2)^2 on refraction. Media absorb by
 // Beer-Lambert. The radiance is added to the pixel's sum; the pixel owns its sum, so no atomics.
 // Where the path needs light that came through glass (its first receiver reached through glass or
-// inside a medium, its first interface met from inside a medium), it leaves a visible point in the
-// hash grid for this pass's photons (reference_light.comp).
+// inside a medium, the first interfaces it meets from inside a medium), it leaves a visible point
+// in the hash grid for this pass's photons (reference_light.comp).
 #include "reference.glsl"
 
 // Records visible point `slot` of `pixel` and links it into its grid cell.
 void addVisiblePoint(uint pixel, uint slot, int object, vec3 p, vec3 n, vec3 v, vec3 beta, float etaSide,
                      float etaBeyond) {
-    uint point = REF_VISIBLE_SLOTS * pixel + slot;
+    uint point = ref.grid.y * pixel + slot;
     visible[point] = VisiblePoint(vec4(p, float(object + 1)), vec4(n, etaSide), vec4(v, etaBeyond), vec4(beta, 0.0));
     uint previous = atomicExchange(grid[gridHash(gridCell(p))], point + 1u);
     grid[ref.grid.x + 1u + point] = previous;
@@ -68,7 +68,8 @@ void main() {
     // estimation such pixels lack the caustics seen through glass (class (c) of
     // docs/reference.md), which the coverage reports; with it, only the inner faces after the
     // first one (whose highlight of light from inside is not estimated) leave a pixel incomplete.
-    bool beforeFirstReceiver = true, specularBefore = false, innerFaceSeen = false;
+    bool beforeFirstReceiver = true, specularBefore = false;
+    uint innerFaces = 0u;  // visible points left at interfaces met from inside
     bool density = densityEstimation();
     float behindSpecular = 0.0;
 
@@ -145,13 +146,12 @@ void main() {
             }
             if (beforeFirstReceiver) specularBefore = true;
             // The lights' highlight on an interface seen from inside a medium (light that came in
-            // through glass): by the photons at the first such face, not at later ones.
+            // through glass): by the photons at the first such faces (as many as there are slots).
             if (beforeFirstReceiver && medium >= 0 && lights > 0u) {
-                if (density && !innerFaceSeen)
-                    addVisiblePoint(pixel, REF_VISIBLE_INTERFACE, surface, before, n, v, beta, n1, n2);
+                if (density && REF_VISIBLE_INTERFACE + innerFaces < ref.grid.y)
+                    addVisiblePoint(pixel, REF_VISIBLE_INTERFACE + innerFaces++, surface, before, n, v, beta, n1, n2);
                 else
                     behindSpecular = 1.0;
-                innerFaceSeen = true;
             }
             float fr = fresnelDielectric(dot(n, v), n1, n2);
             if (rand() < fr) {

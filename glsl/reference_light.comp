@@ -89,7 +89,8 @@ void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, ui
                 for (int guard = 0; link != 0u && guard < 65536; ++guard) {
                     uint point = link - 1u;
                     link = grid[heads + point];
-                    if (point % REF_VISIBLE_SLOTS != kind) continue;
+                    uint slot = point % ref.grid.y;
+                    if ((slot == REF_VISIBLE_RECEIVER) != (kind == REF_VISIBLE_RECEIVER)) continue;
                     VisiblePoint vp = visible[point];
                     if (int(vp.position.w) - 1 != object) continue;
                     vec3 w = vp.position.xyz - p;
@@ -106,7 +107,7 @@ void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, ui
                     }
                     vec3 value = flux * f * vp.throughput.rgb * norm;
                     if (!any(greaterThan(value, vec3(0.0)))) continue;
-                    uint pixel = point / REF_VISIBLE_SLOTS;
+                    uint pixel = point / ref.grid.y;
                     float dither = float(pcgHash(photon ^ pcgHash(point ^ 0x9e3779b9u)) >> 8) * (1.0 / 16777216.0);
                     splat(2u * pixel, value, dither);
                 }

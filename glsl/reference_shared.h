@@ -14,18 +14,20 @@ namespace caustica::gpu {
 CAUSTICA_CONST BINDING_REF_PARAMS = 12;  // ReferenceParams
 CAUSTICA_CONST BINDING_REF_CAMERA = 13;  // vec4 x 2 per pixel: (rgb sum of camera-path radiance, samples), (samples seen through glass, 0, 0, 0)
 CAUSTICA_CONST BINDING_REF_SPLAT = 14;   // uvec4 x 2 per pixel: 64-bit fixed-point sums (lo.rgb, hi.rgb)
-CAUSTICA_CONST BINDING_REF_VISIBLE = 15; // VisiblePoint x REF_VISIBLE_SLOTS per pixel, written by the camera pass
+CAUSTICA_CONST BINDING_REF_VISIBLE = 15; // VisiblePoint x ReferenceParams.grid.y per pixel, written by the camera pass
 CAUSTICA_CONST BINDING_REF_GRID = 16;    // uint: hash-grid heads (ReferenceParams.grid.x + 1 of them), then one link per visible point
 
 CAUSTICA_CONST REF_WORKGROUP = 64;        // 1D workgroups: one camera path or one light path each
 CAUSTICA_CONST REF_MAX_PERTURBATIONS = 16; // per shape, held in registers by the root search
 
-// Photon density estimation (docs/reference.md, class (c)): each camera path leaves up to two
-// visible points, the first interface it meets from inside a medium (for the lights' highlight of
-// light that came in through glass) and its first receiver when it got there through glass.
-CAUSTICA_CONST REF_VISIBLE_SLOTS = 2u;
-CAUSTICA_CONST REF_VISIBLE_INTERFACE = 0u;  // slot and kind: an interface seen from inside
-CAUSTICA_CONST REF_VISIBLE_RECEIVER = 1u;   // slot and kind: a receiver seen through glass
+// Photon density estimation (docs/reference.md, class (c)): each camera path leaves up to
+// ReferenceParams.grid.y visible points (at most REF_MAX_VISIBLE_SLOTS, at least 2): slot 0 its
+// first receiver when it got there through glass or inside a medium, slots 1.. the first
+// interfaces it meets from inside a medium (for the lights' highlight of light that came in
+// through glass).
+CAUSTICA_CONST REF_MAX_VISIBLE_SLOTS = 4u;
+CAUSTICA_CONST REF_VISIBLE_RECEIVER = 0u;   // the receiver's slot and kind
+CAUSTICA_CONST REF_VISIBLE_INTERFACE = 1u;  // the first interface's slot; the kind of slots 1..
 
 // ReferenceParams.config.z
 CAUSTICA_CONST REF_FLAG_LIGHT_TRACE_DIRECT = 1u;  // light paths splat direct light too; camera paths skip NEE (tests)
@@ -52,7 +54,7 @@ struct ReferenceParams {
     uvec4 config;  // x = max path depth, y = Russian roulette from this depth, z = flags, w = light count
     vec4 trace;    // x = leaf width of the root search (m), y = surface offset (m), z = fixed-point scale, w = pixel area on the image plane at distance 1
     vec4 eye;      // xyz eye; w = object the eye is in + 1 (0: outside every object)
-    uvec4 grid;    // x = hash-grid heads - 1 (a power of two minus one; 0: density estimation off)
+    uvec4 grid;    // x = hash-grid heads - 1 (a power of two minus one; 0: density estimation off), y = visible points per pixel
     ReferenceLaunch launch[MAX_LIGHTS];
 };
 

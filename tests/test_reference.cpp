@@ -393,7 +393,7 @@ TEST_F(ReferenceTest, PhotonsRenderWhatIsSeenThroughGlass) {
     ASSERT_TRUE(allFinite(floorOnly));
     EXPECT_NEAR(imageMean(floorOnly), sharp.floor, 0.04 * sharp.floor);
     // Rendered, so covered, but for the samples reflected inside the plate (a second inner face).
-    EXPECT_GT(imageMean(reference.lastCoverage()), 0.85);
+    EXPECT_GT(imageMean(reference.lastCoverage()), 0.97);
     // Roughness 0.05: the highlights are a third of the picture, the inner one twice the outer.
     scene.materials.front().roughness = 0.05;
     const PlateExpectation rough = plateExpectation(scene, 0.05);

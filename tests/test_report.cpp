@@ -59,7 +59,7 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
 
     struct Point {
         int setting;
-        double rmse;
+        double rmse;  // the sweep's RMSE, the reference's mean relative error
     };
     std::vector<Point> reference, sweep;
     int rows = 0, converged = 0;
@@ -83,7 +83,9 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
                 ++converged;  // the converged image itself: the yardstick, not measured
                 continue;
             }
-            if (f[2] == "48" && f[3] == "36") reference.push_back({std::stoi(f[5]), std::stod(f[9])});
+            // Its mean relative error: at 48 x 36 the RMSE of a few passes is decided by the few
+            // brightest pixels (a photon on the glossy floor, seen directly or through the glass).
+            if (f[2] == "48" && f[3] == "36") reference.push_back({std::stoi(f[5]), std::stod(f[11])});
         }
     }
     EXPECT_EQ(rows, 2 + 2 + 2 * 3);  // converged at 2 sizes, 2 reference runs, sweep 2 sizes x 3 slices
@@ -91,7 +93,7 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
 
     ASSERT_GE(reference.size(), 2u);
     std::sort(reference.begin(), reference.end(), [](auto& a, auto& b) { return a.setting < b.setting; });
-    EXPECT_LT(reference.back().rmse, reference.front().rmse) << "the reference's error falls with samples";
+    EXPECT_LT(reference.back().rmse, reference.front().rmse) << "the reference's error (mean relative) falls with samples";
 
     ASSERT_EQ(sweep.size(), 3u);
     std::sort(sweep.begin(), sweep.end(), [](auto& a, auto& b) { return a.setting < b.setting; });

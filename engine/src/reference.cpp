@@ -237,17 +237,25 @@ ImageRGBA ReferenceRenderer::render(const Scene& sceneIn, const ReferenceOptions
     const bool density = lightPassOn && options.cameraPass && options.photonRadius > 0.0;
     const double radius0 = options.photonRadius * distance * 2.0 * tanHalf / height;
     const std::size_t pixels = std::size_t(width) * std::size_t(height);
-    std::size_t heads = 1024;
-    while (heads < gpu::REF_VISIBLE_SLOTS * pixels) heads *= 2;
-    params.grid = gpu::uvec4(density ? std::uint32_t(heads - 1) : 0u, 0u, 0u, 0u);
-    const VkDeviceSize visibleBytes = density ? VkDeviceSize(gpu::REF_VISIBLE_SLOTS) * pixels * sizeof(gpu::VisiblePoint) : 16;
-    const VkDeviceSize gridBytes = density ? VkDeviceSize(heads + gpu::REF_VISIBLE_SLOTS * pixels) * sizeof(std::uint32_t) : 16;
+    // Visible points per pixel: a receiver and up to three interfaces met from inside, fewer
+    // where the device's storage-buffer range does not hold them (the coverage then says so).
     const VkDeviceSize range = context_->limits().maxStorageBufferRange;
-    if (visibleBytes > range || gridBytes > range)
+    const std::size_t fitting = std::size_t(range / (VkDeviceSize(std::max<std::size_t>(pixels, 1)) * sizeof(gpu::VisiblePoint)));
+    const std::size_t slots = std::min<std::size_t>(gpu::REF_MAX_VISIBLE_SLOTS, fitting);
+    if (density && slots < 2)
         throw std::invalid_argument(fmt::format(
             "the reference's visible points at {}x{} need {} bytes, the device allows {} (maxStorageBufferRange); "
             "render a smaller image or turn density estimation off (photon radius 0)",
-            width, height, std::max(visibleBytes, gridBytes), range));
+            width, height, 2 * pixels * sizeof(gpu::VisiblePoint), range));
+    std::size_t heads = 1024;
+    while (density && heads < slots * pixels) heads *= 2;
+    VkDeviceSize gridBytes = density ? VkDeviceSize(heads + slots * pixels) * sizeof(std::uint32_t) : 16;
+    while (gridBytes > range && heads > 1024) {  // fewer heads, longer lists
+        heads /= 2;
+        gridBytes = VkDeviceSize(heads + slots * pixels) * sizeof(std::uint32_t);
+    }
+    params.grid = gpu::uvec4(density ? std::uint32_t(heads - 1) : 0u, density ? std::uint32_t(slots) : 0u, 0u, 0u);
+    const VkDeviceSize visibleBytes = density ? VkDeviceSize(slots) * pixels * sizeof(gpu::VisiblePoint) : 16;
     const int eyeObject = classifyPoint(packed, scene.bounds.min, scene.bounds.max, scene.camera.eye);
     params.eye = gpu::vec4(glm::vec3(scene.camera.eye), float(eyeObject + 1));
 

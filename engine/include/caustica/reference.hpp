@@ -32,7 +32,7 @@ class Context;
 
 // Changes whenever the estimators change what a render converges to (a new class of paths, a
 // fixed weight): caches of converged references key on it.
-inline constexpr int kReferenceVersion = 2;
+inline constexpr int kReferenceVersion = 3;
 
 struct ReferenceProgress {
     int passes = 0;              // complete passes (samples per pixel) so far
@@ -106,8 +106,8 @@ public:
 
     // Of the last render, per pixel (grey): the fraction of camera samples that the estimators
     // cover completely. With density estimation a sample is incomplete only when, before its
-    // first receiver, it met a second interface from inside a medium (the lights' highlight there
-    // is not estimated); without it, also when it reached its first receiver through glass or
+    // first receiver, it met more interfaces from inside a medium than the visible points per
+    // pixel allow (the lights' highlight there is not estimated); without it, also when it reached its first receiver through glass or
     // inside a medium (the caustics seen through glass, docs/reference.md class (c)).
     // `caustica compare --mask` takes it as a mask of the pixels the reference covers. Zero where
     // the camera pass did not run.
