@@ -30,7 +30,7 @@ CAUSTICA_CONST BINDING_VIEW_POSITION = 8;    // image2D rgba32f: xyz position, w
 CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, w = medium (material index + 1, 0 = outside)
 CAUSTICA_CONST BINDING_VIEW_RADIANCE = 10;   // image2D rgba32f: rgb accumulated radiance, a = opacity
 CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path
-CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
+CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: the ledger, then the flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
 CAUSTICA_CONST BINDING_LIGHT_RAYS = 13;      // vec4[]: the forward transport's light rays on even planes (LIGHT_RAY_VEC4S per ray and light)
 CAUSTICA_CONST BINDING_LIGHT_RAYS_ODD = 14;  // vec4[]: the same on odd planes (two buffers: each stays within maxStorageBufferRange longer)
 
@@ -39,6 +39,13 @@ CAUSTICA_CONST WORKGROUP_Y = 8;
 
 CAUSTICA_CONST MAX_LIGHTS = 8;
 CAUSTICA_CONST LIGHT_FLUX_CHANNELS = 6;  // rgb flux, then the flux-weighted direction xyz
+// The light flux buffer starts with a ledger of the light the forward transport cannot follow,
+// LIGHT_LEDGER_FLOATS per light (luminance flux, in texel units: the host multiplies by the
+// texel's area): reflected at interfaces, and turned back against the sweep.
+CAUSTICA_CONST LIGHT_LEDGER_FLOATS = 4;
+CAUSTICA_CONST LIGHT_LEDGER_REFLECTED = 0;
+CAUSTICA_CONST LIGHT_LEDGER_TURNED_BACK = 1;
+CAUSTICA_CONST LIGHT_FLUX_HEADER = MAX_LIGHTS * LIGHT_LEDGER_FLOATS;
 // A light ray of the forward transport: (grid position uv on its plane, flux r, g), (direction xyz, flux b).
 CAUSTICA_CONST LIGHT_RAY_VEC4S = 2;
 CAUSTICA_CONST MAX_SPLAT_RADIUS = 4;     // widest footprint of a light ray's splat, in texels either side

@@ -13,12 +13,14 @@ void main() {
     ivec2 t = dispatchTexel(run);  // the swept texels of plane j
     if (!run) return;
     uint light = push.light, j = push.plane;
-    ivec2 size = lightGridSize();
-    uint texels = uint(size.x * size.y);
-    uint base = light * LIGHT_FLUX_CHANNELS * texels + uint(t.y * size.x + t.x);
-    vec3 flux = vec3(lightFlux[base], lightFlux[base + texels], lightFlux[base + 2u * texels]);
-    vec3 dsum = vec3(lightFlux[base + 3u * texels], lightFlux[base + 4u * texels], lightFlux[base + 5u * texels]);
-    for (uint c = 0u; c < LIGHT_FLUX_CHANNELS; ++c) lightFlux[base + c * texels] = 0.0;
+    float channels[LIGHT_FLUX_CHANNELS];
+    for (uint c = 0u; c < LIGHT_FLUX_CHANNELS; ++c) {
+        uint i = fluxIndex(light, c, t);
+        channels[c] = lightFlux[i];
+        lightFlux[i] = 0.0;
+    }
+    vec3 flux = vec3(channels[0], channels[1], channels[2]);
+    vec3 dsum = vec3(channels[3], channels[4], channels[5]);
 
     vec3 lightDir = frame.lights[light].direction.xyz;
     vec3 d = length(dsum) > 1e-20 ? normalize(dsum) : lightDir;

@@ -17,16 +17,19 @@ void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
     // Flux landing outside the swept texels of plane j has left the bounds (it was refracted
     // inside them): it never comes back and no receiver sees it.
     if (!sweptTexel(t) || w <= 0.0) return;
-    ivec2 size = lightGridSize();
-    uint texels = uint(size.x * size.y);
-    uint base = light * LIGHT_FLUX_CHANNELS * texels + uint(t.y * size.x + t.x);
     float lum = dot(flux, vec3(1.0 / 3.0));
-    atomicAdd(lightFlux[base + 0u * texels], w * flux.r);
-    atomicAdd(lightFlux[base + 1u * texels], w * flux.g);
-    atomicAdd(lightFlux[base + 2u * texels], w * flux.b);
-    atomicAdd(lightFlux[base + 3u * texels], w * lum * d.x);
-    atomicAdd(lightFlux[base + 4u * texels], w * lum * d.y);
-    atomicAdd(lightFlux[base + 5u * texels], w * lum * d.z);
+    atomicAdd(lightFlux[fluxIndex(light, 0u, t)], w * flux.r);
+    atomicAdd(lightFlux[fluxIndex(light, 1u, t)], w * flux.g);
+    atomicAdd(lightFlux[fluxIndex(light, 2u, t)], w * flux.b);
+    atomicAdd(lightFlux[fluxIndex(light, 3u, t)], w * lum * d.x);
+    atomicAdd(lightFlux[fluxIndex(light, 4u, t)], w * lum * d.y);
+    atomicAdd(lightFlux[fluxIndex(light, 5u, t)], w * lum * d.z);
+}
+
+// Books light the transport cannot follow (luminance) in the ledger of light `light`.
+void book(uint light, uint entry, vec3 flux) {
+    float lum = dot(flux, vec3(1.0 / 3.0));
+    if (lum > 0.0) atomicAdd(lightFlux[light * LIGHT_LEDGER_FLOATS + entry], lum);
 }
 
 // Where a ray of plane j-1 lands on plane j if it goes straight on (grid coordinates): the grid is
@@ -84,6 +87,7 @@ void main() {
     vec3 a = lightGridPoint(ray.pos, j - 1u, light);
     vec3 b = a + d * (frame.sweep.y / max(cosIn, 1e-3));
     vec3 flux = ray.flux * propagateThroughMedia(a, b, d);
+    book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
     vec2 f = lightTexelCoord(b, j, light);
     // Light that was not refracted lands on its own texel: snap float noise away, so that one
     // texel takes the flux instead of four.
@@ -93,6 +97,7 @@ void main() {
     // back): the ray ends. One that lands inside an opaque object still splats onto plane j, where
     // light_resolve.comp absorbs what lands on texels inside it, and ends there.
     if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3 || !sweptTexel(ivec2(nearest))) {
+        if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3) book(light, LIGHT_LEDGER_TURNED_BACK, flux);
         storeLightRay(t, light, j, dead);
         return;
     }

@@ -82,6 +82,14 @@ vec2 lightTexelCoord(vec3 p, uint j, uint light) {
 }
 
 ivec2 lightGridSize() { return ivec2(frame.image.zw); }
+
+// Index of channel `channel` of texel t of light `light` in the light flux buffer (after the
+// ledger).
+uint fluxIndex(uint light, uint channel, ivec2 t) {
+    ivec2 size = lightGridSize();
+    uint texels = uint(size.x * size.y);
+    return LIGHT_FLUX_HEADER + (light * LIGHT_FLUX_CHANNELS + channel) * texels + uint(t.y * size.x + t.x);
+}
 bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, lightGridSize())); }
 
 // The texel of this invocation of a light pass (push.texels), and whether it is one to run.
@@ -235,8 +243,13 @@ vec3 bend(vec3 d, float nStart, vec3 kick, float nEnd) {
     return dt + (dn >= 0.0 ? 1.0 : -1.0) * sqrt(1.0 - dt2) * g;
 }
 
+// The fraction of the light entering the last propagateThroughMedia step that was reflected at an
+// interface on the way (and so left the light sweep), per channel.
+vec3 propagationReflected;
+
 vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     vec3 transmittance = vec3(1.0);
+    propagationReflected = vec3(0.0);
     float width = frame.sweep.w;
     if (!nearTransparent(a, b, width)) return transmittance;
     vec3 seg = b - a;
@@ -279,7 +292,10 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     if (oa != ob && !isOpaque(oa) && !isOpaque(ob)) {
         vec3 nrm = outwardNormal(interfaceObject(oa, ob), b);
         float r = fresnelDielectric(abs(dot(nrm, d0)), iorOf(oa), iorOf(ob));
-        if (r < 1.0) transmittance *= 1.0 - r;
+        if (r < 1.0) {
+            propagationReflected = transmittance * r;
+            transmittance *= 1.0 - r;
+        }
     }
     return transmittance;
 }

@@ -18,6 +18,7 @@
 #include <caustica/reference.hpp>
 #include <caustica/renderer.hpp>
 
+#include "optics_test.hpp"
 #include "sweep_test.hpp"
 #include "vk_test.hpp"
 
@@ -160,6 +161,67 @@ ImageRGBA referenceImage(ReferenceRenderer& reference, const Scene& scene, std::
 const glm::dvec4 kBallKeepOut(0, 0.3, 0, 0.21);
 
 // --- index contrast ---------------------------------------------------------------------------
+
+// The light of a straight-down beam that a ball of index n (radius r) transmits and sends out
+// against the sweep (dot(d, forward) <= 1e-3): exact refraction at both faces (deflection
+// 2 (theta_i - theta_t) towards the axis at impact parameter b), weighted by both faces'
+// Fresnel transmittance, integrated over the ball's disc.
+double turnedBackThroughBall(double n, double r, const glm::dvec3& forward) {
+    const int rings = 400, spokes = 360;
+    double sum = 0.0;
+    for (int i = 0; i < rings; ++i) {
+        const double b = (i + 0.5) / rings;
+        const double ti = std::asin(b), tt = std::asin(b / n), deflection = 2.0 * (ti - tt);
+        const double t = (1.0 - test::fresnel(std::cos(ti), 1.0, n)) * (1.0 - test::fresnel(std::cos(tt), n, 1.0));
+        const double area = 2.0 * kPi * b * r * r / rings / spokes;
+        for (int k = 0; k < spokes; ++k) {
+            const double phi = 2.0 * kPi * (k + 0.5) / spokes;
+            const glm::dvec3 d(-std::sin(deflection) * std::cos(phi), -std::cos(deflection), -std::sin(deflection) * std::sin(phi));
+            if (glm::dot(d, forward) <= 1e-3) sum += t * area;
+        }
+    }
+    return sum;
+}
+
+// The light the sweep cannot follow is booked, not lost silently: the light a glass ball (radius
+// 0.2, light_scale 1) reflects at its faces and the light it sends out against the sweep (the
+// camera axis is 55 degrees from the light here, so the rim's refraction turns light back)
+// appear in RenderResult::lightLedger. None without the ball. With it: the front face reflects at
+// least its normal-incidence reflectance of the light on the ball's disc, a higher index more;
+// at least half of what exact refraction sends back is booked as turned back; and nothing is
+// booked twice: all booked stays below the light through the disc grown by the index band.
+TEST_F(Stability, LightTheSweepCannotFollowIsBooked) {
+    Renderer renderer(test::sharedContext());
+    auto scene = [](const std::string& objects) {
+        std::string text = lensScene(objects);
+        text.replace(text.find("light_scale 0.25"), 16, "light_scale 1");
+        return parseScene(text, "lens.scene");
+    };
+    const RenderResult open = renderer.render(scene(""));
+    ASSERT_EQ(open.lightLedger.size(), 1u);
+    EXPECT_EQ(open.lightLedger[0].reflected, 0.0);
+    EXPECT_EQ(open.lightLedger[0].turnedBack, 0.0);
+    LightLedger ledger[2];
+    for (int k = 0; k < 2; ++k) {
+        const double n = k == 0 ? 1.5 : 4.0;
+        const Scene with = scene(
+            fmt::format("material glass {{ ior {} }}\nobject ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.2 }} }}\n", n));
+        const RenderResult r = renderer.render(with);
+        ASSERT_EQ(r.lightLedger.size(), 1u);
+        ledger[k] = r.lightLedger[0];
+        const double w = makeFrameParams(with).sweep.w;
+        const double disc = kPi * 0.2 * 0.2, grown = kPi * (0.2 + w) * (0.2 + w);
+        const double fresnel0 = ((n - 1) / (n + 1)) * ((n - 1) / (n + 1));
+        const double exact = turnedBackThroughBall(n, 0.2, glm::normalize(with.camera.target - with.camera.eye));
+        std::printf("[stability] ior %.1f: booked reflected %.4f, turned back %.4f (exact refraction: %.4f) of the %.4f "
+                    "through the disc (%.4f with the band w = %.3f); R at normal incidence %.3f\n",
+                    n, ledger[k].reflected, ledger[k].turnedBack, exact, disc, grown, w, fresnel0);
+        EXPECT_GT(ledger[k].reflected, fresnel0 * disc) << n;
+        EXPECT_GT(ledger[k].turnedBack, 0.5 * exact) << n;
+        EXPECT_LT(ledger[k].reflected + ledger[k].turnedBack, grown) << n;
+    }
+    EXPECT_GT(ledger[1].reflected, 2.0 * ledger[0].reflected) << "index 4 reflects more";
+}
 
 // A glass ball (radius 0.2, centre 0.3 above the floor) of index 1.0001 .. 4: finite, no energy
 // created over the focal region, and at most the Fresnel and turned-back losses lost.

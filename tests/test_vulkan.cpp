@@ -503,6 +503,30 @@ TEST(CliRender, InvalidInputExitsWithTwo) {
     EXPECT_NE(tooBig.output.find("`light_scale`"), std::string::npos) << tooBig.output;
 }
 
+// The light the sweep cannot follow is reported, per light, for a scene with glass; a scene
+// without glass has none to report.
+TEST(CliRender, ReportsTheLightTheSweepCannotFollow) {
+    const std::string out = (std::filesystem::temp_directory_path() / "caustica_ledger.png").string();
+    const std::string sample = std::string("'") + CAUSTICA_SOURCE_DIR + "/samples/fig4-ellipsoid.scene'";
+    CommandRun glass = runCaustica("render " + sample + " --width 32 --height 24 --set slices=16 -o '" + out + "'");
+    ASSERT_EQ(glass.status, 0) << glass.output;
+    EXPECT_NE(glass.output.find("light 1: not followed by the sweep:"), std::string::npos) << glass.output;
+    EXPECT_NE(glass.output.find("turned back against the sweep"), std::string::npos) << glass.output;
+    const std::filesystem::path opaque = std::filesystem::temp_directory_path() / "caustica_ledger.scene";
+    {
+        std::ofstream f(opaque);
+        f << "render { width 16 height 12 slices 8 }\ncamera { eye 0 1 3  target 0 0 0  fov 40 }\n"
+             "light { direction 0 -1 -0.3  irradiance 1 1 1 }\nbounds { min -1 -0.05 -1  max 1 1 1 }\n"
+             "material white { albedo 1 1 1 }\nobject ball { material white  sphere { center 0 0.3 0  radius 0.2 } }\n"
+             "object floor { material white  plane { point 0 0 0  normal 0 1 0 } }\n";
+    }
+    CommandRun plain = runCaustica("render '" + opaque.string() + "' -o '" + out + "'");
+    ASSERT_EQ(plain.status, 0) << plain.output;
+    EXPECT_EQ(plain.output.find("not followed"), std::string::npos) << plain.output;
+    std::filesystem::remove(opaque);
+    std::filesystem::remove(out);
+}
+
 TEST(CliDevices, ListsAtLeastOneDeviceAndMarksTheDefault) {
     CommandRun run = runCaustica("devices");
     ASSERT_EQ(run.status, 0) << run.output;

@@ -256,8 +256,8 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
 
 // The splat targets of the forward light transport: LIGHT_FLUX_CHANNELS floats per texel and light.
 static VkDeviceSize lightFluxBytes(const SweepSize& s) {
-    return VkDeviceSize(gpu::LIGHT_FLUX_CHANNELS) * sizeof(float) * s.lightWidth * s.lightHeight *
-           std::max<std::uint32_t>(1, s.lights);
+    return gpu::LIGHT_FLUX_HEADER * sizeof(float) + VkDeviceSize(gpu::LIGHT_FLUX_CHANNELS) * sizeof(float) *
+                                                        s.lightWidth * s.lightHeight * std::max<std::uint32_t>(1, s.lights);
 }
 
 // The forward transport's light rays on one plane: one per texel and light (two such buffers, for
@@ -374,6 +374,7 @@ struct Renderer::Impl {
     std::array<std::optional<vk::Buffer>, 6> buffers;
     std::optional<vk::Buffer> readback;
     std::optional<vk::Buffer> lightFlux, lightRaysEven, lightRaysOdd;
+    std::optional<vk::Buffer> ledgerReadback;  // the light flux buffer's ledger, read after the sweep
     vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
 
     explicit Impl(vk::Context& c)
@@ -402,10 +403,15 @@ struct Renderer::Impl {
         }
         if (!lightFlux || lightFlux->size() != lightFluxBytes(s)) {
             lightFlux.reset();
-            lightFlux.emplace(context, lightFluxBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+            lightFlux.emplace(context, lightFluxBytes(s),
+                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                                  VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
                               vk::MemoryUse::DeviceLocal, "light flux");
             layout.bind(gpu::BINDING_LIGHT_FLUX, *lightFlux);
         }
+        if (!ledgerReadback)
+            ledgerReadback.emplace(context, gpu::LIGHT_FLUX_HEADER * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                   vk::MemoryUse::Readback, "light ledger readback");
         if (!lightRaysEven || lightRaysEven->size() != lightRayBytes(s)) {
             lightRaysEven.reset();
             lightRaysOdd.reset();
@@ -660,6 +666,11 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             region.imageExtent = {size.width, size.height, 1};
             vkCmdCopyImageToBuffer(rec.commands(), r.viewRadiance->get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                                    r.readback->get(), 1, &region);
+            if (splat) {
+                rec.computeToTransfer();
+                const VkBufferCopy ledger{0, 0, gpu::LIGHT_FLUX_HEADER * sizeof(float)};
+                vkCmdCopyBuffer(rec.commands(), r.lightFlux->get(), r.ledgerReadback->get(), 1, &ledger);
+            }
             rec.transferToHost();
         }
 
@@ -708,6 +719,14 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     }
     result.image = ImageRGBA(int(size.width), int(size.height));
     r.readback->read(result.image.pixels.data(), result.image.pixels.size() * sizeof(float));
+    if (splat) {
+        std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
+        r.ledgerReadback->read(ledger.data(), sizeof ledger);
+        const double texelArea = double(frame.lightGrid.z) * double(frame.lightGrid.w);
+        for (std::uint32_t l = 0; l < size.lights; ++l)
+            result.lightLedger.push_back({ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_REFLECTED] * texelArea,
+                                          ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_TURNED_BACK] * texelArea});
+    }
     result.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     return result;
 }

@@ -93,6 +93,15 @@ struct RenderOptions {
     bool passTimings = false;
 };
 
+// Light of one light that the forward transport could not follow, as luminance flux (the
+// light's irradiance times square metres, measured perpendicular to the camera axis): reflected
+// at interfaces (Fresnel), and turned back against the sweep (refraction or total internal
+// reflection sent it toward the camera). The reference follows both; the sweep drops them.
+struct LightLedger {
+    double reflected = 0.0;
+    double turnedBack = 0.0;
+};
+
 struct RenderResult {
     ImageRGBA image;                // linear radiance, row 0 = top row
     double gpuMs = -1.0;            // GPU time of the sweep (sum over submissions); < 0: no timestamps
@@ -108,6 +117,7 @@ struct RenderResult {
     std::uint64_t lightTexelsSwept = 0;   // light texels swept, summed over the stepped planes and lights
     std::uint64_t lightTexelsInGrid = 0;  // ... and the texels of the whole grids on those planes
     MemoryEstimate memory;
+    std::vector<LightLedger> lightLedger;  // per light, with the forward transport; empty with the gather
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
 };
 
