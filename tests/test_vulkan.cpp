@@ -355,9 +355,11 @@ TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
     const MemoryEstimate m = estimateMemory(s);
     EXPECT_EQ(m.viewImages, 4ull * 640 * 480 * 16);
     EXPECT_EQ(m.lightImages, 2ull * 320 * 200 * 6 * 16);
-    // The scene buffers, the forward transport's splat targets (6 floats per texel and light) and
-    // its light rays (two vec4 per texel and light, in two buffers for even and odd planes).
-    const std::uint64_t scene = sizeof(gpu::FrameParams) + 5 * 16, flux = 6ull * 4 * 320 * 200 * 3;
+    // The scene buffers, the forward transport's splat targets (its ledger of 4 floats per light
+    // slot, then 6 floats per texel and light) and its light rays (two vec4 per texel and light,
+    // in two buffers for even and odd planes).
+    const std::uint64_t scene = sizeof(gpu::FrameParams) + 5 * 16,
+                        flux = 4ull * 4 * gpu::MAX_LIGHTS + 6ull * 4 * 320 * 200 * 3;
     EXPECT_EQ(m.buffers, scene + flux + 2ull * 16 * 2 * 320 * 200 * 3);
     EXPECT_EQ(m.readback, 640ull * 480 * 16);
     EXPECT_EQ(m.totalBytes(), m.viewImages + m.lightImages + m.buffers + m.readback);
@@ -399,8 +401,9 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
         // light_init per light + view_init, (light_splat and light_resolve per light + view_step)
         // per later plane, view_finish.
         EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (2 * L + 1) + 1);
-        // layout transition, flux cleared, after init, three per later plane, around the readback copy.
-        EXPECT_EQ(r.barriers, 1 + 1 + 1 + 3 * (N - 1) + 2);
+        // layout transition, flux cleared, after init, three per later plane, around the readback
+        // copy, before the ledger's copy.
+        EXPECT_EQ(r.barriers, 1 + 1 + 1 + 3 * (N - 1) + 2 + 1);
     } else {
         // light_init per light + view_init, (light_step per light + view_step) per later plane, view_finish.
         EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (L + 1) + 1);
