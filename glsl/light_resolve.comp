@@ -26,6 +26,10 @@ void main() {
     vec3 d = length(dsum) > 1e-20 ? normalize(dsum) : lightDir;
     float cosD = dot(d, frame.forward.xyz);
     if (cosD <= 1e-3) d = lightDir;
+    // The direction is stored with the length of the mean resultant (the lookups read it as the
+    // light's coherence): below 1 where the texel's rays arrive from several directions.
+    float lum = dot(flux, vec3(1.0 / 3.0));
+    float coherence = lum > 0.0 && cosD > 1e-3 ? clamp(length(dsum) / lum, 0.0, 1.0) : 1.0;
     vec3 p = lightTexelPoint(t, j, light);
     int o = classify(p);
     int layer = lightLayer(light, j);
@@ -39,5 +43,5 @@ void main() {
     }
     vec3 intensity = flux / max(dot(d, frame.forward.xyz), 1e-3);
     imageStore(lightIntensity, ivec3(t, layer), vec4(intensity, 1.0));
-    imageStore(lightDirection, ivec3(t, layer), vec4(d, iorOf(o)));
+    imageStore(lightDirection, ivec3(t, layer), vec4(d * coherence, iorOf(o)));
 }

@@ -94,9 +94,11 @@ void main() {
     vec2 nearest = round(f);
     if (all(lessThan(abs(f - nearest), vec2(1e-3)))) f = nearest;
     // Turned back against the sweep (it cannot be followed) or left the bounds (it never comes
-    // back): the ray ends. One that lands inside an opaque object still splats onto plane j, where
-    // light_resolve.comp absorbs what lands on texels inside it, and ends there.
-    if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3 || !sweptTexel(ivec2(nearest))) {
+    // back: a refracted ray outside them, or any ray outside the swept texels): the ray ends,
+    // whichever texels are swept, so that it takes no part in its neighbours' footprints either.
+    // One that lands inside an opaque object still splats onto plane j, where light_resolve.comp
+    // absorbs what lands on texels inside it, and ends there.
+    if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3 || !sweptTexel(ivec2(nearest)) || (!straight && !inBounds(b))) {
         if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3) book(light, LIGHT_LEDGER_TURNED_BACK, flux);
         storeLightRay(t, light, j, dead);
         return;

@@ -148,6 +148,10 @@ struct LightSample {
     vec3 intensity;  // beam irradiance, on a surface perpendicular to the direction
     vec3 direction;
     float weight;    // how much of the footprint lies outside opaque objects
+    // The mean resultant length of the directions of the rays that landed in the texels looked
+    // up, 1 for collimated light: about 1 - s^2/2 for an angular spread s (rays meeting near a
+    // focus from many directions, beams crossing).
+    float coherence;
 };
 
 // Bilinear lookup on plane `plane` that ignores texels inside opaque objects (their validity,
@@ -159,7 +163,7 @@ LightSample lookupLight(vec2 f, uint light, uint plane) {
     ivec2 base = ivec2(b);
     int layer = lightLayer(light, plane);
     vec3 sumI = vec3(0.0), sumD = vec3(0.0);
-    float sumW = 0.0;
+    float sumW = 0.0, sumC = 0.0;
     for (int k = 0; k < 4; ++k) {
         ivec2 o = ivec2(k & 1, k >> 1);
         ivec2 t = base + o;
@@ -175,13 +179,16 @@ LightSample lookupLight(vec2 f, uint light, uint plane) {
         float vw = bw * I.a;
         sumI += vw * I.rgb;
         sumD += vw * D.xyz;
+        sumC += vw * length(D.xyz);
         sumW += vw;
     }
     LightSample s;
     s.weight = sumW;
+    s.coherence = 1.0;
     if (sumW > 1e-6) {
         s.intensity = sumI / sumW;
         s.direction = length(sumD) > 0.0 ? normalize(sumD) : frame.lights[light].direction.xyz;
+        s.coherence = min(sumC / sumW, 1.0);  // the texels keep their coherence as their direction's length
     } else {
         s.intensity = vec3(0.0);
         s.direction = frame.lights[light].direction.xyz;
@@ -195,18 +202,20 @@ LightSample lookupLight(vec2 f, uint light, uint plane) {
 LightSample filteredLight(vec2 f, uint light, uint plane, float width) {
     if (width <= 0.0) return lookupLight(f, light, plane);
     vec3 sumI = vec3(0.0), sumD = vec3(0.0);
-    float sumW = 0.0;
+    float sumW = 0.0, sumC = 0.0;
     for (int k = 0; k < 4; ++k) {
         vec2 offset = 0.5 * width * vec2((k & 1) == 0 ? -1.0 : 1.0, (k & 2) == 0 ? -1.0 : 1.0);
         LightSample s = lookupLight(f + offset, light, plane);
         sumI += s.weight * s.intensity;
         sumD += s.weight * s.direction;
+        sumC += s.weight * s.coherence;
         sumW += s.weight;
     }
     LightSample r;
     r.weight = 0.25 * sumW;
     r.intensity = sumW > 1e-6 ? sumI / sumW : vec3(0.0);
     r.direction = length(sumD) > 0.0 ? normalize(sumD) : frame.lights[light].direction.xyz;
+    r.coherence = sumW > 1e-6 ? sumC / sumW : 1.0;
     return r;
 }
 

@@ -156,7 +156,12 @@ void main() {
         vec3 reflected = fr < 1.0 ? fr * env : vec3(0.0);
         for (uint l = 0u; l < lightCount(); ++l) {
             LightSample s = lightAt(a, l, j);
-            reflected += s.intensity * cookTorrance(n, v, -s.direction, alpha, n1, n2);
+            // Light arriving from a spread of directions s (near a focus) widens the highlight
+            // to the half vector's spread s/2 where that is wider than the lobe, with
+            // s^2 = 2 (1 - coherence): the energy stays, the peak that one mean direction would
+            // put into one pixel spreads. Narrower spreads leave the lobe as it is.
+            float spread = max(alpha, sqrt(0.5 * (1.0 - s.coherence)));
+            reflected += s.intensity * cookTorrance(n, v, -s.direction, spread, n1, n2);
         }
         radiance.rgb += throughput * reflected;
         if (fr >= 1.0) {  // total internal reflection: stays in the medium
