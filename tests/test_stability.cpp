@@ -667,6 +667,31 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
 // own direction from plane to plane, so the rays that meet at the focus part behind it. A
 // transport with one direction per texel merges them there and carries them on as a narrow beam:
 // a spot many times brighter than the open wall, and the rest of the shadow dark.
+// Light focused inside glass, seen in a sharp highlight (Fig. 5a: roughness 0.03, its caustic
+// near the back face): the light buffer there holds a large intensity and the mean of many
+// directions. The highlight lobe widens to the light's spread, so the focus's energy is not put
+// into single pixels: with the lobe evaluated at the mean direction alone one pixel held 189 at
+// this size (the reference's brightest, with its noise, 30; RMSE 0.63), 2800 at 160 x 120; with
+// the widening 43 (RMSE 0.47).
+TEST_F(Stability, InnerHighlightAtAFocusStaysNearTheReference) {
+    Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/fig5-perturbed.scene");
+    scene.render.width = 128;
+    scene.render.height = 96;
+    scene.render.slices = 64;
+    const ImageRGBA sweep = render(scene);
+    ReferenceRenderer reference(context());
+    ReferenceOptions options;
+    options.spp = 16;
+    options.lightPathsPerPixel = 4;
+    const ImageRGBA truth = reference.render(scene, options);
+    const ImageRGBA coverage = reference.lastCoverage();
+    const ImageMetrics m = compareImages(sweep, truth, &coverage);
+    std::printf("[stability] Fig. 5a at 128 x 96, 64 planes: peak %.1f (reference %.1f), RMSE %.3f, mean rel. error %.3f\n",
+                stats(sweep).hi, stats(truth).hi, m.rmse, m.meanRelError);
+    EXPECT_LT(m.rmse, 1.0);
+    EXPECT_LT(stats(sweep).hi, 100.0);
+}
+
 TEST_F(Stability, LightSpreadsAgainBehindAFocus) {
     const Scene scene = parseScene(R"(
 render { width 64 height 48 slices 128 light_scale 1 }
