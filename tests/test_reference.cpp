@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include <fmt/format.h>
 #include <glm/glm.hpp>
 
 #include <caustica/dsl/parser.hpp>
@@ -219,27 +220,33 @@ TEST_F(ReferenceTest, NoReceiverPixelIsBrighterThanEnergyAllows) {
 // A glass slab (n = 1.5, 0.1 m thick, absorption 5 per metre) held over a dark floor, light
 // straight down: beneath it the floor receives E T with T = (1-R)^2 e^{-sd} / (1 - R^2 e^{-2sd}),
 // R = ((n-1)/(n+1))^2 at normal incidence (about 0.559 here; 0.607 without the Fresnel factors).
-const char* kSlabScene = R"(
-render      { width 48 height 32 }
-camera      { eye 0 0.3 1.1  target 0 0 0  up 0 1 0  fov 40 }
-light       { direction 0 -1 0  irradiance 1 1 1 }
-environment { radiance 0 0 0 }
-bounds      { min -1 -0.05 -1  max 1 1 1 }
-material glass { ior 1.5  absorption 5 5 5  roughness 0.02 }
-material dark  { albedo 0.1 0.1 0.1  schlick 1 }
-object slab {
+// A square glass slab (faces at heights 0.6 and 0.7, half-width `half`) over a dark Lambertian
+// floor, lit straight down, seen from `view` (the render and camera blocks).
+std::string slabOverDarkFloor(const std::string& view, double half, double absorption, double roughness) {
+    return fmt::format(R"({}
+light       {{ direction 0 -1 0  irradiance 1 1 1 }}
+environment {{ radiance 0 0 0 }}
+bounds      {{ min -1 -0.05 -1  max 1 1 1 }}
+material glass {{ ior 1.5  absorption {a} {a} {a}  roughness {r} }}
+material dark  {{ albedo 0.1 0.1 0.1  schlick 1 }}
+object slab {{
   material glass
-  intersect {
-    plane { point 0 0.7 0  normal 0 1 0 }
-    plane { point 0 0.6 0  normal 0 -1 0 }
-    plane { point 0.5 0 0  normal 1 0 0 }
-    plane { point -0.5 0 0  normal -1 0 0 }
-    plane { point 0 0 0.5  normal 0 0 1 }
-    plane { point 0 0 -0.5  normal 0 0 -1 }
-  }
+  intersect {{
+    plane {{ point 0 0.7 0  normal 0 1 0 }}
+    plane {{ point 0 0.6 0  normal 0 -1 0 }}
+    plane {{ point {h} 0 0  normal 1 0 0 }}
+    plane {{ point -{h} 0 0  normal -1 0 0 }}
+    plane {{ point 0 0 {h}  normal 0 0 1 }}
+    plane {{ point 0 0 -{h}  normal 0 0 -1 }}
+  }}
+}}
+object floor {{ material dark  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                       view, fmt::arg("a", absorption), fmt::arg("r", roughness), fmt::arg("h", half));
 }
-object floor { material dark  plane { point 0 0 0  normal 0 1 0 } }
-)";
+
+const std::string kSlabScene = slabOverDarkFloor(
+    "render { width 48 height 32 }\ncamera { eye 0 0.3 1.1  target 0 0 0  up 0 1 0  fov 40 }", 0.5, 5.0, 0.02);
 
 TEST_F(ReferenceTest, AbsorbingSlabTransmitsFresnelAndBeerLambert) {
     Scene scene = parseScene(kSlabScene, "slab.scene");
@@ -326,27 +333,8 @@ TEST_F(ReferenceTest, CoverageMarksInnerFacesLitThroughGlass) {
 //   inner  (1 - F(c)) / n^2 CT(up, v', up; 1.5 -> 1) (1 - R) E   (radiance / n^2 leaves the glass);
 //   outer  CT(up, v, up; 1 -> 1.5) E   (the top face's highlight, next-event estimated).
 // The light reflected between floor and plate (about 1% at albedo 0.1) is left out.
-const char* kPlateScene = R"(
-render      { width 32 height 24 }
-camera      { eye 0 1.4 0.5  target 0 0 0  up 0 1 0  fov 16 }
-light       { direction 0 -1 0  irradiance 1 1 1 }
-environment { radiance 0 0 0 }
-bounds      { min -1 -0.05 -1  max 1 1 1 }
-material glass { ior 1.5  absorption 0 0 0  roughness 0.05 }
-material dark  { albedo 0.1 0.1 0.1  schlick 1 }
-object plate {
-  material glass
-  intersect {
-    plane { point 0 0.7 0  normal 0 1 0 }
-    plane { point 0 0.6 0  normal 0 -1 0 }
-    plane { point 0.8 0 0  normal 1 0 0 }
-    plane { point -0.8 0 0  normal -1 0 0 }
-    plane { point 0 0 0.8  normal 0 0 1 }
-    plane { point 0 0 -0.8  normal 0 0 -1 }
-  }
-}
-object floor { material dark  plane { point 0 0 0  normal 0 1 0 } }
-)";
+const std::string kPlateScene = slabOverDarkFloor(
+    "render { width 32 height 24 }\ncamera { eye 0 1.4 0.5  target 0 0 0  up 0 1 0  fov 16 }", 0.8, 0.0, 0.05);
 
 struct PlateExpectation {
     double floor = 0.0, inner = 0.0, outer = 0.0;  // image means
