@@ -539,12 +539,12 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     const std::vector<TexelRect> wholeGrid(std::size_t(planes), TexelRect{0, 0, size.lightWidth, size.lightHeight});
     for (std::uint32_t l = 0; l < size.lights; ++l) {
         sweptTexels[l] = options.skipLightOutsideBounds ? sweptLightTexels(frame, l, planes, lookupMargin) : wholeGrid;
-        if (splat) refractingTexels[l] = options.skipLightOutsideBounds ? refractingLightTexels(frame, packed, l, planes) : wholeGrid;
+        if (!splat) continue;
+        const std::vector<TexelRect> refracting = refractingLightTexels(frame, packed, l, planes);
+        refractingTexels[l] = options.skipLightOutsideBounds ? refracting : wholeGrid;
         // Light that nothing visible receives (the forward transport only: the gather's filter
         // mixes neighbouring columns).
-        if (splat && options.skipInvisibleLight) {
-            const std::vector<TexelRect> refracting =
-                options.skipLightOutsideBounds ? refractingTexels[l] : refractingLightTexels(frame, packed, l, planes);
+        if (options.skipInvisibleLight) {
             const std::vector<TexelRect> visible = visibleLightTexels(frame, packed, l, planes, lookupMargin, refracting);
             for (int j = 0; j < planes; ++j)
                 sweptTexels[l][std::size_t(j)] = intersect(sweptTexels[l][std::size_t(j)], visible[std::size_t(j)]);
@@ -723,9 +723,14 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
         r.ledgerReadback->read(ledger.data(), sizeof ledger);
         const double texelArea = double(frame.lightGrid.z) * double(frame.lightGrid.w);
-        for (std::uint32_t l = 0; l < size.lights; ++l)
+        const glm::dvec3 extent = glm::dvec3(frame.boundsMax) - glm::dvec3(frame.boundsMin);
+        for (std::uint32_t l = 0; l < size.lights; ++l) {
+            const glm::dvec3 d = glm::abs(glm::dvec3(frame.lights[l].direction)), e(frame.lights[l].irradiance);
+            const double area = d.x * extent.y * extent.z + d.y * extent.x * extent.z + d.z * extent.x * extent.y;
             result.lightLedger.push_back({ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_REFLECTED] * texelArea,
-                                          ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_TURNED_BACK] * texelArea});
+                                          ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_TURNED_BACK] * texelArea,
+                                          (e.x + e.y + e.z) / 3.0 * area});
+        }
     }
     result.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     return result;
