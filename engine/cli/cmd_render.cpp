@@ -19,7 +19,6 @@
 #include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
-#include <caustica/pack.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica/vk/context.hpp>
 
@@ -65,20 +64,14 @@ private:
 };
 
 // The light the forward transport could not follow, per light, as fractions of the light's flux
-// into the bounds (irradiance times the bounds' area seen along the light); nothing when none.
-void printLedger(const Scene& scene, const RenderResult& result) {
-    const gpu::FrameParams frame = makeFrameParams(scene);
-    const glm::dvec3 size = scene.bounds.max - scene.bounds.min;
+// into the bounds; nothing when none.
+void printLedger(const RenderResult& result) {
     for (std::size_t l = 0; l < result.lightLedger.size(); ++l) {
         const LightLedger& ledger = result.lightLedger[l];
-        if (!(ledger.reflected > 0.0 || ledger.turnedBack > 0.0)) continue;
-        const glm::dvec3 d = glm::abs(glm::dvec3(frame.lights[l].direction));
-        const glm::dvec3 e(frame.lights[l].irradiance);
-        const double into = (e.x + e.y + e.z) / 3.0 * (d.x * size.y * size.z + d.y * size.x * size.z + d.z * size.x * size.y);
-        if (!(into > 0.0)) continue;
+        if (!(ledger.reflected > 0.0 || ledger.turnedBack > 0.0) || !(ledger.intoBounds > 0.0)) continue;
         fmt::print("light {}: not followed by the sweep: {:.2f}% of its light into the bounds reflected at interfaces, "
                    "{:.2f}% turned back against the sweep\n",
-                   l + 1, 100.0 * ledger.reflected / into, 100.0 * ledger.turnedBack / into);
+                   l + 1, 100.0 * ledger.reflected / ledger.intoBounds, 100.0 * ledger.turnedBack / ledger.intoBounds);
     }
 }
 
@@ -130,7 +123,7 @@ int runRender(const RenderCliOptions& options) {
                        "submissions)\n",
                        result.dispatches, result.barriers, result.submissions);
         fmt::print("wall: {:.2f} ms\n", result.wallMs);
-        printLedger(scene, result);
+        printLedger(result);
         fmt::print("wrote {}\n", output);
     }
     std::fflush(stdout);

@@ -100,6 +100,7 @@ struct RenderOptions {
 struct LightLedger {
     double reflected = 0.0;
     double turnedBack = 0.0;
+    double intoBounds = 0.0;  // the light's flux into the bounds (irradiance x their area seen along it), for scale
 };
 
 struct RenderResult {
