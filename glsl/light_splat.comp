@@ -98,8 +98,9 @@ void main() {
     // whichever texels are swept, so that it takes no part in its neighbours' footprints either.
     // One that lands inside an opaque object still splats onto plane j, where light_resolve.comp
     // absorbs what lands on texels inside it, and ends there.
-    if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3 || !sweptTexel(ivec2(nearest)) || (!straight && !inBounds(b))) {
-        if (cosIn <= 1e-3 || dot(d, fwd) <= 1e-3) book(light, LIGHT_LEDGER_TURNED_BACK, flux);
+    bool turnedBack = cosIn <= 1e-3 || dot(d, fwd) <= 1e-3;
+    if (turnedBack || !sweptTexel(ivec2(nearest)) || (!straight && !inBounds(b))) {
+        if (turnedBack) book(light, LIGHT_LEDGER_TURNED_BACK, flux);
         storeLightRay(t, light, j, dead);
         return;
     }

@@ -66,8 +66,8 @@ void main() {
     int depth = 0;
     // Whether the path met a dielectric interface before its first receiver. Without density
     // estimation such pixels lack the caustics seen through glass (class (c) of
-    // docs/reference.md), which the coverage reports; with it, only the inner faces after the
-    // first one (whose highlight of light from inside is not estimated) leave a pixel incomplete.
+    // docs/reference.md), which the coverage reports; with it, only the inner faces beyond the
+    // slots for them (whose highlight of light from inside is not estimated) leave it incomplete.
     bool beforeFirstReceiver = true, specularBefore = false;
     uint innerFaces = 0u;  // visible points left at interfaces met from inside
     bool density = densityEstimation();
