@@ -133,6 +133,15 @@ TEST_F(CliCompareTest, MissingFileExitsTwo) {
     EXPECT_NE(r.output.find("nomask.png"), std::string::npos) << r.output;
 }
 
+// A number out of its range is named with its bound, not with CLI11's range up to the largest
+// double.
+TEST_F(CliCompareTest, NegativeEpsilonNamesTheBound) {
+    RunResult r = runCaustica("compare " + quoted(dir / "test.exr") + " " + quoted(dir / "ref.exr") + " --epsilon -1");
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find("--epsilon: must be at least 0, not -1"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("1797693"), std::string::npos) << r.output;
+}
+
 TEST_F(CliCompareTest, UnreadableFileExitsTwo) {
     { std::FILE* f = std::fopen((dir / "junk.exr").c_str(), "w"); std::fputs("not an image", f); std::fclose(f); }
     RunResult r = runCaustica("compare " + quoted(dir / "junk.exr") + " " + quoted(dir / "ref.exr"));

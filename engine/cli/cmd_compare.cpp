@@ -70,7 +70,7 @@ const RegisterCommand registerCompare(60, [](CLI::App& app) -> std::function<int
     sub->add_option("reference", options->reference, "Reference image")->required();
     sub->add_option("--mask", options->mask, "Only pixels whose mask luminance is above 0.5 count");
     sub->add_option("--epsilon", options->epsilon, "Added to |reference| in the relative error")
-        ->check(CLI::NonNegativeNumber)
+        ->check(nonNegativeNumber())
         ->capture_default_str();
     sub->add_flag("--json", options->json, "Print a JSON object");
     return [sub, options]() { return sub->parsed() ? runCompare(*options) : -1; };

@@ -181,21 +181,21 @@ const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<i
                     "Also write the pixels the reference covers (the fraction of samples its estimators "
                     "cover completely; a mask for `caustica compare --mask`)");
     auto* spp = sub->add_option("--spp", options->spp, "Passes (camera samples per pixel) to run (default 64)")
-                    ->check(CLI::PositiveNumber);
+                    ->check(positiveNumber());
     sub->add_option("--time", options->time, "Run for this many seconds instead (--spp then caps the passes)")
-        ->check(CLI::PositiveNumber);
+        ->check(positiveNumber());
     (void)spp;
     sub->add_option("--seed", options->seed, "Seed of the random numbers: the same seed, the same image")
         ->capture_default_str();
     sub->add_option("--width", options->width, "Image width in pixels (overrides the scene)");
     sub->add_option("--height", options->height, "Image height in pixels (overrides the scene)");
     sub->add_option("--light-paths", options->lightPaths, "Light paths per pixel and pass")
-        ->check(CLI::NonNegativeNumber)
+        ->check(nonNegativeNumber())
         ->capture_default_str();
     sub->add_option("--photon-radius", options->photonRadius,
                     "Photon gather radius of the first pass for what is seen through glass, in pixels at the "
                     "scene's distance (shrinks as pass^-1/6; 0: off)")
-        ->check(CLI::NonNegativeNumber)
+        ->check(nonNegativeNumber())
         ->capture_default_str();
     sub->add_option("--max-depth", options->maxDepth, "Interactions per path")
         ->check(CLI::Range(1, 1024))
