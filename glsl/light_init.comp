@@ -19,7 +19,7 @@ void main() {
     for (uint k = 0u; k < 2u; ++k) {
         int layer = lightLayer(light, push.plane + k);
         imageStore(lightIntensity, ivec3(t, layer), vec4(valid * frame.lights[light].irradiance.rgb, valid));
-        imageStore(lightDirection, ivec3(t, layer), vec4(frame.lights[light].direction.xyz, iorOf(o)));
+        imageStore(lightDirection, ivec3(t, layer), vec4(frame.lights[light].direction.xyz, texelMedium(o)));
         if (frame.shading.w == float(LIGHT_SPLAT)) {
             LightRay r;
             r.pos = vec2(t);

@@ -43,5 +43,5 @@ void main() {
     }
     vec3 intensity = flux / max(dot(d, frame.forward.xyz), 1e-3);
     imageStore(lightIntensity, ivec3(t, layer), vec4(intensity, 1.0));
-    imageStore(lightDirection, ivec3(t, layer), vec4(d * coherence, iorOf(o)));
+    imageStore(lightDirection, ivec3(t, layer), vec4(d * coherence, texelMedium(o)));
 }

@@ -86,20 +86,28 @@ void main() {
     float cosIn = dot(d, fwd);
     vec3 a = lightGridPoint(ray.pos, j - 1u, light);
     vec3 b = a + d * (frame.sweep.y / max(cosIn, 1e-3));
-    vec3 flux = ray.flux * propagateThroughMedia(a, b, d);
-    book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
+    vec3 flux = ray.flux;
+    if (cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
+        b = a;
+        flux *= traceLightToPlane(b, d, planeDepth(j));
+        book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
+    }
     vec2 f = lightTexelCoord(b, j, light);
     // Light that was not refracted lands on its own texel: snap float noise away, so that one
     // texel takes the flux instead of four.
     vec2 nearest = round(f);
     if (all(lessThan(abs(f - nearest), vec2(1e-3)))) f = nearest;
     // Turned back against the sweep (it cannot be followed) or left the bounds (it never comes
-    // back: a refracted ray outside them, or any ray outside the swept texels): the ray ends,
-    // whichever texels are swept, so that it takes no part in its neighbours' footprints either.
-    // One that lands inside an opaque object still splats onto plane j, where light_resolve.comp
-    // absorbs what lands on texels inside it, and ends there.
+    // back: a refracted ray outside them or outside the swept texels, which cover them): the ray
+    // ends, whichever texels are swept, so that it takes no part in its neighbours' footprints
+    // either. Light that goes straight on, on its own texel, is left alone outside the bounds: its
+    // column may enter them on a later plane (texels near a transparent object's box are
+    // dispatched before the bounds reach them). One that lands inside an opaque object still
+    // splats onto plane j, where light_resolve.comp absorbs what lands on texels inside it, and
+    // ends there.
     bool turnedBack = cosIn <= 1e-3 || dot(d, fwd) <= 1e-3;
-    if (turnedBack || !sweptTexel(ivec2(nearest)) || (!straight && !inBounds(b))) {
+    bool unbent = straight && d == ray.dir;
+    if (turnedBack || !inLightGrid(ivec2(nearest)) || (!unbent && (!sweptTexel(ivec2(nearest)) || !inBounds(b)))) {
         if (turnedBack) book(light, LIGHT_LEDGER_TURNED_BACK, flux);
         storeLightRay(t, light, j, dead);
         return;

@@ -41,9 +41,9 @@ void main() {
     float areaRatio = clamp(abs(determinant(jacobian)), 1.0 / gain, gain);
 
     // Refine the back-traced point with the direction found there, then look the light up.
-    LightSample s0 = lookupLight(back[0], light, j - 1u);
+    LightSample s0 = lookupLight(back[0], light, j - 1u, ANY_MEDIUM);
     vec3 q = p - s0.direction * (spacing / max(dot(s0.direction, fwd), 1e-3));
-    LightSample s = filteredLight(lightTexelCoord(q, j - 1u, light), light, j - 1u, frame.shading.x);
+    LightSample s = filteredLight(lightTexelCoord(q, j - 1u, light), light, j - 1u, frame.shading.x, ANY_MEDIUM);
     vec3 d = s.direction;
     float cosIn = max(dot(d, fwd), 1e-3);
     vec3 intensity = s.intensity * propagateThroughMedia(q, p, d);
@@ -58,5 +58,5 @@ void main() {
     intensity *= areaRatio * cosIn / cosOut;
     intensity = min(intensity, gain * frame.lights[light].irradiance.rgb);
     imageStore(lightIntensity, ivec3(t, cur), vec4(intensity, 1.0));
-    imageStore(lightDirection, ivec3(t, cur), vec4(d, iorOf(objectHere)));
+    imageStore(lightDirection, ivec3(t, cur), vec4(d, texelMedium(objectHere)));
 }

@@ -154,16 +154,25 @@ struct LightSample {
     float coherence;
 };
 
+// The medium a light texel lies in, as light_resolve.comp and light_init.comp store it in the
+// direction's w (the owning object + 1; 0 outside every object).
+float texelMedium(int o) { return float(o + 1); }
+const int ANY_MEDIUM = -2;
+
 // Bilinear lookup on plane `plane` that ignores texels inside opaque objects (their validity,
-// alpha, is 0), so that light next to a receiver is not darkened by the receiver's inside.
-// Outside the grid lies outside the bounds, where the light arrives unobstructed.
-LightSample lookupLight(vec2 f, uint light, uint plane) {
+// alpha, is 0), so that light next to a receiver is not darkened by the receiver's inside, and,
+// where `medium` is not ANY_MEDIUM, texels in other media than `medium`: the light just outside
+// a glass surface is not mixed with the light already refracted inside it (and the reverse),
+// which would turn the direction of a sharp highlight. Where no texel around lies in `medium`
+// (glass thinner than a texel) all the valid texels count. Outside the grid lies outside the
+// bounds, where the light arrives unobstructed.
+LightSample lookupLight(vec2 f, uint light, uint plane, int medium) {
     vec2 b = floor(f);
     vec2 w = f - b;
     ivec2 base = ivec2(b);
     int layer = lightLayer(light, plane);
-    vec3 sumI = vec3(0.0), sumD = vec3(0.0);
-    float sumW = 0.0, sumC = 0.0;
+    vec3 sumI[2] = vec3[2](vec3(0.0), vec3(0.0)), sumD[2] = vec3[2](vec3(0.0), vec3(0.0));
+    float sumW[2] = float[2](0.0, 0.0), sumC[2] = float[2](0.0, 0.0);
     for (int k = 0; k < 4; ++k) {
         ivec2 o = ivec2(k & 1, k >> 1);
         ivec2 t = base + o;
@@ -171,24 +180,29 @@ LightSample lookupLight(vec2 f, uint light, uint plane) {
         vec4 I, D;
         if (!inLightGrid(t)) {
             I = vec4(frame.lights[light].irradiance.rgb, 1.0);
-            D = vec4(frame.lights[light].direction.xyz, 1.0);
+            D = vec4(frame.lights[light].direction.xyz, texelMedium(-1));
         } else {
             I = imageLoad(lightIntensity, ivec3(t, layer));
             D = imageLoad(lightDirection, ivec3(t, layer));
         }
         float vw = bw * I.a;
-        sumI += vw * I.rgb;
-        sumD += vw * D.xyz;
-        sumC += vw * length(D.xyz);
-        sumW += vw;
+        // Set 0: every valid texel; set 1: those in `medium`.
+        for (int set = 0; set < 2; ++set) {
+            if (set == 1 && (medium == ANY_MEDIUM || D.w != texelMedium(medium))) continue;
+            sumI[set] += vw * I.rgb;
+            sumD[set] += vw * D.xyz;
+            sumC[set] += vw * length(D.xyz);
+            sumW[set] += vw;
+        }
     }
+    int set = sumW[1] > 1e-6 ? 1 : 0;
     LightSample s;
-    s.weight = sumW;
+    s.weight = sumW[set];
     s.coherence = 1.0;
-    if (sumW > 1e-6) {
-        s.intensity = sumI / sumW;
-        s.direction = length(sumD) > 0.0 ? normalize(sumD) : frame.lights[light].direction.xyz;
-        s.coherence = min(sumC / sumW, 1.0);  // the texels keep their coherence as their direction's length
+    if (sumW[set] > 1e-6) {
+        s.intensity = sumI[set] / sumW[set];
+        s.direction = length(sumD[set]) > 0.0 ? normalize(sumD[set]) : frame.lights[light].direction.xyz;
+        s.coherence = min(sumC[set] / sumW[set], 1.0);  // the texels keep their coherence as their direction's length
     } else {
         s.intensity = vec3(0.0);
         s.direction = frame.lights[light].direction.xyz;
@@ -199,13 +213,13 @@ LightSample lookupLight(vec2 f, uint light, uint plane) {
 // The lookup filtered by four bilinear taps at (+-width/2, +-width/2) texels: for width 1 this
 // is exactly the 3x3 tent [1 2 1] x [1 2 1] / 16 (width 0: one bilinear lookup). This is the
 // paper's filter kernel: it softens shadows and caustics by about `width` texels.
-LightSample filteredLight(vec2 f, uint light, uint plane, float width) {
-    if (width <= 0.0) return lookupLight(f, light, plane);
+LightSample filteredLight(vec2 f, uint light, uint plane, float width, int medium) {
+    if (width <= 0.0) return lookupLight(f, light, plane, medium);
     vec3 sumI = vec3(0.0), sumD = vec3(0.0);
     float sumW = 0.0, sumC = 0.0;
     for (int k = 0; k < 4; ++k) {
         vec2 offset = 0.5 * width * vec2((k & 1) == 0 ? -1.0 : 1.0, (k & 2) == 0 ? -1.0 : 1.0);
-        LightSample s = lookupLight(f + offset, light, plane);
+        LightSample s = lookupLight(f + offset, light, plane, medium);
         sumI += s.weight * s.intensity;
         sumD += s.weight * s.direction;
         sumC += s.weight * s.coherence;
@@ -222,15 +236,15 @@ LightSample filteredLight(vec2 f, uint light, uint plane, float width) {
 // The light arriving at point p (between plane j-1 and plane j) from plane j-1: p is traced back
 // along the local light direction onto plane j-1 and looked up there. With the forward (splat)
 // transport the filter is applied here, once, rather than on every plane.
-LightSample lightAt(vec3 p, uint light, uint j) {
+LightSample lightAt(vec3 p, uint light, uint j, int medium) {
     uint plane = j - 1u;
     float back = depthOf(p) - planeDepth(plane);
-    LightSample s = lookupLight(lightTexelCoord(p, plane, light), light, plane);
+    LightSample s = lookupLight(lightTexelCoord(p, plane, light), light, plane, medium);
     for (int it = 0; it < 2; ++it) {
         float df = max(dot(s.direction, frame.forward.xyz), 1e-3);
         vec2 f = lightTexelCoord(p - s.direction * (back / df), plane, light);
-        s = frame.shading.w == float(LIGHT_SPLAT) && it == 1 ? filteredLight(f, light, plane, frame.shading.x)
-                                                           : lookupLight(f, light, plane);
+        s = frame.shading.w == float(LIGHT_SPLAT) && it == 1 ? filteredLight(f, light, plane, frame.shading.x, medium)
+                                                           : lookupLight(f, light, plane, medium);
     }
     return s;
 }
@@ -304,6 +318,91 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         if (r < 1.0) {
             propagationReflected = transmittance * r;
             transmittance *= 1.0 - r;
+        }
+    }
+    return transmittance;
+}
+
+// Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
+// returns the new owner, with a, b narrowed around the crossing.
+int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
+    for (int k = 0; k < steps; ++k) {
+        vec3 m = 0.5 * (a + b);
+        int om = classify(m);
+        if (om == medium) a = m;
+        else { b = m; objectB = om; }
+    }
+    return objectB;
+}
+
+const int kProbes = 4;  // points per straight piece of a ray where it looks for a surface
+
+// Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
+// first of kProbes evenly spaced points that lies in another medium (a feature thinner than the
+// piece but thicker than a quarter of it is not stepped over), with a, b the probes either side
+// of it; `medium` where the whole piece stays in it.
+int probeOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
+    a = x;
+    b = x + d * t;
+    for (int k = 1; k <= kProbes; ++k) {
+        vec3 y = x + d * (t * float(k) / float(kProbes));
+        int o = classify(y);
+        if (o != medium) {
+            b = y;
+            return o;
+        }
+        a = y;
+    }
+    return medium;
+}
+
+const int kLightCrossings = 4;  // surfaces one light ray may cross between two planes
+
+// Moves a light ray from x (between the planes) to the plane at depth zj through the media,
+// refracting it by Snell's law at every sharp change of index on the way (the exact integral of
+// the ray equation across a step of n), reflecting it at total internal reflection, absorbing by
+// Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected part
+// is added to propagationReflected. Each straight piece is probed (probeOwner) and a crossing
+// located by bisection. Returns the transmittance; x ends on the plane, or where the ray turned
+// back against the sweep (then dot(d, forward) <= 1e-3).
+vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
+    vec3 transmittance = vec3(1.0);
+    propagationReflected = vec3(0.0);
+    vec3 fwd = frame.forward.xyz;
+    int medium = classify(x);
+    int bisections = int(frame.shading.z);
+    for (int crossing = 0; crossing <= kLightCrossings; ++crossing) {
+        float df = dot(d, fwd);
+        if (df <= 1e-3) return transmittance;  // turned back: the caller books it
+        float t = (zj - depthOf(x)) / df;
+        if (t <= 0.0) return transmittance;
+        vec3 a, b;
+        int objectB = probeOwner(x, d, t, medium, a, b);
+        if (objectB == medium || crossing == kLightCrossings) {
+            transmittance *= exp(-absorptionOf(medium) * t);
+            x += d * t;
+            return transmittance;
+        }
+        objectB = bisectOwner(a, b, medium, objectB, bisections);
+        vec3 hit = 0.5 * (a + b);
+        transmittance *= exp(-absorptionOf(medium) * length(hit - x));
+        if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
+            x += d * t;
+            return transmittance;
+        }
+        float n1 = iorOf(medium), n2 = iorOf(objectB);
+        vec3 nOut = outwardNormal(interfaceObject(medium, objectB), hit);
+        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
+        float fr = fresnelDielectric(dot(n, -d), n1, n2);
+        if (fr >= 1.0) {  // total internal reflection: the ray stays in the medium
+            d = reflect(d, n);
+            x = a;
+        } else {
+            propagationReflected += transmittance * fr;
+            transmittance *= 1.0 - fr;
+            if (n1 != n2) d = refract(d, n, n1 / n2);
+            x = b;
+            medium = objectB;
         }
     }
     return transmittance;

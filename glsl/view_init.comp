@@ -19,5 +19,5 @@ void main() {
     imageStore(viewPosition, px, vec4(x, float(blocked || empty ? VIEW_DONE : VIEW_ALIVE)));
     imageStore(viewDirection, px, vec4(d, float(o + 1)));
     imageStore(viewRadiance, px, vec4(empty ? frame.environment.rgb : vec3(0.0), blocked ? 1.0 : 0.0));
-    imageStore(viewThroughput, px, vec4(blocked ? vec3(0.0) : vec3(1.0), 0.0));
+    imageStore(viewThroughput, px, vec4(blocked ? vec3(0.0) : vec3(1.0), 1.0));  // w: the beam's widening
 }

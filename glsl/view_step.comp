@@ -10,18 +10,6 @@
 
 const int kMaxCrossings = 4;  // surfaces one ray may cross between two planes
 
-// Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
-// returns the new owner, with a, b narrowed around the crossing.
-int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
-    for (int k = 0; k < steps; ++k) {
-        vec3 m = 0.5 * (a + b);
-        int om = classify(m);
-        if (om == medium) a = m;
-        else { b = m; objectB = om; }
-    }
-    return objectB;
-}
-
 // The fraction of light l that reaches p straight, outside the sweep: 0 behind an opaque object,
 // Beer-Lambert through media (their refraction is not followed).
 vec3 straightLight(vec3 p, uint l, float h) {
@@ -90,6 +78,33 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
     return sum + beta * env;
 }
 
+// The roughness that a surface's highlight shows over one pixel: the lobe's alpha widened by how
+// much the normal turns across the pixel's footprint on the surface (geometric specular
+// antialiasing, after Tokuyoshi and Kaplanyan 2019). A pixel shows the mean of the highlight
+// over its footprint; a lobe sharper than the normal's turn across a pixel, evaluated at the
+// pixel's centre alone, would put the lobe's whole peak into the one pixel that meets it (a
+// sharp light on a smooth ball seen from afar). With normal differences dn_u, dn_v across the
+// pixel, a lobe that falls inside it shows its mean over the pixel's normals, 1 / (|dn_u| |dn_v|)
+// (the lobe integrates to 1 over the normals); GGX's peak 1 / (pi alpha^2) equals it when
+// alpha^2 = (|dn_u|^2 + |dn_v|^2) / (2 pi). That is added to the lobe's alpha^2, kept below 0.18
+// (where one pixel covers a whole curved surface). The footprint is the pixel's width at the
+// hit's distance from the eye, times the beam's widening by the refractions on the way
+// (`widening`) and by the surface's obliquity (1 / cos), both taken as the geometric mean over
+// the two axes (one widens, the other does not).
+float footprintRoughness(float alpha, int surface, vec3 hit, vec3 nOut, float widening, float cosV) {
+    float pixel = 2.0 * frame.eye.w / float(frame.image.y) * length(hit - frame.eye.xyz) *
+                  sqrt(widening / max(cosV, 1e-2));
+    vec3 u = normalize(cross(nOut, abs(nOut.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    vec3 v = cross(nOut, u);
+    vec3 du = outwardNormal(surface, hit + u * pixel) - nOut, dv = outwardNormal(surface, hit + v * pixel) - nOut;
+    float added = min((dot(du, du) + dot(dv, dv)) / (2.0 * PI), 0.18);
+    return sqrt(alpha * alpha + added);
+}
+
+// How a refraction from cosI to cosT (of the angles with the normal) widens a beam across the
+// plane of incidence: width cosT / cosI after it. Kept within [1/16, 16].
+float refractionWidening(float cosI, float cosT) { return clamp(cosT / max(cosI, 1e-3), 1.0 / 16.0, 16.0); }
+
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
@@ -97,7 +112,9 @@ void main() {
     if (position.w != float(VIEW_ALIVE)) return;
     vec4 direction = imageLoad(viewDirection, px);
     vec4 radiance = imageLoad(viewRadiance, px);
-    vec3 throughput = imageLoad(viewThroughput, px).rgb;
+    vec4 throughputW = imageLoad(viewThroughput, px);
+    vec3 throughput = throughputW.rgb;
+    float widening = throughputW.w;  // the beam's widening by refractions so far (footprintRoughness)
 
     vec3 x = position.xyz, d = direction.xyz;
     int medium = int(direction.w) - 1;
@@ -116,15 +133,14 @@ void main() {
         }
         float t = (zj - depthOf(x)) / df;
         if (t <= 0.0) break;
-        vec3 y = x + d * t;
-        int objectY = classify(y);
+        vec3 a, b;
+        int objectY = probeOwner(x, d, t, medium, a, b);
         if (objectY == medium || crossing == kMaxCrossings) {
             throughput *= exp(-absorptionOf(medium) * t);
-            x = y;
+            x += d * t;
             break;
         }
-        // Locate the first change of owner on [x, y].
-        vec3 a = x, b = y;
+        // Locate the first change of owner between the probes either side of it.
         int objectB = bisectOwner(a, b, medium, objectY, bisections);
         vec3 hit = 0.5 * (a + b);
         throughput *= exp(-absorptionOf(medium) * length(hit - x));
@@ -137,7 +153,7 @@ void main() {
             GpuMaterial m = materials[materialOf(objectB)];
             vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
             for (uint l = 0u; l < lightCount(); ++l) {
-                LightSample s = lightAt(a, l, j);
+                LightSample s = lightAt(a, l, j, medium);
                 lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, -s.direction);
             }
             radiance.rgb += throughput * lit;
@@ -149,13 +165,13 @@ void main() {
 
         float n1 = iorOf(medium), n2 = iorOf(objectB);
         float fr = fresnelDielectric(dot(n, v), n1, n2);
-        float alpha = materials[materialOf(surface)].surface.x;
+        float alpha = footprintRoughness(materials[materialOf(surface)].surface.x, surface, hit, nOut, widening, dot(n, v));
         // At total internal reflection the ray itself carries the reflection on (and will see the
         // environment where it leaves): adding the environment here as well would count it once
         // per bounce, and a ray caught between parallel faces would gather it without bound.
         vec3 reflected = fr < 1.0 ? fr * env : vec3(0.0);
         for (uint l = 0u; l < lightCount(); ++l) {
-            LightSample s = lightAt(a, l, j);
+            LightSample s = lightAt(a, l, j, medium);
             // Light arriving from a spread of directions s (near a focus) widens the highlight
             // to the half vector's spread s/2 where that is wider than the lobe, with
             // s^2 = 2 (1 - coherence): the energy stays, the peak that one mean direction would
@@ -169,7 +185,9 @@ void main() {
             x = a;
         } else {
             throughput *= 1.0 - fr;
+            vec3 dIn = d;
             d = refract(d, n, n1 / n2);
+            widening *= refractionWidening(dot(n, -dIn), dot(-n, d));
             x = b;
             medium = objectB;
         }
@@ -184,5 +202,5 @@ void main() {
     imageStore(viewPosition, px, vec4(x, float(done ? VIEW_DONE : VIEW_ALIVE)));
     imageStore(viewDirection, px, vec4(d, float(medium + 1)));
     imageStore(viewRadiance, px, radiance);
-    imageStore(viewThroughput, px, vec4(throughput, 0.0));
+    imageStore(viewThroughput, px, vec4(throughput, widening));
 }

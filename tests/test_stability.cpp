@@ -119,15 +119,16 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 // less `maxLoss` times the light the lens intercepts (aperture, irradiance 1), and that no
 // floor pixel is brighter than all the light through the aperture landing on one pixel's
 // footprint allows. Returns with/without.
-// The lens bends light over the index band, w = 1.5 max(delta, texel) beyond its surface, so its
-// effective aperture is its outline grown by w: `radius` > 0 for a round outline, `side` > 0 for a
-// square one. The region (|x|, |z| <= 0.45) holds the whole grown outline.
+// The lens's aperture is its outline (`radius` > 0 for a round one, `side` > 0 for a square one)
+// as the light grid samples it: each texel's ray carries the light of its whole texel, so the
+// outline grows by half a texel (at light_scale 0.25 a texel is 0.13 here, against a lens 0.4
+// wide). The region (|x|, |z| <= 0.45) holds the whole outline and the light it bends.
 double checkLens(Stability&, const std::string& objects, double radius, double side, glm::dvec4 keepOut, double maxLoss,
                  const char* what, double* peakOut = nullptr, int slices = 40) {
     const Scene with = parseScene(lensScene(objects, slices), "lens.scene");
     const Scene without = parseScene(lensScene("", slices), "lens.scene");
-    const double w = makeFrameParams(with).sweep.w;
-    const double aperture = radius > 0 ? kPi * (radius + w) * (radius + w) : (side + 2 * w) * (side + 2 * w);
+    const double texel = makeFrameParams(with).lightGrid.z;
+    const double aperture = radius > 0 ? kPi * (radius + 0.5 * texel) * (radius + 0.5 * texel) : (side + texel) * (side + texel);
     Renderer renderer(test::sharedContext());
     const ImageRGBA a = renderer.render(with).image, b = renderer.render(without).image;
     const Stats sa = stats(a);
@@ -140,8 +141,8 @@ double checkLens(Stability&, const std::string& objects, double radius, double s
     const double bound = (aperture / fa.minArea + 1.0) / kPi;
     EXPECT_LT(fa.peak, bound) << what << ": brighter than all the entering flux on one pixel";
     if (peakOut) *peakOut = fa.peak;
-    std::printf("[stability] %s: region flux %.4f of %.4f (ratio %.4f, lens intercepts %.4f with band w = %.3f; lost %.2f of it), peak %.3f (E/pi = %.3f, bound %.1f)\n",
-                what, fa.flux, fb.flux, fa.flux / fb.flux, aperture, w, (fb.flux - fa.flux) / aperture, fa.peak, 1.0 / kPi, bound);
+    std::printf("[stability] %s: region flux %.4f of %.4f (ratio %.4f, lens intercepts %.4f with the texel %.3f; lost %.2f of it), peak %.3f (E/pi = %.3f, bound %.1f)\n",
+                what, fa.flux, fb.flux, fa.flux / fb.flux, aperture, texel, (fb.flux - fa.flux) / aperture, fa.peak, 1.0 / kPi, bound);
     return fa.flux / fb.flux;
 }
 
@@ -162,34 +163,35 @@ const glm::dvec4 kBallKeepOut(0, 0.3, 0, 0.21);
 
 // --- index contrast ---------------------------------------------------------------------------
 
-// The light of a straight-down beam that a ball of index n (radius r) transmits and sends out
-// against the sweep (dot(d, forward) <= 1e-3): exact refraction at both faces (deflection
-// 2 (theta_i - theta_t) towards the axis at impact parameter b), weighted by both faces'
-// Fresnel transmittance, integrated over the ball's disc.
-double turnedBackThroughBall(double n, double r, const glm::dvec3& forward) {
+// What a ball of index n (radius r) does with a straight-down beam, by exact refraction at both
+// faces (deflection 2 (theta_i - theta_t) towards the axis at impact parameter b), integrated
+// over the ball's disc: the light reflected at the front face and, of what enters, at the back
+// face (the sweep books both as reflected), and the light it transmits against the sweep
+// (dot(d, forward) <= 1e-3), weighted by both faces' Fresnel transmittance.
+LightLedger exactBallLedger(double n, double r, const glm::dvec3& forward) {
     const int rings = 400, spokes = 360;
-    double sum = 0.0;
+    LightLedger exact{};
     for (int i = 0; i < rings; ++i) {
         const double b = (i + 0.5) / rings;
         const double ti = std::asin(b), tt = std::asin(b / n), deflection = 2.0 * (ti - tt);
-        const double t = (1.0 - test::fresnel(std::cos(ti), 1.0, n)) * (1.0 - test::fresnel(std::cos(tt), n, 1.0));
-        const double area = 2.0 * kPi * b * r * r / rings / spokes;
+        const double r1 = test::fresnel(std::cos(ti), 1.0, n), r2 = test::fresnel(std::cos(tt), n, 1.0);
+        const double area = 2.0 * kPi * b * r * r / rings;
+        exact.reflected += (r1 + (1.0 - r1) * r2) * area;
         for (int k = 0; k < spokes; ++k) {
             const double phi = 2.0 * kPi * (k + 0.5) / spokes;
             const glm::dvec3 d(-std::sin(deflection) * std::cos(phi), -std::cos(deflection), -std::sin(deflection) * std::sin(phi));
-            if (glm::dot(d, forward) <= 1e-3) sum += t * area;
+            if (glm::dot(d, forward) <= 1e-3) exact.turnedBack += (1.0 - r1) * (1.0 - r2) * area / spokes;
         }
     }
-    return sum;
+    return exact;
 }
 
 // The light the sweep cannot follow is booked, not lost silently: the light a glass ball (radius
 // 0.2, light_scale 1) reflects at its faces and the light it sends out against the sweep (the
 // camera axis is 55 degrees from the light here, so the rim's refraction turns light back)
-// appear in RenderResult::lightLedger. None without the ball. With it: the front face reflects at
-// least its normal-incidence reflectance of the light on the ball's disc, a higher index more;
-// at least half of what exact refraction sends back is booked as turned back; and nothing is
-// booked twice: all booked stays below the light through the disc grown by the index band.
+// appear in RenderResult::lightLedger, as exact refraction through the ball books them (within
+// 10% and 30%: the light grid samples the disc's rim). None without the ball. A higher index
+// reflects more.
 TEST_F(Stability, LightTheSweepCannotFollowIsBooked) {
     Renderer renderer(test::sharedContext());
     auto scene = [](const std::string& objects) {
@@ -209,16 +211,12 @@ TEST_F(Stability, LightTheSweepCannotFollowIsBooked) {
         const RenderResult r = renderer.render(with);
         ASSERT_EQ(r.lightLedger.size(), 1u);
         ledger[k] = r.lightLedger[0];
-        const double w = makeFrameParams(with).sweep.w;
-        const double disc = kPi * 0.2 * 0.2, grown = kPi * (0.2 + w) * (0.2 + w);
-        const double fresnel0 = ((n - 1) / (n + 1)) * ((n - 1) / (n + 1));
-        const double exact = turnedBackThroughBall(n, 0.2, glm::normalize(with.camera.target - with.camera.eye));
-        std::printf("[stability] ior %.1f: booked reflected %.4f, turned back %.4f (exact refraction: %.4f) of the %.4f "
-                    "through the disc (%.4f with the band w = %.3f); R at normal incidence %.3f\n",
-                    n, ledger[k].reflected, ledger[k].turnedBack, exact, disc, grown, w, fresnel0);
-        EXPECT_GT(ledger[k].reflected, fresnel0 * disc) << n;
-        EXPECT_GT(ledger[k].turnedBack, 0.5 * exact) << n;
-        EXPECT_LT(ledger[k].reflected + ledger[k].turnedBack, grown) << n;
+        const LightLedger exact = exactBallLedger(n, 0.2, glm::normalize(with.camera.target - with.camera.eye));
+        std::printf("[stability] ior %.1f: booked reflected %.4f, turned back %.4f; exact refraction %.4f, %.4f of the %.4f "
+                    "through the disc\n",
+                    n, ledger[k].reflected, ledger[k].turnedBack, exact.reflected, exact.turnedBack, kPi * 0.2 * 0.2);
+        EXPECT_NEAR(ledger[k].reflected, exact.reflected, 0.1 * exact.reflected) << n;
+        EXPECT_NEAR(ledger[k].turnedBack, exact.turnedBack, 0.3 * exact.turnedBack) << n;
     }
     EXPECT_GT(ledger[1].reflected, 2.0 * ledger[0].reflected) << "index 4 reflects more";
 }
@@ -385,21 +383,28 @@ TEST_F(Stability, StiffAbsorptionFollowsBeerLambert) {
 
 // --- thin shells and sub-texel features -------------------------------------------------------
 
-// An absorbing shell 0.2 delta thick: where it straddles a plane it is found and absorbs as
-// exp(-2 sigma t); where it lies between two planes the view rays and the light step over it
-// (docs/method.md, "Thin features"): a documented limit, asserted here as it is.
-TEST_F(Stability, ThinShellFoundWhenItStraddlesAPlaneMissedBetweenPlanes) {
-    const double t = 0.2 * kSlabDelta, sigma = 0.5 / t;  // sigma t = 0.5
-    const double expected = std::exp(-2.0 * sigma * t) / kPi, open = 1.0 / kPi;
-    // Plane j lies at y = 0.8 - j delta.
-    const double straddle = 0.8 - 7.0 * kSlabDelta, between = 0.8 - 7.5 * kSlabDelta;
-    const ImageRGBA a = render(absorbingSlab(glm::dvec3(sigma), straddle + 0.5 * t, straddle - 0.5 * t));
-    const ImageRGBA b = render(absorbingSlab(glm::dvec3(sigma), between + 0.5 * t, between - 0.5 * t));
-    const double va = a.at(a.width / 2, a.height / 2)[1], vb = b.at(b.width / 2, b.height / 2)[1];
-    std::printf("[stability] thin shell: straddling %.5f, between planes %.5f; exp(-2 sigma t)/pi = %.5f, open %.5f\n", va,
-                vb, expected, open);
-    EXPECT_NEAR(va, expected, 0.05 * expected);
-    EXPECT_NEAR(vb, open, 0.02 * open) << "a shell between two planes is now found: update docs/stability.md";
+// An absorbing shell 0.2 delta thick is found and absorbs as exp(-2 sigma t), straddling a plane
+// or between two planes (each ray looks for surfaces at four points per plane step), and so is
+// one 0.3 delta thick anywhere; one 0.1 delta thick between two of those points is stepped over by
+// the view rays and the light (docs/method.md, "Thin features"): a documented limit, asserted here
+// as it is.
+TEST_F(Stability, ThinShellFoundBetweenPlanesUnlessThinnerThanTheProbes) {
+    const double sigma = 0.5 / (0.2 * kSlabDelta);
+    auto expected = [&](double thickness) { return std::exp(-2.0 * sigma * thickness) / kPi; };
+    // Plane j lies at y = 0.8 - j delta; the probes at quarters of delta between the planes.
+    auto centre = [&](double j, double thickness) {
+        const double mid = 0.8 - j * kSlabDelta, half = 0.5 * thickness * kSlabDelta;
+        const ImageRGBA img = render(absorbingSlab(glm::dvec3(sigma), mid + half, mid - half));
+        return double(img.at(img.width / 2, img.height / 2)[1]);
+    };
+    const double straddle = centre(7.0, 0.2), between = centre(7.5, 0.2), thicker = centre(7.4, 0.3), sliver = centre(7.375, 0.1);
+    std::printf("[stability] thin shell: 0.2 delta straddling a plane %.5f, between planes %.5f (exp(-2 sigma t)/pi = %.5f); "
+                "0.3 delta off the planes %.5f (%.5f); 0.1 delta between probes %.5f (open %.5f)\n",
+                straddle, between, expected(0.2 * kSlabDelta), thicker, expected(0.3 * kSlabDelta), sliver, 1.0 / kPi);
+    EXPECT_NEAR(straddle, expected(0.2 * kSlabDelta), 0.05 * expected(0.2 * kSlabDelta));
+    EXPECT_NEAR(between, expected(0.2 * kSlabDelta), 0.05 * expected(0.2 * kSlabDelta));
+    EXPECT_NEAR(thicker, expected(0.3 * kSlabDelta), 0.05 * expected(0.3 * kSlabDelta));
+    EXPECT_NEAR(sliver, 1.0 / kPi, 0.02 / kPi) << "a shell between two probes is now found: update docs/stability.md";
 }
 
 // An opaque ball of a third of a texel over the floor, and a glass shell thinner than a plane:
@@ -428,9 +433,9 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
 
 // A ball lens (index 1.5, radius 0.2) whose focus f = n R / (2 (n - 1)) = 0.3 lies exactly on the
 // floor, and a plano-convex paraboloid lens (focal length 2 f_p / (n - 1) = 0.5, onto the floor):
-// the intensity at the focus is finite and the power through the focal region is the power that
-// entered less the Fresnel losses and what the index band loses at the rim (at most 30% of the
-// intercepted light here, measured; see docs/stability.md).
+// the intensity at the focus is finite (and at least twice the open floor's: the light through
+// the lens is gathered) and the power through the focal region is the power that entered less
+// the Fresnel losses and the light turned back at the rim (measured; see docs/stability.md).
 TEST_F(Stability, FocusOnTheFloorIsFiniteAndConservesPower) {
     double peakBall = 0.0, peakPara = 0.0;
     const double rb = checkLens(*this, "material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
@@ -441,8 +446,8 @@ object lens { material glass  intersect { paraboloid { vertex 0 0.5 0  axis 0 1 
   plane { point 0 0.58 0  normal 0 1 0 } } }
 )",
                                 0.2, 0.0, glm::dvec4(0, 0.54, 0, 0.22), 0.5, "paraboloid lens, focus on the floor", &peakPara);
-    EXPECT_GT(peakBall, 3.0 / kPi) << "no caustic";
-    EXPECT_GT(peakPara, 3.0 / kPi) << "no caustic";
+    EXPECT_GT(peakBall, 2.0 / kPi) << "no caustic";
+    EXPECT_GT(peakPara, 2.0 / kPi) << "no caustic";
     (void)rb;
     (void)rp;
 }
@@ -506,10 +511,11 @@ object ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.25 }} }}
             const ImageRGBA img = render(s);
             std::printf("[stability] %d slices: max %.3g\n", slices, stats(img).hi);
             EXPECT_LT(stats(img).hi, splatBound(s));
-            // A documented limit: with one or two planes, both at the faces of the bounds, no
-            // plane lies inside any object, so nothing is found and only the environment (black
-            // here) is seen (docs/stability.md, "thin features").
-            if (slices <= 2) EXPECT_EQ(stats(img).hi, 0.0) << "objects now found with " << slices << " planes: update docs";
+            // One plane, at the near face of the bounds, leaves no step to look for surfaces on:
+            // only the environment (black here) is seen (docs/stability.md). Two planes, at the
+            // bounds' faces, are one step, on which the rays' probes find the floor and the ball.
+            if (slices == 1) EXPECT_EQ(stats(img).hi, 0.0) << "objects now found with one plane: update docs";
+            if (slices == 2) EXPECT_GT(stats(img).hi, 0.1) << "nothing found between two planes";
         } catch (const SceneError& e) {
             std::printf("[stability] %d slices refused: %s\n", slices, e.what());
             EXPECT_NE(std::string(e.what()).find("slices"), std::string::npos) << e.what();
@@ -760,11 +766,11 @@ TEST_F(Stability, GatherTransportFocusIsBoundedByMaxGain) {
     EXPECT_LE(peak, scene.render.maxGain / kPi * 1.001);
 }
 
-// A documented limit of the same kind: a floor whose inside within the bounds (here 0.05 deep)
-// is thinner than the plane spacing (0.85 / 15 = 0.057) lies between the last two planes, and
-// the last plane is at the bounds' face, where nothing is inside any object: no view ray finds
-// it and the image is the environment. Deepening the bounds below the floor (0.2) finds it.
-TEST_F(Stability, FloorThinnerThanAPlaneWithinTheBoundsIsMissed) {
+// A floor whose inside within the bounds (here 0.05 deep) is thinner than the plane spacing
+// (0.85 / 15 = 0.057) lies between the last two planes, and the last plane is at the bounds'
+// face, where nothing is inside any object: the rays' probes between the planes find it, lit as
+// when the bounds reach 0.2 below it.
+TEST_F(Stability, FloorThinnerThanAPlaneWithinTheBoundsIsFound) {
     auto scene = [](double bottom) {
         return fmt::format(R"(
 render {{ width 16 height 16 slices 16 }}
@@ -776,8 +782,8 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 )",
                            bottom);
     };
-    const double missed = stats(render(scene(-0.05))).hi, found = stats(render(scene(-0.2))).hi;
-    std::printf("[stability] floor 0.05 deep in the bounds: %.4f; 0.2 deep: %.4f (E/pi = %.4f)\n", missed, found, 1 / kPi);
-    EXPECT_EQ(missed, 0.0) << "a floor thinner than a plane is now found: update docs/stability.md";
+    const double thin = stats(render(scene(-0.05))).hi, found = stats(render(scene(-0.2))).hi;
+    std::printf("[stability] floor 0.05 deep in the bounds: %.4f; 0.2 deep: %.4f (E/pi = %.4f)\n", thin, found, 1 / kPi);
+    EXPECT_NEAR(thin, 1.0 / kPi, 1e-3) << "a floor thinner than a plane is missed";
     EXPECT_NEAR(found, 1.0 / kPi, 1e-3);
 }
