@@ -59,7 +59,7 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
 
     struct Point {
         int setting;
-        double rmse;  // the sweep's RMSE, the reference's mean relative error
+        double rmse, meanRel;
     };
     std::vector<Point> reference, sweep;
     int rows = 0, converged = 0;
@@ -75,7 +75,7 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
             EXPECT_TRUE(f[5].empty()) << line;
             ASSERT_FALSE(f[4].empty()) << line;
             ASSERT_FALSE(f[9].empty()) << line;
-            if (f[2] == "48" && f[3] == "36") sweep.push_back({std::stoi(f[4]), std::stod(f[9])});
+            if (f[2] == "48" && f[3] == "36") sweep.push_back({std::stoi(f[4]), std::stod(f[9]), std::stod(f[11])});
         } else {
             EXPECT_TRUE(f[4].empty()) << line;
             ASSERT_FALSE(f[5].empty()) << line;
@@ -85,7 +85,7 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
             }
             // Its mean relative error: at 48 x 36 the RMSE of a few passes is decided by the few
             // brightest pixels (a photon on the glossy floor, seen directly or through the glass).
-            if (f[2] == "48" && f[3] == "36") reference.push_back({std::stoi(f[5]), std::stod(f[11])});
+            if (f[2] == "48" && f[3] == "36") reference.push_back({std::stoi(f[5]), std::stod(f[9]), std::stod(f[11])});
         }
     }
     EXPECT_EQ(rows, 2 + 2 + 2 * 3);  // converged at 2 sizes, 2 reference runs, sweep 2 sizes x 3 slices
@@ -93,16 +93,21 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
 
     ASSERT_GE(reference.size(), 2u);
     std::sort(reference.begin(), reference.end(), [](auto& a, auto& b) { return a.setting < b.setting; });
-    EXPECT_LT(reference.back().rmse, reference.front().rmse) << "the reference's error (mean relative) falls with samples";
+    EXPECT_LT(reference.back().meanRel, reference.front().meanRel) << "the reference's error (mean relative) falls with samples";
 
+    // The sweep's error settles as the planes grow: its mean relative error by at most half again
+    // over the least, its RMSE (at 48 x 36 decided by a few pixels at the glass's rim, where one
+    // view ray per pixel meets the inner highlight or misses it) by at most twice.
     ASSERT_EQ(sweep.size(), 3u);
     std::sort(sweep.begin(), sweep.end(), [](auto& a, auto& b) { return a.setting < b.setting; });
-    double least = INFINITY;
+    double least = INFINITY, leastRel = INFINITY;
     for (const Point& p : sweep) {
         EXPECT_TRUE(std::isfinite(p.rmse)) << p.setting << " slices";
         least = std::min(least, p.rmse);
+        leastRel = std::min(leastRel, p.meanRel);
     }
-    EXPECT_LE(sweep.back().rmse, 1.5 * least) << "the sweep's error does not explode with slices";
+    EXPECT_LE(sweep.back().meanRel, 1.5 * leastRel) << "the sweep's error does not explode with slices";
+    EXPECT_LE(sweep.back().rmse, 2.0 * least) << "the sweep's error does not explode with slices";
 
     EXPECT_TRUE(fs::exists(dir / "README.md"));
     EXPECT_TRUE(fs::exists(dir / "fig4-ellipsoid-images.png"));
