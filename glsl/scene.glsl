@@ -89,6 +89,15 @@ int classify(vec3 p) {
 uint materialOf(int o) { return objects[o].info.z; }
 bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materials[materialOf(o)].absorption.w <= 0.0); }
 float iorOf(int o) { return o < 0 ? 1.0 : max(materials[materialOf(o)].absorption.w, 1e-3); }
+// Radiance in a medium of index n is n^2 times what it is in vacuum along the same ray (L / n^2 is
+// conserved): the environment, defined outside every object, seen from inside medium o (a ray
+// that leaves the bounds inside it) is n^2 times brighter, and a view ray refracted from index n1
+// into n2 carries (n1 / n2)^2 of the radiance back.
+float envInMedium(int o) {
+    float n = isOpaque(o) ? 1.0 : iorOf(o);
+    return n * n;
+}
+float radianceRatio(float n1, float n2) { return (n1 / n2) * (n1 / n2); }
 vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materials[materialOf(o)].absorption.rgb; }
 
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.

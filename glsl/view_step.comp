@@ -39,7 +39,7 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
     int reflections = 0;
     for (int k = 0; k < 1024; ++k) {
         vec3 y = x + d * h;
-        if (!inBounds(y)) return sum + beta * env;
+        if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
         int objectY = classify(y);
         if (objectY == medium) {
             beta *= exp(-absorptionOf(medium) * h);
@@ -64,18 +64,18 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
         float n1 = iorOf(medium), n2 = iorOf(objectB);
         float fr = fresnelDielectric(dot(n, -d), n1, n2);
         if (fr >= 1.0) {
-            if (++reflections > 4) return sum + beta * env;
+            if (++reflections > 4) return sum + beta * env * envInMedium(medium);
             d = reflect(d, n);
             x = a;
         } else {
             sum += beta * fr * env;
-            beta *= 1.0 - fr;
+            beta *= (1.0 - fr) * radianceRatio(n1, n2);
             d = refract(d, n, n1 / n2);
             x = b;
             medium = objectB;
         }
     }
-    return sum + beta * env;
+    return sum + beta * env * envInMedium(medium);
 }
 
 // The roughness that a surface's highlight shows over one pixel: the lobe's alpha widened by how
@@ -184,7 +184,7 @@ void main() {
             d = reflect(d, n);
             x = a;
         } else {
-            throughput *= 1.0 - fr;
+            throughput *= (1.0 - fr) * radianceRatio(n1, n2);
             vec3 dIn = d;
             d = refract(d, n, n1 / n2);
             widening *= refractionWidening(dot(n, -dIn), dot(-n, d));

@@ -288,13 +288,48 @@ bounds { min -1 -0.05 -1  max 3 1 1 }
 material glass { ior 1.5 }
 object slab { material glass  intersect { plane { point 0 0.4 0  normal 0 1 0 } plane { point 0 0 0  normal 0 -1 0 } } }
 )");
+    // Every ray ends inside the glass where it leaves the bounds, and sees the environment as it
+    // is seen from inside glass: n^2 = 2.25 times brighter (radiance / n^2 is conserved), as the
+    // reference renders it. Counted once per bounce, it was 16 times the environment before.
     const Stats s = stats(img);
-    EXPECT_LE(s.hi, 1.0 + 1e-3) << "brighter than the environment";
+    EXPECT_LE(s.hi, 2.25 * (1.0 + 1e-3)) << "brighter than the environment seen from inside glass";
+    EXPECT_GE(s.hi, 2.25 * (1.0 - 1e-3)) << "the environment seen from inside glass is n^2 brighter";
 }
 
-// --- grazing light ----------------------------------------------------------------------------
+// Radiance / n^2 is conserved along a ray. A white floor under 0.3 of water (n 1.33), lit at
+// cos theta = 0.958 and seen straight down, is (1 - R(theta)) cos theta / pi in the water (the
+// light enters with 1 - R(theta)) and leaves it with (1 - R0) / n^2; a camera inside the water
+// looking straight up at an environment of 1 sees (1 - R0) n^2 of it, plus R0 of the environment
+// reflected (the view pass's reflections show the environment), R0 = ((n - 1) / (n + 1))^2. The
+// reference renders both with the n^2; without it the sweep was n^2 off in both.
+TEST_F(Stability, RadianceCarriesNSquaredAcrossInterfaces) {
+    auto scene = [](const char* camera, const char* light, double environment) {
+        return fmt::format(R"(
+render {{ width 8 height 8 slices 16 }}
+camera {{ {}  fov 5 }}
+light {{ {} }}
+environment {{ radiance {} {} {} }}
+bounds {{ min -0.5 -0.1 -0.5  max 0.5 1.5 0.5 }}
+material water {{ ior 1.33  roughness 0.001 }}  # no highlight of the light in view
+material white {{ albedo 1 1 1  schlick 1 }}
+object water {{ material water  intersect {{ plane {{ point 0 0.3 0  normal 0 1 0 }}  plane {{ point 0 0 0  normal 0 -1 0 }} }} }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                           camera, light, environment, environment, environment);
+    };
+    const double n = 1.33, r0 = test::fresnel(1.0, 1.0, n), cosL = 1.0 / std::sqrt(1.09);
+    const ImageRGBA below = render(scene("eye 0 1.4 0  target 0 0 0  up 0 0 -1", "direction 0.3 -1 0  irradiance 1 1 1", 0.0));
+    // Looking up, the light must travel up too (from the viewer's hemisphere); the floor hides it.
+    const ImageRGBA above = render(scene("eye 0 0.15 0  target 0 1 0  up 0 0 1", "direction 0 1 0.0001  irradiance 1 1 1", 1.0));
+    const double floor = below.at(4, 4)[1], sky = above.at(4, 4)[1];
+    const double floorExpected = (1 - test::fresnel(cosL, 1.0, n)) * cosL / kPi * (1 - r0) / (n * n);
+    const double skyExpected = (1 - r0) * n * n + r0;
+    std::printf("[stability] floor under water %.5f (expected %.5f), the sky from inside the water %.5f (expected %.5f)\n",
+                floor, floorExpected, sky, skyExpected);
+    EXPECT_NEAR(floor, floorExpected, 0.01 * floorExpected);
+    EXPECT_NEAR(sky, skyExpected, 0.01 * skyExpected);
+}
 
-// A floor seen straight down, lit at 0, 60, 85 and 89.9 degrees from the camera's forward axis:
 // radiance E cos(theta)/pi. Exactly perpendicular light is refused.
 TEST_F(Stability, GrazingLightFollowsLambertOrIsRefused) {
     auto scene = [](double deg) {
