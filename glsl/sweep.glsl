@@ -335,17 +335,39 @@ int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) 
     return objectB;
 }
 
-const int kProbes = 4;  // points per straight piece of a ray where it looks for a surface
+// The part [t0, t1] of the ray x + s d, 0 <= s <= t, inside the bounds (t0 > t1 where it misses
+// them).
+void boundsSpan(vec3 x, vec3 d, float t, out float t0, out float t1) {
+    t0 = 0.0;
+    t1 = t;
+    for (int k = 0; k < 3; ++k) {
+        float lo = frame.boundsMin[k], hi = frame.boundsMax[k];
+        if (abs(d[k]) < 1e-12) {
+            if (x[k] < lo || x[k] > hi) t1 = -1.0;
+        } else {
+            float ta = (lo - x[k]) / d[k], tb = (hi - x[k]) / d[k];
+            t0 = max(t0, min(ta, tb));
+            t1 = min(t1, max(ta, tb));
+        }
+    }
+}
 
 // Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
-// first of kProbes evenly spaced points that lies in another medium (a feature thinner than the
-// piece but thicker than a quarter of it is not stepped over), with a, b the probes either side
-// of it; `medium` where the whole piece stays in it.
-int probeOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
+// first of `probes` evenly spaced points over the part of the piece inside the bounds (outside
+// them nothing is inside any object) that lies in another medium, with a, b the probes either
+// side of it; `medium` where the whole piece stays in it. A feature thinner than the piece but
+// thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
+// bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
+// a plane step (a floor) is found where the rays leave through it.
+int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, out vec3 a, out vec3 b) {
+    float t0, t1;
+    boundsSpan(x, d, t, t0, t1);
     a = x;
     b = x + d * t;
-    for (int k = 1; k <= kProbes; ++k) {
-        vec3 y = x + d * (t * float(k) / float(kProbes));
+    if (t1 <= t0) return classify(b);  // the piece misses the bounds
+    float end = t1 < t ? mix(t0, t1, 1.0 - 1e-4) : t;
+    for (int k = 1; k <= probes; ++k) {
+        vec3 y = x + d * mix(t0, end, float(k) / float(probes));
         int o = classify(y);
         if (o != medium) {
             b = y;
@@ -353,8 +375,17 @@ int probeOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
         }
         a = y;
     }
+    if (end < t) {  // beyond the bounds: outside every object
+        b = x + d * t;
+        return classify(b);
+    }
     return medium;
 }
+
+// Probes per plane step: light rays look at four points (a quarter step); view rays, which run
+// per pixel on every plane, at two (half a step).
+const int kLightProbes = 4;
+const int kViewProbes = 2;
 
 const int kLightCrossings = 4;  // surfaces one light ray may cross between two planes
 
@@ -377,7 +408,7 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         float t = (zj - depthOf(x)) / df;
         if (t <= 0.0) return transmittance;
         vec3 a, b;
-        int objectB = probeOwner(x, d, t, medium, a, b);
+        int objectB = probeOwner(x, d, t, medium, kLightProbes, a, b);
         if (objectB == medium || crossing == kLightCrossings) {
             transmittance *= exp(-absorptionOf(medium) * t);
             x += d * t;

@@ -419,14 +419,15 @@ TEST_F(Stability, StiffAbsorptionFollowsBeerLambert) {
 // --- thin shells and sub-texel features -------------------------------------------------------
 
 // An absorbing shell 0.2 delta thick is found and absorbs as exp(-2 sigma t), straddling a plane
-// or between two planes (each ray looks for surfaces at four points per plane step), and so is
-// one 0.3 delta thick anywhere; one 0.1 delta thick between two of those points is stepped over by
-// the view rays and the light (docs/method.md, "Thin features"): a documented limit, asserted here
-// as it is.
+// or between two planes (light rays look for surfaces at four points per plane step, view rays at
+// two), and so is one 0.3 delta thick over a probe off the planes; one 0.1 delta thick between two
+// probes is stepped over by the view rays and the light (docs/method.md, "Thin features"): a
+// documented limit, asserted here as it is.
 TEST_F(Stability, ThinShellFoundBetweenPlanesUnlessThinnerThanTheProbes) {
     const double sigma = 0.5 / (0.2 * kSlabDelta);
     auto expected = [&](double thickness) { return std::exp(-2.0 * sigma * thickness) / kPi; };
-    // Plane j lies at y = 0.8 - j delta; the probes at quarters of delta between the planes.
+    // Plane j lies at y = 0.8 - j delta; the light's probes at quarters of delta between the
+    // planes, the view rays' at halves.
     auto centre = [&](double j, double thickness) {
         const double mid = 0.8 - j * kSlabDelta, half = 0.5 * thickness * kSlabDelta;
         const ImageRGBA img = render(absorbingSlab(glm::dvec3(sigma), mid + half, mid - half));
@@ -548,9 +549,10 @@ object ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.25 }} }}
             EXPECT_LT(stats(img).hi, splatBound(s));
             // One plane, at the near face of the bounds, leaves no step to look for surfaces on:
             // only the environment (black here) is seen (docs/stability.md). Two planes, at the
-            // bounds' faces, are one step, on which the rays' probes find the floor and the ball.
+            // bounds' faces, are one step, on which the view rays' probes find the floor, at the
+            // latest where they leave the bounds through it.
             if (slices == 1) EXPECT_EQ(stats(img).hi, 0.0) << "objects now found with one plane: update docs";
-            if (slices == 2) EXPECT_GT(stats(img).hi, 0.1) << "nothing found between two planes";
+            if (slices == 2) EXPECT_GT(stats(img).hi, 0.1) << "the floor not found between two planes";
         } catch (const SceneError& e) {
             std::printf("[stability] %d slices refused: %s\n", slices, e.what());
             EXPECT_NE(std::string(e.what()).find("slices"), std::string::npos) << e.what();
@@ -701,19 +703,13 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
     }
 }
 
-// Behind a focus the light spreads again. A glass ball (n 1.5, radius 0.4, paraxial focus 0.6
-// from its centre) lit at 35 degrees from the camera's axis, before a white wall 1.1 behind it:
-// the wall is well past the focus, where the true caustic is a wide dim disc that fills the ball's
-// shadow (the reference's brightest pixel is about 1.25 x the open wall). Each light ray keeps its
-// own direction from plane to plane, so the rays that meet at the focus part behind it. A
-// transport with one direction per texel merges them there and carries them on as a narrow beam:
-// a spot many times brighter than the open wall, and the rest of the shadow dark.
 // Light focused inside glass, seen in a sharp highlight (Fig. 5a: roughness 0.03, its caustic
 // near the back face): the light buffer there holds a large intensity and the mean of many
-// directions. The highlight lobe widens to the light's spread, so the focus's energy is not put
+// directions. The highlight lobe widens to the light's spread and to the normal's turn across the
+// pixel, and the inner highlight leaves the glass with 1/n^2, so the focus's energy is not put
 // into single pixels: with the lobe evaluated at the mean direction alone one pixel held 189 at
-// this size (the reference's brightest, with its noise, 30; RMSE 0.63), 2800 at 160 x 120; with
-// the widening 43 (RMSE 0.47).
+// this size (the reference's brightest, with its noise, 30; RMSE 0.63), 2800 at 160 x 120; now
+// about 9 (RMSE 0.29, docs/stability.md).
 TEST_F(Stability, InnerHighlightAtAFocusStaysNearTheReference) {
     Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/fig5-perturbed.scene");
     scene.render.width = 128;
@@ -729,10 +725,17 @@ TEST_F(Stability, InnerHighlightAtAFocusStaysNearTheReference) {
     const ImageMetrics m = compareImages(sweep, truth, &coverage);
     std::printf("[stability] Fig. 5a at 128 x 96, 64 planes: peak %.1f (reference %.1f), RMSE %.3f, mean rel. error %.3f\n",
                 stats(sweep).hi, stats(truth).hi, m.rmse, m.meanRelError);
-    EXPECT_LT(m.rmse, 1.0);
-    EXPECT_LT(stats(sweep).hi, 100.0);
+    EXPECT_LT(m.rmse, 0.45);
+    EXPECT_LT(stats(sweep).hi, 40.0);
 }
 
+// Behind a focus the light spreads again. A glass ball (n 1.5, radius 0.4, paraxial focus 0.6
+// from its centre) lit at 35 degrees from the camera's axis, before a white wall 1.1 behind it:
+// the wall is well past the focus, where the true caustic is a wide dim disc that fills the ball's
+// shadow (the reference's brightest pixel is 1.2 to 1.7 x the open wall). Each light ray keeps its
+// own direction from plane to plane, so the rays that meet at the focus part behind it. A
+// transport with one direction per texel merges them there and carries them on as a narrow beam:
+// a spot many times brighter than the open wall, and the rest of the shadow dark.
 TEST_F(Stability, LightSpreadsAgainBehindAFocus) {
     const Scene scene = parseScene(R"(
 render { width 64 height 48 slices 128 light_scale 1 }
