@@ -23,25 +23,29 @@ layout(constant_id = SPEC_SKIP_EMPTY_PIXELS) const bool SKIP_EMPTY_PIXELS = fals
 
 uint lightCount() { return LIGHT_COUNT == 0xFFFFFFFFu ? frame.counts.y : LIGHT_COUNT; }
 
+// Narrows [t0, t1] to the part of the ray x + t d inside the box lo..hi (slab method); false
+// where none is left.
+bool clipToBox(vec3 x, vec3 d, vec3 lo, vec3 hi, inout float t0, inout float t1) {
+    for (int k = 0; k < 3; ++k) {
+        if (abs(d[k]) < 1e-12) {
+            if (x[k] < lo[k] || x[k] > hi[k]) return false;
+        } else {
+            float ta = (lo[k] - x[k]) / d[k], tb = (hi[k] - x[k]) / d[k];
+            t0 = max(t0, min(ta, tb));
+            t1 = min(t1, max(ta, tb));
+        }
+    }
+    return t0 <= t1;
+}
+
 // Whether the ray x + t d (t >= 0) meets the box of any object, grown by a small margin: a view
 // ray outside every object that meets no box crosses no surface and ends in the environment.
 bool rayMeetsObjects(vec3 x, vec3 d) {
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
     for (uint o = 0u; o < frame.counts.x; ++o) {
-        vec3 lo = objects[o].boxMin.xyz - margin, hi = objects[o].boxMax.xyz + margin;
+        if (!all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz))) continue;
         float t0 = 0.0, t1 = 3.0e38;
-        bool hit = all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz));
-        for (int k = 0; k < 3 && hit; ++k) {
-            if (abs(d[k]) < 1e-12) {
-                hit = x[k] >= lo[k] && x[k] <= hi[k];
-            } else {
-                float ta = (lo[k] - x[k]) / d[k], tb = (hi[k] - x[k]) / d[k];
-                t0 = max(t0, min(ta, tb));
-                t1 = min(t1, max(ta, tb));
-                hit = t0 <= t1;
-            }
-        }
-        if (hit) return true;
+        if (clipToBox(x, d, objects[o].boxMin.xyz - margin, objects[o].boxMax.xyz + margin, t0, t1)) return true;
     }
     return false;
 }
@@ -335,23 +339,6 @@ int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) 
     return objectB;
 }
 
-// The part [t0, t1] of the ray x + s d, 0 <= s <= t, inside the bounds (t0 > t1 where it misses
-// them).
-void boundsSpan(vec3 x, vec3 d, float t, out float t0, out float t1) {
-    t0 = 0.0;
-    t1 = t;
-    for (int k = 0; k < 3; ++k) {
-        float lo = frame.boundsMin[k], hi = frame.boundsMax[k];
-        if (abs(d[k]) < 1e-12) {
-            if (x[k] < lo || x[k] > hi) t1 = -1.0;
-        } else {
-            float ta = (lo - x[k]) / d[k], tb = (hi - x[k]) / d[k];
-            t0 = max(t0, min(ta, tb));
-            t1 = min(t1, max(ta, tb));
-        }
-    }
-}
-
 // Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
 // first of `probes` evenly spaced points over the part of the piece inside the bounds (outside
 // them nothing is inside any object) that lies in another medium, with a, b the probes either
@@ -360,11 +347,10 @@ void boundsSpan(vec3 x, vec3 d, float t, out float t0, out float t1) {
 // bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
 // a plane step (a floor) is found where the rays leave through it.
 int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, out vec3 a, out vec3 b) {
-    float t0, t1;
-    boundsSpan(x, d, t, t0, t1);
+    float t0 = 0.0, t1 = t;
     a = x;
     b = x + d * t;
-    if (t1 <= t0) return classify(b);  // the piece misses the bounds
+    if (!clipToBox(x, d, frame.boundsMin.xyz, frame.boundsMax.xyz, t0, t1)) return classify(b);  // it misses the bounds
     float end = t1 < t ? mix(t0, t1, 1.0 - 1e-4) : t;
     for (int k = 1; k <= probes; ++k) {
         vec3 y = x + d * mix(t0, end, float(k) / float(probes));
