@@ -507,7 +507,8 @@ double splatBound(const Scene& scene) {
 
 // Every scene in tests/scenes/extreme: infinite shapes clipped by the bounds, coefficients from
 // 1e-8 to 1e8, form factors of 1e20, a perturbation apart from its base, an object larger than
-// the bounds, the camera inside an object and inside the bounds, objects behind the camera.
+// the bounds, the camera inside an object and inside the bounds, objects behind the camera; and
+// the grazing-light, stiff-absorption, field-of-view and 4096-plane cases as scene files.
 TEST_F(Stability, ExtremeGeometryScenesStayFiniteAndBounded) {
     int rendered = 0;
     for (const auto& entry :
