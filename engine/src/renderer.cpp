@@ -540,7 +540,11 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     for (std::uint32_t l = 0; l < size.lights; ++l) {
         sweptTexels[l] = options.skipLightOutsideBounds ? sweptLightTexels(frame, l, planes, lookupMargin) : wholeGrid;
         if (!splat) continue;
-        const std::vector<TexelRect> refracting = refractingLightTexels(frame, packed, l, planes);
+        // The texels whose light a transparent object may bend: the skipping of light outside the
+        // bounds and of light nothing visible receives both start from them.
+        const std::vector<TexelRect> refracting = options.skipLightOutsideBounds || options.skipInvisibleLight
+                                                      ? refractingLightTexels(frame, packed, l, planes)
+                                                      : wholeGrid;
         refractingTexels[l] = options.skipLightOutsideBounds ? refracting : wholeGrid;
         // Light that nothing visible receives (the forward transport only: the gather's filter
         // mixes neighbouring columns).
