@@ -241,6 +241,30 @@ bool floorPoint(const Scene& s, int x, int y, double ballHeight, glm::dvec3& p, 
 
 }  // namespace
 
+// A one-pixel image still resolves a shadow: its one ray sees the floor in the middle of an opaque
+// ball's shadow, dark, or the lit floor beside it. The light grid follows the image's size, so
+// without its minimum size a 1 x 1 image would have 2 x 2 light texels over the whole bounds and
+// the shadow smeared over them.
+TEST_F(SweepPhysics, OnePixelImageResolvesAShadow) {
+    auto pixel = [&](const char* target) {
+        const ImageRGBA img = render(fmt::format(R"(
+render {{ width 1 height 1 slices 16 }}
+camera {{ eye 1.2 0.6 0  target {}  up 0 1 0  fov 20 }}
+light {{ direction 0 -1 0  irradiance 1 1 1 }}
+bounds {{ min -1 -0.05 -1  max 1 1 1 }}
+material white {{ albedo 1 1 1  schlick 1 }}
+material dark {{ albedo 0.2 0.2 0.2  schlick 1 }}
+object ball {{ material dark  sphere {{ center 0 0.5 0  radius 0.3 }} }}
+object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                                                 target));
+        return double(img.at(0, 0)[1]);
+    };
+    const double lit = 1.0 / kPi;
+    EXPECT_LT(pixel("0 0 0"), 0.25 * lit);  // the middle of the shadow (radius 0.3, two light texels)
+    EXPECT_NEAR(pixel("0.6 0 0.6"), lit, 0.02 * lit);  // the floor 0.85 from it
+}
+
 // A glass sphere focuses light: a caustic brighter than the unshadowed floor inside a shadow
 // darker than it. Ball lens: focal length f = n R / (2 (n - 1)) from the centre; here the floor
 // lies at the focus along the light (height f cos 45).

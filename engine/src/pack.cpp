@@ -185,7 +185,7 @@ bool crossSectionBox(const CameraCorners& corners, double z, glm::dvec2& lo, glm
 }
 
 int lightGridSize(int imageSize, double lightScale) {
-    return std::max(1, int(std::lround(double(imageSize) * lightScale)));
+    return std::max(kMinLightGridSize, int(std::lround(double(imageSize) * lightScale)));
 }
 
 gpu::FrameParams makeFrameParams(const Scene& scene) {

@@ -42,7 +42,13 @@ CameraCorners cameraSpaceCorners(const glm::dvec3& boundsMin, const glm::dvec3& 
                                  const glm::dvec3& right, const glm::dvec3& up, const glm::dvec3& forward);
 bool crossSectionBox(const CameraCorners& corners, double z, glm::dvec2& lo, glm::dvec2& hi);
 
-// Size of the light grid for the given image size and scene.render.lightScale.
+// Texels along the light grid's long side at the least: a tiny image (or a coarse light_scale on a
+// small one) still resolves shadows and caustics over the bounds, instead of smearing one or two
+// texels' light over all of them.
+inline constexpr int kMinLightGridSize = 16;
+
+// Texels along the light grid's long side for the given image size (its long side) and
+// scene.render.lightScale: imageSize * lightScale, and kMinLightGridSize at the least.
 int lightGridSize(int imageSize, double lightScale);
 
 }  // namespace caustica
