@@ -232,6 +232,7 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     std::vector<glm::dvec3> dirs(lights);
     std::vector<glm::dvec2> shear(lights), gridLo(lights), gridHi(lights);
     double texel = 0.0;
+    const int longSide = lightGridSize(std::max(width, height), scene.render.lightScale);
     for (std::size_t i = 0; i < lights; ++i) {
         const Light& l = scene.lights[i];
         glm::dvec3 d = l.frame == LightFrame::Camera ? right * l.direction.x + up * l.direction.y + forward * l.direction.z
@@ -255,7 +256,6 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
             gridHi[i] = glm::dvec2(hi);
         }
         const glm::dvec2 ext = glm::max(gridHi[i] - gridLo[i], glm::dvec2(1e-9));
-        const int longSide = lightGridSize(std::max(width, height), scene.render.lightScale);
         texel = std::max(texel, std::max(ext.x, ext.y) / double(longSide));
     }
     if (texel <= 0.0) texel = std::max(hi.x - lo.x, hi.y - lo.y) / double(std::max(width, height));
