@@ -49,6 +49,10 @@ CAUSTICA_CONST LIGHT_FLUX_HEADER = MAX_LIGHTS * LIGHT_LEDGER_FLOATS;
 // A light ray of the forward transport: (grid position uv on its plane, flux r, g), (direction xyz, flux b).
 CAUSTICA_CONST LIGHT_RAY_VEC4S = 2;
 CAUSTICA_CONST MAX_SPLAT_RADIUS = 4;     // widest footprint of a light ray's splat, in texels either side
+// The forward transport also deposits each light ray's flux where it meets a receiver, per
+// receiver (opaque object) and light: LIGHT_FLUX_CHANNELS floats per texel of the light grid,
+// after the splat targets, for the first MAX_RECEIVER_SLOTS opaque objects (GpuObject.info.w).
+CAUSTICA_CONST MAX_RECEIVER_SLOTS = 8;
 
 // How light is carried from plane to plane (FrameParams.shading.w).
 CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: light rays keep their own state and splat their flux onto each plane (conserves energy)
@@ -75,6 +79,7 @@ CAUSTICA_CONST NODE_SUBTRACT = 3;   // pop b, a; push min(a, -b)
 // View ray states (VIEW_POSITION.w).
 CAUSTICA_CONST VIEW_ALIVE = 0;
 CAUSTICA_CONST VIEW_DONE = 1;
+CAUSTICA_CONST VIEW_RECEIVER = 2;  // ended on a receiver with deposits: view_finish.comp shades it
 
 // A base quadric F = x^T q x (x homogeneous, q symmetric, world space) and its perturbations
 // perturbations[first .. first + count).
@@ -94,7 +99,7 @@ struct GpuNode {
 };
 
 struct GpuObject {
-    uvec4 info;     // x = first node, y = node count, z = material index, w = 0
+    uvec4 info;     // x = first node, y = node count, z = material index, w = receiver slot + 1 (0: none)
     vec4 boxMin;    // world-space box containing the object's inside (clipped by the bounds)
     vec4 boxMax;
 };
@@ -106,7 +111,7 @@ struct GpuMaterial {
 };
 
 struct GpuLight {
-    vec4 direction;   // world space, unit, the direction of travel; w = 0
+    vec4 direction;   // world space, unit, the direction of travel; w = 1: it deposits on receivers (kMinDepositTexels)
     vec4 irradiance;  // rgb; w = 0
     // The light's grid: texel (u, v) of plane j lies at camera-space x, y = grid.xy + (u, v) *
     // texel + j * grid.zw. The shear grid.zw follows the light, so light that is not refracted
@@ -126,7 +131,7 @@ struct FrameParams {
     vec4 boundsMin;
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
-    uvec4 counts;      // x = objects, y = lights, zw = 0
+    uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = 0
     GpuLight lights[MAX_LIGHTS];
 };
 

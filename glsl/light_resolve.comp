@@ -6,8 +6,6 @@
 // the grid, so a focal point stays finite and keeps its energy.
 #include "sweep.glsl"
 
-layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
-
 void main() {
     bool run;
     ivec2 t = dispatchTexel(run);  // the swept texels of plane j

@@ -8,22 +8,49 @@
 // Splatting is the adjoint of lookup: the flux leaving a plane is the flux arriving at the next,
 // so caustics keep their energy through focal points and folds. Because each ray keeps its own
 // direction, rays that meet at a focus part again behind it, and beams that cross pass through
-// each other.
+// each other. A ray that meets a receiver deposits its flux where it met it (see
+// depositedLight in sweep.glsl), and ends.
 #include "sweep.glsl"
 
-layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
+// Tent weight of tap k around x with half-width h.
+float tent(float k, float x, float h) { return max(0.0, 1.0 - abs(k - x) / h); }
 
-void splat(ivec2 t, uint light, float w, vec3 flux, vec3 d) {
-    // Flux landing outside the swept texels of plane j has left the bounds (it was refracted
-    // inside them): it never comes back and no receiver sees it.
-    if (!sweptTexel(t) || w <= 0.0) return;
+// Adds w times the flux (and its luminance times the direction) to texel t of the targets at
+// `base` (planeFluxBase or receiverFluxBase). On plane j, flux landing outside the swept texels
+// has left the bounds (it was refracted inside them): it never comes back and no receiver sees
+// it.
+void splat(uint base, bool onPlane, ivec2 t, float w, vec3 flux, vec3 d) {
+    if (w <= 0.0 || (onPlane ? !sweptTexel(t) : !inLightGrid(t))) return;
     float lum = dot(flux, vec3(1.0 / 3.0));
-    atomicAdd(lightFlux[fluxIndex(light, 0u, t)], w * flux.r);
-    atomicAdd(lightFlux[fluxIndex(light, 1u, t)], w * flux.g);
-    atomicAdd(lightFlux[fluxIndex(light, 2u, t)], w * flux.b);
-    atomicAdd(lightFlux[fluxIndex(light, 3u, t)], w * lum * d.x);
-    atomicAdd(lightFlux[fluxIndex(light, 4u, t)], w * lum * d.y);
-    atomicAdd(lightFlux[fluxIndex(light, 5u, t)], w * lum * d.z);
+    uint i = base + texelOffset(t), c = lightTexels();
+    atomicAdd(lightFlux[i], w * flux.r);
+    atomicAdd(lightFlux[i + c], w * flux.g);
+    atomicAdd(lightFlux[i + 2u * c], w * flux.b);
+    atomicAdd(lightFlux[i + 3u * c], w * lum * d.x);
+    atomicAdd(lightFlux[i + 4u * c], w * lum * d.y);
+    atomicAdd(lightFlux[i + 5u * c], w * lum * d.z);
+}
+
+// Splats the flux over the tent of half-width h around f (grid coordinates), normalised so that
+// all of it lands.
+void splatTent(uint base, bool onPlane, vec2 f, vec2 h, vec3 flux, vec3 d) {
+    ivec2 lo = ivec2(ceil(f - h)), hi = ivec2(floor(f + h));
+    float sumX = 0.0, sumY = 0.0;
+    for (int x = lo.x; x <= hi.x; ++x) sumX += tent(float(x), f.x, h.x);
+    for (int y = lo.y; y <= hi.y; ++y) sumY += tent(float(y), f.y, h.y);
+    if (sumX <= 0.0 || sumY <= 0.0) return;
+    for (int y = lo.y; y <= hi.y; ++y) {
+        float wy = tent(float(y), f.y, h.y) / sumY;
+        if (wy <= 0.0) continue;
+        for (int x = lo.x; x <= hi.x; ++x) splat(base, onPlane, ivec2(x, y), wy * tent(float(x), f.x, h.x) / sumX, flux, d);
+    }
+}
+
+// Light that was not refracted lands on its own texel: snap float noise away, so that one texel
+// takes the flux instead of four.
+vec2 snapToTexel(vec2 f) {
+    vec2 nearest = round(f);
+    return all(lessThan(abs(f - nearest), vec2(1e-3))) ? nearest : f;
 }
 
 // Books light the transport cannot follow (luminance) in the ledger of light `light`.
@@ -61,8 +88,6 @@ vec2 neighbourSpacing(ivec2 t, ivec2 axis, vec2 here, uint light, uint j) {
     return best;
 }
 
-// Tent weight of tap k around x with half-width h.
-float tent(float k, float x, float h) { return max(0.0, 1.0 - abs(k - x) / h); }
 
 void main() {
     bool run;
@@ -85,29 +110,57 @@ void main() {
     vec3 d = ray.dir;
     float cosIn = dot(d, fwd);
     vec3 a = lightGridPoint(ray.pos, j - 1u, light);
-    vec3 b = a + d * (frame.sweep.y / max(cosIn, 1e-3));
+    float step = frame.sweep.y / max(cosIn, 1e-3);
+    vec3 b = a + d * step;
     vec3 flux = ray.flux;
+    vec4 receiverHit = vec4(0.0, 0.0, 0.0, -1.0);  // where the ray meets a receiver (w: the object; -1 none)
+    vec3 hitFlux = flux;
     if (cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
         b = a;
         flux *= traceLightToPlane(b, d, planeDepth(j));
         book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
+        receiverHit = tracedReceiverHit;
+        hitFlux = ray.flux * tracedReceiverTransmittance;
+    } else if (cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.sweep.y)) {
+        // Straight through empty space: the first receiver on the way, if any (outside every
+        // transparent object, the ray is outside every object).
+        vec3 pa, pb;
+        int o = probeOwner(a, d, step, -1, kLightProbes, pa, pb);
+        if (o >= 0) {
+            o = bisectOwner(pa, pb, -1, o, int(frame.shading.z));
+            receiverHit = vec4(0.5 * (pa + pb), float(o));
+        }
     }
-    vec2 f = lightTexelCoord(b, j, light);
-    // Light that was not refracted lands on its own texel: snap float noise away, so that one
-    // texel takes the flux instead of four.
-    vec2 nearest = round(f);
-    if (all(lessThan(abs(f - nearest), vec2(1e-3)))) f = nearest;
+    // The ray's footprint on plane j, from where its neighbours land going straight on (their
+    // bend on this plane is left out: it is small against their spacing). Converging rays splat
+    // bilinearly (half-width one texel); diverging ones spread over the gap between them.
+    vec2 here = straightOn(ray, light);
+    vec2 eu = neighbourSpacing(t, ivec2(1, 0), here, light, j);
+    vec2 ev = neighbourSpacing(t, ivec2(0, 1), here, light, j);
+    vec2 h = clamp(abs(eu) + abs(ev), vec2(1.0), vec2(float(MAX_SPLAT_RADIUS)));
+
+    // Where it meets a receiver with a slot, the ray deposits its flux there, by the column of
+    // the hit, over the same footprint: view_finish.comp shades the receiver from the deposits.
+    // It ends there.
+    int slot = lightDeposits(light) ? receiverSlot(int(receiverHit.w)) : -1;
+    if (slot >= 0)
+        splatTent(receiverFluxBase(light, uint(slot)), false, snapToTexel(lightColumnCoord(receiverHit.xyz, light)), h,
+                  hitFlux, d);
+    bool absorbed = receiverHit.w >= 0.0;
+
+    vec2 f = snapToTexel(lightTexelCoord(b, j, light));
+    ivec2 nearest = ivec2(round(f));
     // Turned back against the sweep (it cannot be followed) or left the bounds (it never comes
     // back: a refracted ray outside them or outside the swept texels, which cover them): the ray
     // ends, whichever texels are swept, so that it takes no part in its neighbours' footprints
     // either. Light that goes straight on, on its own texel, is left alone outside the bounds: its
     // column may enter them on a later plane (texels near a transparent object's box are
-    // dispatched before the bounds reach them). One that lands inside an opaque object still
-    // splats onto plane j, where light_resolve.comp absorbs what lands on texels inside it, and
-    // ends there.
+    // dispatched before the bounds reach them). One that meets a receiver, or lands inside an
+    // opaque object, still splats onto plane j, where light_resolve.comp absorbs what lands on
+    // texels inside it, and ends there.
     bool turnedBack = cosIn <= 1e-3 || dot(d, fwd) <= 1e-3;
     bool unbent = straight && d == ray.dir;
-    if (turnedBack || !inLightGrid(ivec2(nearest)) || (!unbent && (!sweptTexel(ivec2(nearest)) || !inBounds(b)))) {
+    if (turnedBack || !inLightGrid(nearest) || (!unbent && (!sweptTexel(nearest) || !inBounds(b)))) {
         if (turnedBack) book(light, LIGHT_LEDGER_TURNED_BACK, flux);
         storeLightRay(t, light, j, dead);
         return;
@@ -116,23 +169,6 @@ void main() {
     next.pos = f;
     next.dir = d;
     next.flux = flux;
-    storeLightRay(t, light, j, isOpaque(classify(b)) ? dead : next);
-
-    // The ray's footprint on plane j, from where its neighbours land going straight on (their
-    // bend on this plane is left out: it is small against their spacing). Converging rays splat
-    // bilinearly (half-width one texel); diverging ones spread over the gap between them.
-    vec2 here = straightOn(ray, light);
-    vec2 eu = neighbourSpacing(t, ivec2(1, 0), here, light, j);
-    vec2 ev = neighbourSpacing(t, ivec2(0, 1), here, light, j);
-    vec2 h = clamp(abs(eu) + abs(ev), vec2(1.0), vec2(float(MAX_SPLAT_RADIUS)));
-    ivec2 lo = ivec2(ceil(f - h)), hi = ivec2(floor(f + h));
-    float sumX = 0.0, sumY = 0.0;
-    for (int x = lo.x; x <= hi.x; ++x) sumX += tent(float(x), f.x, h.x);
-    for (int y = lo.y; y <= hi.y; ++y) sumY += tent(float(y), f.y, h.y);
-    if (sumX <= 0.0 || sumY <= 0.0) return;
-    for (int y = lo.y; y <= hi.y; ++y) {
-        float wy = tent(float(y), f.y, h.y) / sumY;
-        if (wy <= 0.0) continue;
-        for (int x = lo.x; x <= hi.x; ++x) splat(ivec2(x, y), light, wy * tent(float(x), f.x, h.x) / sumX, flux, d);
-    }
+    storeLightRay(t, light, j, absorbed || isOpaque(classify(b)) ? dead : next);
+    splatTent(planeFluxBase(light), true, f, h, flux, d);
 }

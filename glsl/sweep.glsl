@@ -87,14 +87,55 @@ vec2 lightTexelCoord(vec3 p, uint j, uint light) {
 
 ivec2 lightGridSize() { return ivec2(frame.image.zw); }
 
-// Index of channel `channel` of texel t of light `light` in the light flux buffer (after the
-// ledger).
-uint fluxIndex(uint light, uint channel, ivec2 t) {
-    ivec2 size = lightGridSize();
-    uint texels = uint(size.x * size.y);
-    return LIGHT_FLUX_HEADER + (light * LIGHT_FLUX_CHANNELS + channel) * texels + uint(t.y * size.x + t.x);
+// The light flux buffer: the ledger, then per light the flux splatted onto the next plane, then
+// per light and receiver slot the flux deposited on the receiver (LIGHT_FLUX_CHANNELS floats per
+// texel each).
+layout(std430, set = 0, binding = BINDING_LIGHT_FLUX) buffer LightFluxBuffer { float lightFlux[]; };
+
+uint lightTexels() { return uint(lightGridSize().x * lightGridSize().y); }
+uint texelOffset(ivec2 t) { return uint(t.y * lightGridSize().x + t.x); }
+// Index of channel 0 of texel 0 of light `light`'s splat targets, and of its deposits on
+// receiver slot `slot`; channel c of texel t is at base + c * lightTexels() + texelOffset(t).
+uint planeFluxBase(uint light) { return LIGHT_FLUX_HEADER + light * LIGHT_FLUX_CHANNELS * lightTexels(); }
+uint receiverFluxBase(uint light, uint slot) {
+    return LIGHT_FLUX_HEADER + (frame.counts.y + light * frame.counts.z + slot) * LIGHT_FLUX_CHANNELS * lightTexels();
 }
+uint fluxIndex(uint light, uint channel, ivec2 t) { return planeFluxBase(light) + channel * lightTexels() + texelOffset(t); }
 bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, lightGridSize())); }
+
+// The receiver slot of object o (its deposits), -1 where it has none (a transparent object, one
+// beyond the slots, or no deposits at all: the backward transport, or they did not fit).
+int receiverSlot(int o) {
+    if (o < 0) return -1;
+    uint s = objects[o].info.w;
+    return s == 0u || s > frame.counts.z ? -1 : int(s) - 1;
+}
+// Whether light `light` deposits its flux on the receivers (GpuLight.direction.w): where its
+// grid is too coarse for the bounds (light nearly across the view), receivers look it up.
+bool lightDeposits(uint light) { return frame.counts.z > 0u && frame.lights[light].direction.w > 0.5; }
+
+// Continuous grid coordinates of the column of light `light` through p: p moved along the light's
+// direction onto plane 0 (the grid is sheared along the light, so every plane gives the same).
+// The deposits on receivers are kept by these coordinates.
+vec2 lightColumnCoord(vec3 p, uint light) {
+    vec4 g = frame.lights[light].grid;
+    vec3 d = p - frame.eye.xyz;
+    float s = (depthOf(p) - frame.sweep.x) / frame.sweep.y;
+    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - s * g.zw) / frame.lightGrid.zw;
+}
+
+// Whether the box around segment a-b, grown by `margin`, meets the box of an object with a
+// receiver slot: there a light ray may meet a receiver and deposit its flux.
+bool nearReceiver(vec3 a, vec3 b, float margin) {
+    if (frame.counts.z == 0u) return false;
+    vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
+    for (uint o = 0u; o < frame.counts.x; ++o) {
+        if (receiverSlot(int(o)) < 0) continue;
+        if (all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo)))
+            return true;
+    }
+    return false;
+}
 
 // The texel of this invocation of a light pass (push.texels), and whether it is one to run.
 ivec2 dispatchTexel(out bool run) {
@@ -253,6 +294,63 @@ LightSample lightAt(vec3 p, uint light, uint j, int medium) {
     return s;
 }
 
+// Whether the column of texel t of light `light` meets receiver o near p: where it crosses the
+// tangent plane at p (outward normal nOut) lies, a little below it, inside o. Columns that miss
+// the receiver (beyond the bounds, past an edge) hold no deposits of its surface around p.
+bool columnMeetsReceiver(ivec2 t, vec3 p, vec3 nOut, int o, uint light) {
+    vec3 l = frame.lights[light].direction.xyz, c = lightTexelPoint(t, 0u, light);
+    float ln = dot(l, nOut);
+    // Along the tangent plane (the column grazes it): the column's point nearest p.
+    vec3 q = abs(ln) > 1e-3 ? c + l * (dot(p - c, nOut) / ln) : c + l * dot(p - c, l);
+    // Just below the surface (a receiver the bounds clip to a thin layer), and a texel below it
+    // (a curved one: the tangent plane lies outside a convex surface).
+    float near = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz);
+    return classify(q - nOut * near) == o || classify(q - nOut * max(frame.lightGrid.z, frame.lightGrid.w)) == o;
+}
+
+// The light of light `light` deposited on receiver o (which has a slot) around p, bilinear in
+// the light's column coordinates over the texels whose columns meet the receiver there: the
+// irradiance of the receiver's surface (outward normal nOut) and the flux-weighted mean direction
+// of the rays that met it there. A column's area on the grid is the surface's area times
+// |n.l| / (l.f) for the light's direction l, so a deposit of flux F per texel is the irradiance
+// F |n.l| / (l.f), whatever directions the rays had. The scene's `filter` is not applied: each
+// deposit is already spread over the ray's footprint, and the deposits are read where the rays
+// met the surface, not where a plane cut the beam, so softening them only spreads a caustic.
+struct DepositSample {
+    vec3 irradiance;
+    vec3 direction;
+};
+DepositSample depositedLight(vec3 p, vec3 nOut, int o, uint light) {
+    vec2 f = lightColumnCoord(p, light);
+    uint base = receiverFluxBase(light, uint(receiverSlot(o))), c = lightTexels();
+    vec2 b = floor(f), w = f - b;
+    // Set 0: every texel in the grid; set 1: those whose columns meet the receiver.
+    vec3 flux[2] = vec3[2](vec3(0.0), vec3(0.0)), dsum[2] = vec3[2](vec3(0.0), vec3(0.0));
+    float sumW[2] = float[2](0.0, 0.0);
+    for (int k = 0; k < 4; ++k) {
+        ivec2 off = ivec2(k & 1, k >> 1), t = ivec2(b) + off;
+        if (!inLightGrid(t)) continue;
+        float bw = (off.x == 1 ? w.x : 1.0 - w.x) * (off.y == 1 ? w.y : 1.0 - w.y);
+        if (bw <= 0.0) continue;
+        uint i = base + texelOffset(t);
+        vec3 fl = vec3(lightFlux[i], lightFlux[i + c], lightFlux[i + 2u * c]);
+        vec3 ds = vec3(lightFlux[i + 3u * c], lightFlux[i + 4u * c], lightFlux[i + 5u * c]);
+        for (int set = 0; set < 2; ++set) {
+            if (set == 1 && !columnMeetsReceiver(t, p, nOut, o, light)) continue;
+            flux[set] += bw * fl;
+            dsum[set] += bw * ds;
+            sumW[set] += bw;
+        }
+    }
+    int set = sumW[1] > 1e-6 ? 1 : 0;
+    vec3 l = frame.lights[light].direction.xyz;
+    DepositSample s;
+    s.irradiance = sumW[set] > 1e-6 ? flux[set] / sumW[set] * abs(dot(nOut, l)) / max(dot(l, frame.forward.xyz), 1e-3)
+                                    : vec3(0.0);
+    s.direction = length(dsum[set]) > 0.0 ? normalize(dsum[set]) : l;
+    return s;
+}
+
 // Bends direction d over one step of the light pass through the smoothed index field and
 // returns the Beer-Lambert and Fresnel transmittance of the straight segment a -> b.
 // The optical direction v = n d is advanced by the integrated index gradient and renormalised
@@ -381,10 +479,17 @@ const int kLightCrossings = 4;  // surfaces one light ray may cross between two 
 // Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected part
 // is added to propagationReflected. Each straight piece is probed (probeOwner) and a crossing
 // located by bisection. Returns the transmittance; x ends on the plane, or where the ray turned
-// back against the sweep (then dot(d, forward) <= 1e-3).
+// back against the sweep (then dot(d, forward) <= 1e-3). A ray that meets a receiver goes on
+// to the plane inside it (tracedReceiverHit says where it met it).
+// Where the last traceLightToPlane met a receiver (xyz; w the receiver object, -1: none), and
+// the transmittance up to there.
+vec4 tracedReceiverHit;
+vec3 tracedReceiverTransmittance;
+
 vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
     vec3 transmittance = vec3(1.0);
     propagationReflected = vec3(0.0);
+    tracedReceiverHit = vec4(0.0, 0.0, 0.0, -1.0);
     vec3 fwd = frame.forward.xyz;
     int medium = classify(x);
     int bisections = int(frame.shading.z);
@@ -404,6 +509,8 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         vec3 hit = 0.5 * (a + b);
         transmittance *= exp(-absorptionOf(medium) * length(hit - x));
         if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
+            tracedReceiverHit = vec4(hit, float(objectB));
+            tracedReceiverTransmittance = transmittance;
             x += d * t;
             return transmittance;
         }

@@ -121,7 +121,7 @@ void main() {
     uint j = push.plane;
     vec3 fwd = frame.forward.xyz, env = frame.environment.rgb;
     float zj = planeDepth(j);
-    bool done = false;
+    bool done = false, atReceiver = false;
     int bisections = int(frame.shading.z);
 
     for (int crossing = 0; crossing <= kMaxCrossings && !done; ++crossing) {
@@ -152,13 +152,29 @@ void main() {
         if (isOpaque(objectB)) {  // a receiver: shade and stop
             GpuMaterial m = materials[materialOf(objectB)];
             vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
+            // The lights that deposit their flux on it are added by view_finish.comp, once every
+            // light ray has met the receiver: the light that meets the surface between planes
+            // j-1 and j need not be the light of plane j-1 around it (a focus just in front of
+            // the receiver, light leaving water onto the floor). The others are looked up.
+            bool deferred = false;
             for (uint l = 0u; l < lightCount(); ++l) {
+                if (lightDeposits(l) && receiverSlot(objectB) >= 0) {
+                    deferred = true;
+                    continue;
+                }
                 LightSample s = lightAt(a, l, j, medium);
                 lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, -s.direction);
             }
             radiance.rgb += throughput * lit;
             radiance.a = 1.0;
-            throughput = vec3(0.0);
+            if (deferred) {
+                x = a;
+                medium = objectB;
+                widening = float(surface);
+                atReceiver = true;
+            } else {
+                throughput = vec3(0.0);
+            }
             done = true;
             break;
         }
@@ -199,7 +215,9 @@ void main() {
         radiance.rgb += throughput * env;
         done = true;
     }
-    imageStore(viewPosition, px, vec4(x, float(done ? VIEW_DONE : VIEW_ALIVE)));
+    // At a receiver some lights deposit on (VIEW_RECEIVER): its point, the ray's direction, the
+    // receiver + 1, the path's throughput and the object whose surface it is.
+    imageStore(viewPosition, px, vec4(x, float(atReceiver ? VIEW_RECEIVER : done ? VIEW_DONE : VIEW_ALIVE)));
     imageStore(viewDirection, px, vec4(d, float(medium + 1)));
     imageStore(viewRadiance, px, radiance);
     imageStore(viewThroughput, px, vec4(throughput, widening));

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -295,14 +297,62 @@ TEST_F(SweepPhysics, GlassSphereFocusesACausticInsideItsShadow) {
     EXPECT_LT(ring / ringPixels, 0.5 * lit) << "no shadow around the caustic";
 }
 
-// As the index grows the focus moves towards the ball as f = n R / (2 (n - 1)) says: the ball
-// height at which the floor's caustic is brightest follows f cos 45 (within the spread that the
-// ball's spherical aberration gives).
+// The ball of index n at `centre`, lit by irradiance 1 along `light`, traced exactly over its
+// cross-section (samples x samples rays; Snell and Fresnel at both surfaces): calls
+// ray(p2, d1, d2, power) for each ray with its exit point p2, its directions inside (d1) and
+// after (d2), and its power.
+template <class F>
+void traceBall(double n, const glm::dvec3& centre, const glm::dvec3& light, int samples, F&& ray) {
+    const glm::dvec3 e1 = glm::normalize(glm::cross(light, glm::dvec3(0, 0, 1))), e2 = glm::cross(light, e1);
+    const double cell = 2.0 * kBallRadius / samples;
+    for (int i = 0; i < samples; ++i)
+        for (int j = 0; j < samples; ++j) {
+            const double a = (i + 0.5) * cell - kBallRadius, b = (j + 0.5) * cell - kBallRadius;
+            if (a * a + b * b >= kBallRadius * kBallRadius) continue;
+            const glm::dvec3 start = centre + a * e1 + b * e2 - 2.0 * light;
+            const glm::dvec3 oc = start - centre;
+            const double bq = glm::dot(oc, light), cq = glm::dot(oc, oc) - kBallRadius * kBallRadius;
+            const glm::dvec3 p1 = start + (-bq - std::sqrt(bq * bq - cq)) * light;
+            const glm::dvec3 n1 = glm::normalize(p1 - centre);
+            const double t1 = 1.0 - fresnel(-glm::dot(light, n1), 1.0, n);
+            const glm::dvec3 d1 = glm::refract(light, n1, 1.0 / n);
+            const glm::dvec3 p2 = p1 + (-2.0 * glm::dot(p1 - centre, d1)) * d1;  // the chord
+            const glm::dvec3 n2 = glm::normalize(centre - p2);                    // facing d1
+            const double t2 = 1.0 - fresnel(-glm::dot(d1, n2), n, 1.0);
+            const glm::dvec3 d2 = glm::refract(d1, n2, n);
+            ray(p2, d1, d2, t1 * t2 * cell * cell);
+        }
+}
+
+// The brightest irradiance that the light through the ball brings to the floor, averaged over
+// squares of side `cell` (the largest over four grids of them, offset by half a square).
+double tracedFloorPeak(double n, double height, const glm::dvec3& light, double cell) {
+    std::map<std::tuple<int, int, int>, double> bins;
+    traceBall(n, glm::dvec3(0, height, 0), light, 300, [&](const glm::dvec3& p2, const glm::dvec3&, const glm::dvec3& d2, double power) {
+        if (d2.y >= 0.0) return;
+        const glm::dvec3 q = p2 + (-p2.y / d2.y) * d2;
+        for (int g = 0; g < 4; ++g) {
+            const double ox = (g & 1) * 0.5 * cell, oz = (g >> 1) * 0.5 * cell;
+            bins[{g, int(std::floor((q.x + ox) / cell)), int(std::floor((q.z + oz) / cell))}] += power;
+        }
+    });
+    double peak = 0.0;
+    for (const auto& [key, power] : bins) peak = std::max(peak, power / (cell * cell));
+    return peak;
+}
+
+// As the index grows the focus moves towards the ball (f = n R / (2 (n - 1)) for paraxial rays).
+// The ball's spherical aberration brings its marginal rays to a focus nearer the ball, so the
+// height at which the floor's caustic is brightest depends on how finely the floor is resolved:
+// at the light grid's texel it is that of the exact trace, averaged over squares of a texel
+// (within one step of the scan), and it lies below the paraxial f cos 45 (the light arrives at
+// 45 degrees).
 TEST_F(SweepPhysics, CausticFocusFollowsTheBallLensFormula) {
-    double best[2] = {0, 0};
+    double best[2] = {0, 0}, traced[2] = {0, 0};
     const double indices[2] = {1.2, 1.3};
+    const glm::dvec3 light = glm::normalize(glm::dvec3(1, -1, 0));
     for (int k = 0; k < 2; ++k) {
-        double bestPeak = 0.0;
+        double bestPeak = 0.0, bestTraced = 0.0;
         for (double h = 0.30; h < 0.66; h += 0.05) {
             const Scene scene = parseScene(ballScene(indices[k], h, 64, 40), "ball.scene");
             const ImageRGBA img = render(scene);
@@ -316,12 +366,20 @@ TEST_F(SweepPhysics, CausticFocusFollowsTheBallLensFormula) {
                 bestPeak = peak;
                 best[k] = h;
             }
+            const double exact = tracedFloorPeak(indices[k], h, light, makeFrameParams(scene).lightGrid.z);
+            if (exact > bestTraced) {
+                bestTraced = exact;
+                traced[k] = h;
+            }
         }
     }
     for (int k = 0; k < 2; ++k) {
         const double n = indices[k];
-        const double expected = n * kBallRadius / (2 * (n - 1)) * std::cos(glm::radians(45.0));
-        EXPECT_NEAR(best[k], expected, 0.08) << "ior " << n;
+        const double paraxial = n * kBallRadius / (2 * (n - 1)) * std::cos(glm::radians(45.0));
+        std::printf("[physics] ball lens of index %.1f: brightest caustic at height %.2f, traced %.2f, paraxial %.2f\n", n,
+                    best[k], traced[k], paraxial);
+        EXPECT_NEAR(best[k], traced[k], 0.051) << "ior " << n;
+        EXPECT_LT(best[k], paraxial + 0.051) << "ior " << n;
     }
     EXPECT_LT(best[1], best[0]);
 }
@@ -354,35 +412,17 @@ TEST_F(SweepPhysics, CausticConservesEnergy) {
 
     // The ball, traced exactly over its cross-section (irradiance 1).
     const glm::dvec3 forward = glm::normalize(scene.camera.target - scene.camera.eye);
-    const glm::dvec3 e1 = glm::normalize(glm::cross(light, glm::dvec3(0, 0, 1))), e2 = glm::cross(light, e1);
     const int samples = 400;
-    const double cell = 2.0 * kBallRadius / samples;
+    const double dA = (2.0 * kBallRadius / samples) * (2.0 * kBallRadius / samples);
     double intercepted = 0.0, arriving = 0.0, turnedBack = 0.0;
-    for (int i = 0; i < samples; ++i)
-        for (int j = 0; j < samples; ++j) {
-            const double a = (i + 0.5) * cell - kBallRadius, b = (j + 0.5) * cell - kBallRadius;
-            if (a * a + b * b >= kBallRadius * kBallRadius) continue;
-            const double dA = cell * cell;
-            intercepted += dA;
-            const glm::dvec3 start = centre + a * e1 + b * e2 - 2.0 * light;
-            const glm::dvec3 oc = start - centre;
-            const double bq = glm::dot(oc, light), cq = glm::dot(oc, oc) - kBallRadius * kBallRadius;
-            const glm::dvec3 p1 = start + (-bq - std::sqrt(bq * bq - cq)) * light;
-            const glm::dvec3 n1 = glm::normalize(p1 - centre);
-            const double t1 = 1.0 - fresnel(-glm::dot(light, n1), 1.0, n);
-            const glm::dvec3 d1 = glm::refract(light, n1, 1.0 / n);
-            const glm::dvec3 p2 = p1 + (-2.0 * glm::dot(p1 - centre, d1)) * d1;  // the chord
-            const glm::dvec3 n2 = glm::normalize(centre - p2);                    // facing d1
-            const double t2 = 1.0 - fresnel(-glm::dot(d1, n2), n, 1.0);
-            const glm::dvec3 d2 = glm::refract(d1, n2, n);
-            const double power = t1 * t2 * dA;
-            if (glm::dot(d1, forward) <= 1e-3 || glm::dot(d2, forward) <= 1e-3) {
-                turnedBack += power;
-                continue;
-            }
-            if (d2.y >= 0.0) continue;
-            if (inRegion(p2 + (-p2.y / d2.y) * d2)) arriving += power;
+    traceBall(n, centre, light, samples, [&](const glm::dvec3& p2, const glm::dvec3& d1, const glm::dvec3& d2, double power) {
+        intercepted += dA;
+        if (glm::dot(d1, forward) <= 1e-3 || glm::dot(d2, forward) <= 1e-3) {
+            turnedBack += power;
+            return;
         }
+        if (d2.y < 0.0 && inRegion(p2 + (-p2.y / d2.y) * d2)) arriving += power;
+    });
     const double expected = (flux[1] - intercepted + arriving) / flux[1];
     const double ratio = flux[0] / flux[1];
     // Nothing is created; what is lost (near the rim, where the smoothed index bends the light

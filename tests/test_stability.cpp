@@ -115,7 +115,8 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 }
 
 // Runs a lens scene with and without its objects; checks that the floor flux over the focal
-// region is not created (<= the flux without the lens, +1%), is at least the flux without it
+// region is not created (<= the flux without the lens plus the light of the lens's shadow that
+// the keep-out hides, +1%), is at least the flux without it
 // less `maxLoss` times the light the lens intercepts (aperture, irradiance 1), and that no
 // floor pixel is brighter than all the light through the aperture landing on one pixel's
 // footprint allows. Returns with/without.
@@ -136,7 +137,25 @@ double checkLens(Stability&, const std::string& objects, double radius, double s
     EXPECT_GE(sa.lo, 0.0) << what;
     const FloorFlux fa = floorFlux(with, a, 0.45, keepOut), fb = floorFlux(without, b, 0.45, keepOut);
     EXPECT_GT(fb.pixels, 200) << what;
-    EXPECT_LT(fa.flux, fb.flux * 1.01) << what << ": energy created";
+    // The part of the lens's shadow (its outline straight down) that the keep-out sphere hides
+    // from the camera: light the lens takes from there may land in view, in the caustic, so the
+    // floor in view may gain up to that much (the reference does: 1.025 times the open floor's
+    // flux for the ball of index 1.33).
+    double hidden = 0.0;
+    {
+        const int n = 200;
+        const double reach = radius > 0 ? radius + 0.5 * texel : 0.5 * (side + texel), cell = 2.0 * reach / n;
+        const glm::dvec3 eye = with.camera.eye, centre(keepOut);
+        for (int i = 0; i < n; ++i)
+            for (int k = 0; k < n; ++k) {
+                const glm::dvec3 p(keepOut.x + (i + 0.5) * cell - reach, 0.0, keepOut.z + (k + 0.5) * cell - reach);
+                if (radius > 0 && glm::length(glm::dvec2(p.x - keepOut.x, p.z - keepOut.z)) >= reach) continue;
+                const glm::dvec3 d = glm::normalize(p - eye), oc = eye - centre;
+                const double bq = glm::dot(oc, d), cq = glm::dot(oc, oc) - keepOut.w * keepOut.w;
+                if (bq * bq - cq >= 0.0) hidden += cell * cell;  // irradiance 1 on the floor
+            }
+    }
+    EXPECT_LT(fa.flux, (fb.flux + hidden) * 1.01) << what << ": energy created";
     EXPECT_GT(fa.flux, fb.flux - maxLoss * aperture) << what << ": energy lost";
     const double bound = (aperture / fa.minArea + 1.0) / kPi;
     EXPECT_LT(fa.peak, bound) << what << ": brighter than all the entering flux on one pixel";
@@ -672,10 +691,11 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
         const std::string& text;
         double maxRmse64, maxRelError64;
     };
-    // Bounds at 64 planes: measured 0.071 / 0.50 (slab: the shadow's penumbra and the floor's
-    // bands; the relative error is large in the dark shadow) and 0.33 / 0.24 (ball: its focus is
-    // spread over a texel and the index band, the reference's peak is ten times higher).
-    const Case cases[] = {{"slab under light at 40 degrees", slab, 0.1, 0.65}, {"ball lens focus", ball, 0.4, 0.35}};
+    // Bounds at 64 planes: measured 0.048 / 0.13 (slab: the shadow's penumbra and the light at the
+    // slab's edges) and 0.19 / 0.14 (ball: its focus is spread over about two texels, the
+    // reference's peak is ten times higher). Receivers that looked the light up on the plane
+    // before them had an RMSE of 0.053 and 0.27.
+    const Case cases[] = {{"slab under light at 40 degrees", slab, 0.07, 0.2}, {"ball lens focus", ball, 0.25, 0.2}};
     for (const Case& c : cases) {
         Scene scene = parseScene(c.text, "reference-convergence.scene");
         ReferenceRenderer reference(context());
@@ -696,12 +716,43 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
                     c.name, noise, rmse[0], rmse[1], rmse[2], rmse[3], rmse[4], rel[0], rel[1], rel[2], rel[3], rel[4],
                     std::log2(rmse[0] / rmse[1]), std::log2(rmse[1] / rmse[2]), std::log2(rmse[2] / rmse[3]),
                     std::log2(rmse[3] / rmse[4]));
-        EXPECT_LT(rmse[4], rmse[0]) << c.name;
+        // It falls, or it has settled by 8 planes (within a quarter of the reference's noise).
+        EXPECT_LT(rmse[4], rmse[0] + 0.25 * noise) << c.name;
         for (int i = 1; i < 5; ++i)
             EXPECT_LT(rmse[i], 1.5 * rmse[i - 1] + noise) << c.name << " grows at " << counts[i] << " planes";
         EXPECT_LT(rmse[3], c.maxRmse64) << c.name;
         EXPECT_LT(rel[3], c.maxRelError64) << c.name;
     }
+}
+
+// A focus just above the floor: a ball lens (index 1.5) whose paraxial focus lies 0.05 above it
+// (its marginal rays' nearer still), lit straight down. The light on the floor around the axis
+// is what meets the floor (the deposits), not what plane j-1 cuts through the converging beam,
+// so it does not change with the planes and stays near the reference's. Receivers that looked
+// the light up on the plane before them had 1.41 and 1.05 times the reference's light over
+// |x|, |z| <= 0.1 at 32 and 256 planes (the deposits: 0.91 and 0.92; the rest is the caustic
+// spread over about two light texels, 0.03 each, beyond the square).
+TEST_F(Stability, FocusJustAboveTheFloorIsTheLightThatMeetsIt) {
+    std::string text = lensScene("material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.35 0  radius 0.2 } }\n",
+                                 32);
+    text.replace(text.find("light_scale 0.25"), 16, "light_scale 1");
+    Scene scene = parseScene(text, "focus-above-floor.scene");
+    const glm::dvec4 keepOut(0, 0.35, 0, 0.21);
+    ReferenceRenderer reference(context());
+    const double truth = floorFlux(scene, referenceImage(reference, scene), 0.1, keepOut).flux;
+    const int counts[2] = {32, 256};
+    double flux[2];
+    for (int k = 0; k < 2; ++k) {
+        scene.render.slices = counts[k];
+        const FloorFlux f = floorFlux(scene, render(scene), 0.1, keepOut);
+        ASSERT_GT(f.pixels, 30);
+        flux[k] = f.flux;
+    }
+    std::printf("[stability] focus just above the floor: light over |x|, |z| <= 0.1 at 32 and 256 planes %.4f %.4f, "
+                "reference %.4f (ratios %.2f %.2f)\n",
+                flux[0], flux[1], truth, flux[0] / truth, flux[1] / truth);
+    EXPECT_NEAR(flux[1], flux[0], 0.05 * flux[0]) << "the light on the floor changes with the planes";
+    for (int k = 0; k < 2; ++k) EXPECT_NEAR(flux[k], truth, 0.15 * truth) << counts[k] << " planes";
 }
 
 // Light focused inside glass, seen in a sharp highlight (Fig. 5a: roughness 0.03, its caustic

@@ -14,7 +14,7 @@
 namespace caustica {
 
 const std::vector<std::string>& overrideKeys() {
-    static const std::vector<std::string> keys = {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather"};
+    static const std::vector<std::string> keys = {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits"};
     return keys;
 }
 
@@ -50,6 +50,11 @@ std::string applyRenderValue(RenderSettings& r, const std::string& key, double v
     if (key == "gather") {
         if (value != 0.0 && value != 1.0) return fmt::format("'gather' must be 0 or 1, got {}", spelling);
         r.gather = value == 1.0;
+        return {};
+    }
+    if (key == "deposits") {
+        if (value != 0.0 && value != 1.0) return fmt::format("'deposits' must be 0 or 1, got {}", spelling);
+        r.deposits = value == 1.0;
         return {};
     }
     return fmt::format("unknown render parameter '{}'", key);

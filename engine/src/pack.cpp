@@ -141,6 +141,8 @@ PackedScene packScene(const Scene& scene) {
         } else {
             g.boxMin = gpu::vec4(glm::vec3(box.min), 0);
             g.boxMax = gpu::vec4(glm::vec3(box.max), 0);
+            if (!scene.materials[std::size_t(object.material)].transparent && out.receiverSlots < gpu::MAX_RECEIVER_SLOTS)
+                g.info.w = ++out.receiverSlots;
         }
         out.objects.push_back(g);
     }
@@ -229,6 +231,11 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     // plane to plane; each covers the union over the planes of the bounds' cross-section, so that
     // shadows and caustics cast from outside the view do not vanish. Texels are square and shared.
     const std::size_t lights = std::min<std::size_t>(scene.lights.size(), gpu::MAX_LIGHTS);
+    double widestSection = 0.0;  // the long side of the bounds' widest cross-section with a plane
+    for (int j = 0; j < slices; ++j) {
+        glm::dvec2 a, b;
+        if (crossSection(z0 + spacing * j, a, b)) widestSection = std::max({widestSection, b.x - a.x, b.y - a.y});
+    }
     std::vector<glm::dvec3> dirs(lights);
     std::vector<glm::dvec2> shear(lights), gridLo(lights), gridHi(lights);
     double texel = 0.0;
@@ -275,7 +282,7 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
                           float(scene.render.gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT));
     f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
     for (std::size_t i = 0; i < lights; ++i) {
-        f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), 0);
+        f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), widestSection >= kMinDepositTexels * texel ? 1.0f : 0.0f);
         f.lights[i].irradiance = gpu::vec4(glm::vec3(scene.lights[i].irradiance), 0);
         f.lights[i].grid = gpu::vec4(float(gridLo[i].x), float(gridLo[i].y), float(shear[i].x), float(shear[i].y));
     }

@@ -245,6 +245,7 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     s.lights = frame.counts.y;
     s.planes = std::uint32_t(std::max(1.0f, std::round(frame.sweep.z)));
     s.lightRays = frame.shading.w == float(gpu::LIGHT_SPLAT);
+    s.receiverSlots = s.lightRays ? packed.receiverSlots : 0u;
     s.bufferBytes[gpu::BINDING_FRAME] = sizeof(gpu::FrameParams);
     s.bufferBytes[gpu::BINDING_SHAPES] = arrayBytes(packed.shapes);
     s.bufferBytes[gpu::BINDING_PERTURBATIONS] = arrayBytes(packed.perturbations);
@@ -254,10 +255,12 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     return s;
 }
 
-// The splat targets of the forward light transport: LIGHT_FLUX_CHANNELS floats per texel and light.
+// The splat targets of the forward light transport and the receivers' deposits:
+// LIGHT_FLUX_CHANNELS floats per texel, light and (1 + receiver slots).
 static VkDeviceSize lightFluxBytes(const SweepSize& s) {
     return gpu::LIGHT_FLUX_HEADER * sizeof(float) + VkDeviceSize(gpu::LIGHT_FLUX_CHANNELS) * sizeof(float) *
-                                                        s.lightWidth * s.lightHeight * std::max<std::uint32_t>(1, s.lights);
+                                                        s.lightWidth * s.lightHeight * std::max<std::uint32_t>(1, s.lights) *
+                                                        (1 + s.receiverSlots);
 }
 
 // The forward transport's light rays on one plane: one per texel and light (two such buffers, for
@@ -494,7 +497,22 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     // Without float atomic adds the splat transport cannot run: the paper's gather takes over.
     if (frame.shading.w == float(gpu::LIGHT_SPLAT) && !ctx.atomicFloatAddSupported())
         frame.shading.w = float(gpu::LIGHT_GATHER);
-    const SweepSize size = sweepSize(frame, packed);
+    SweepSize size = sweepSize(frame, packed);
+    // Deposits on receivers where they fit; otherwise the receivers look the light up.
+    bool anyDeposits = false;
+    for (std::uint32_t l = 0; l < frame.counts.y; ++l) anyDeposits = anyDeposits || frame.lights[l].direction.w > 0.5f;
+    // The scene's `deposits`: receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) lit
+    // by the flux the light rays deposit on them, shaded after the sweep; without it, or where
+    // the deposits do not fit the device's limits, they look the light up.
+    if (!scene.render.deposits || !anyDeposits) size.receiverSlots = 0;
+    if (size.receiverSlots > 0) {
+        try {
+            checkResources(ctx, size);
+        } catch (const ResourceError&) {
+            size.receiverSlots = 0;
+        }
+    }
+    frame.counts.z = size.receiverSlots;
     checkResources(ctx, size);  // before anything is allocated
 
     RenderResult result;

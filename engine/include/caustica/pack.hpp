@@ -18,6 +18,9 @@ struct PackedScene {
     std::vector<gpu::GpuNode> nodes;  // one postfix program per object
     std::vector<gpu::GpuObject> objects;
     std::vector<gpu::GpuMaterial> materials;
+    // Opaque objects inside the bounds that have a slot for the light deposited on them
+    // (GpuObject.info.w), at most gpu::MAX_RECEIVER_SLOTS.
+    std::uint32_t receiverSlots = 0;
 };
 
 // Checks a scene model that did not come from the scene language (an embedding program built it):
@@ -46,6 +49,13 @@ bool crossSectionBox(const CameraCorners& corners, double z, glm::dvec2& lo, glm
 // small one) still resolves shadows and caustics over the bounds, instead of smearing one or two
 // texels' light over all of them.
 inline constexpr int kMinLightGridSize = 16;
+
+// Texels the bounds' widest cross-section with a plane must span (on its long side) for the
+// lights to deposit their flux on the receivers (GpuLight.direction.w): the light rays are one
+// per texel, and a receiver is lit by the rays that meet it. Light nearly across the view
+// shears the grid over far more than the bounds, so few rays meet them; there the receivers
+// look the light up on the plane before them instead.
+inline constexpr double kMinDepositTexels = 8.0;
 
 // Texels along the light grid's long side for the given image size (its long side) and
 // scene.render.lightScale: imageSize * lightScale, and kMinLightGridSize at the least.

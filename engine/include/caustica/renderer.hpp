@@ -41,6 +41,7 @@ struct SweepSize {
     std::uint32_t lights = 0;
     std::uint32_t planes = 0;
     bool lightRays = true;              // the forward light transport, which keeps a ray per light texel
+    std::uint32_t receiverSlots = 0;    // receivers the forward transport deposits light on (PackedScene)
     std::uint64_t bufferBytes[6] = {};  // bindings 0-5 as uploaded (each at least 16 bytes)
 };
 

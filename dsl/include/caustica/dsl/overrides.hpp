@@ -8,7 +8,7 @@
 
 namespace caustica {
 
-// Keys accepted by applyOverride: width, height, slices, filter, light_scale, max_gain, gather.
+// Keys accepted by applyOverride: width, height, slices, filter, light_scale, max_gain, gather, deposits.
 const std::vector<std::string>& overrideKeys();
 
 // Throws std::invalid_argument naming the key and the allowed range when the key is unknown or the

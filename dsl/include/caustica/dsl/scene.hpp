@@ -112,6 +112,7 @@ struct RenderSettings {
     double lightScale = 1.0; // light grid resolution relative to the image
     double maxGain = 64.0;   // bound on the caustic gain of the gather transport: per plane, and in total
     bool gather = false;     // light transport: false = forward splat (conserves energy), true = the paper's backward gather
+    bool deposits = true;    // forward transport: receivers lit by the flux the light rays deposit where they meet them
 };
 
 struct Bounds {
