@@ -755,6 +755,30 @@ TEST_F(Stability, FocusJustAboveTheFloorIsTheLightThatMeetsIt) {
     for (int k = 0; k < 2; ++k) EXPECT_NEAR(flux[k], truth, 0.15 * truth) << counts[k] << " planes";
 }
 
+// The camera inside a water ellipsoid sees the floor through the water's surface: the light on
+// that floor arrives refracted down through the water, converging, and a receiver that read the
+// plane before it saw 0.77, 0.88, 0.84 and 0.79 of the reference's light at 16, 64, 256 and 1024
+// planes (64 x 48). With the deposits it is 0.95 at every count; here, the image's mean at 16 and
+// at 256 planes within 2 % of each other.
+TEST_F(Stability, CameraInsideWaterDoesNotDependOnThePlanes) {
+    Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/tests/scenes/extreme/camera-inside-object.scene");
+    scene.render.width = 64;
+    scene.render.height = 48;
+    double mean[2];
+    const int counts[2] = {16, 256};
+    for (int k = 0; k < 2; ++k) {
+        scene.render.slices = counts[k];
+        const ImageRGBA img = render(scene);
+        double sum = 0.0;
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) sum += luminance(img.at(x, y));
+        mean[k] = sum / (img.width * img.height);
+    }
+    std::printf("[stability] camera inside water: mean %.4f at 16 planes, %.4f at 256\n", mean[0], mean[1]);
+    EXPECT_GT(mean[0], 0.05);
+    EXPECT_NEAR(mean[1], mean[0], 0.02 * mean[0]);
+}
+
 // Light focused inside glass, seen in a sharp highlight (Fig. 5a: roughness 0.03, its caustic
 // near the back face): the light buffer there holds a large intensity and the mean of many
 // directions. The highlight lobe widens to the light's spread and to the normal's turn across the
