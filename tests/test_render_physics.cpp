@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include <caustica/dsl/parser.hpp>
+#include <caustica/pack.hpp>
 #include <caustica/renderer.hpp>
 
 #include "optics_test.hpp"
@@ -75,6 +76,34 @@ TEST_F(SweepPhysics, LambertianFloorRadiance) {
                 ++checked;
             }
         EXPECT_GT(checked, 1000);
+    }
+}
+
+// Receivers beyond the deposits' slots (the first gpu::MAX_RECEIVER_SLOTS opaque objects inside
+// the bounds) look the light up on the plane before them: a floor declared after nine small
+// opaque balls (out of view, their shadows too) has no slot, one declared before them has;
+// both are E cos(theta)/pi.
+TEST_F(SweepPhysics, ReceiversBeyondTheDepositSlotsAreLitToo) {
+    std::string balls;
+    for (int i = 0; i < 9; ++i)
+        balls += fmt::format("object ball{} {{ material white  sphere {{ center {} 0.3 -1.4  radius 0.03 }} }}\n", i,
+                             -1.2 + 0.3 * i);
+    const std::string base = floorScene(30.0);
+    const std::string floor = "object floor { material white  plane { point 0 0 0  normal 0 1 0 } }\n";
+    const std::string withoutFloor = base.substr(0, base.find("object floor"));
+    const double expected = 2.0 * std::cos(glm::radians(30.0)) / kPi;
+    for (bool floorFirst : {true, false}) {
+        const Scene scene = parseScene(withoutFloor + (floorFirst ? floor + balls : balls + floor), "slots.scene");
+        const PackedScene packed = packScene(scene);
+        ASSERT_EQ(packed.receiverSlots, gpu::MAX_RECEIVER_SLOTS);
+        EXPECT_EQ(packed.objects[floorFirst ? 0 : 9].info.w, floorFirst ? 1u : 0u);
+        const ImageRGBA img = render(scene);
+        double worst = 0.0;
+        for (int y = 8; y < img.height - 8; ++y)
+            for (int x = 8; x < img.width - 8; ++x)
+                worst = std::max(worst, std::abs(img.at(x, y)[1] - expected) / expected);
+        std::printf("[physics] floor %s the nine balls: worst relative error %.2g\n", floorFirst ? "before" : "after", worst);
+        EXPECT_LT(worst, 0.02) << (floorFirst ? "with a slot" : "without a slot");
     }
 }
 
