@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <map>
-#include <tuple>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -105,6 +105,31 @@ TEST_F(SweepPhysics, ReceiversBeyondTheDepositSlotsAreLitToo) {
         std::printf("[physics] floor %s the nine balls: worst relative error %.2g\n", floorFirst ? "before" : "after", worst);
         EXPECT_LT(worst, 0.02) << (floorFirst ? "with a slot" : "without a slot");
     }
+}
+
+// Deposits that do not fit the device are left out, the renderer says why, and the receivers look
+// the light up instead. On lavapipe (maxStorageBufferRange 128 MiB) a light grid of about 2048 x
+// 1536 texels fits the light flux buffer (24 bytes a texel) but not with one receiver's deposits
+// as well; a device with a larger range renders with deposits. The floor is E cos/pi either way.
+TEST_F(SweepPhysics, DepositsThatDoNotFitAreLeftOutAndSaidSo) {
+    std::string text = floorScene(30.0, 2);
+    text.replace(text.find("width 64 height 48"), 18, "width 512 height 384  light_scale 4");
+    const Scene scene = parseScene(text, "big-grid.scene");
+    Renderer renderer(test::sharedContext());
+    const RenderResult r = renderer.render(scene);
+    const double expected = 2.0 * std::cos(glm::radians(30.0)) / kPi;
+    if (r.receiverSlots == 0) {
+        EXPECT_NE(r.depositsLeftOut.find("maxStorageBufferRange"), std::string::npos) << r.depositsLeftOut;
+    } else {
+        EXPECT_TRUE(r.depositsLeftOut.empty()) << r.depositsLeftOut;
+    }
+    std::printf("[physics] a %ux%u light grid: %s\n", makeFrameParams(scene).image.z, makeFrameParams(scene).image.w,
+                r.receiverSlots ? "with deposits" : r.depositsLeftOut.c_str());
+    double worst = 0.0;
+    for (int y = 64; y < r.image.height - 64; y += 8)
+        for (int x = 64; x < r.image.width - 64; x += 8)
+            worst = std::max(worst, std::abs(r.image.at(x, y)[1] - expected) / expected);
+    EXPECT_LT(worst, 0.02);
 }
 
 // A floor seen from just above it, lit at 40 degrees, with light texels coarser than the floor's

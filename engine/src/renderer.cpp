@@ -505,17 +505,21 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     // by the flux the light rays deposit on them, shaded after the sweep; without it, or where
     // the deposits do not fit the device's limits, they look the light up.
     if (!scene.render.deposits || !anyDeposits) size.receiverSlots = 0;
+    std::string depositsLeftOut;
     if (size.receiverSlots > 0) {
         try {
             checkResources(ctx, size);
-        } catch (const ResourceError&) {
+        } catch (const ResourceError& e) {
             size.receiverSlots = 0;
+            depositsLeftOut = e.what();
         }
     }
     frame.counts.z = size.receiverSlots;
     checkResources(ctx, size);  // before anything is allocated
 
     RenderResult result;
+    result.receiverSlots = size.receiverSlots;
+    result.depositsLeftOut = depositsLeftOut;
     result.memory = estimateMemory(size);
     result.planes = int(size.planes);
 

@@ -120,6 +120,8 @@ struct RenderResult {
     std::uint64_t lightTexelsInGrid = 0;  // ... and the texels of the whole grids on those planes
     MemoryEstimate memory;
     std::vector<LightLedger> lightLedger;  // per light, with the forward transport; empty with the gather
+    std::uint32_t receiverSlots = 0;       // receivers lit by deposits (0: every receiver looked the light up)
+    std::string depositsLeftOut;           // why the scene's receivers could have had deposits but had none ("" = they had, or could not)
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
 };
 
