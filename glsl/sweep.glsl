@@ -295,17 +295,20 @@ LightSample lightAt(vec3 p, uint light, uint j, int medium) {
 }
 
 // Whether the column of texel t of light `light` meets receiver o near p: where it crosses the
-// tangent plane at p (outward normal nOut) lies, a little below it, inside o. Columns that miss
-// the receiver (beyond the bounds, past an edge) hold no deposits of its surface around p.
+// tangent plane at p (outward normal nOut) lies just under the surface (a flat receiver, one the
+// bounds clip to a thin layer), or the column enters o within three texels of that crossing (a
+// curved one). Columns that miss the receiver (beyond the bounds, past an edge, past a ball's
+// outline as the light sees it) hold no deposits of its surface around p.
 bool columnMeetsReceiver(ivec2 t, vec3 p, vec3 nOut, int o, uint light) {
     vec3 l = frame.lights[light].direction.xyz, c = lightTexelPoint(t, 0u, light);
     float ln = dot(l, nOut);
     // Along the tangent plane (the column grazes it): the column's point nearest p.
     vec3 q = abs(ln) > 1e-3 ? c + l * (dot(p - c, nOut) / ln) : c + l * dot(p - c, l);
-    // Just below the surface (a receiver the bounds clip to a thin layer), and a texel below it
-    // (a curved one: the tangent plane lies outside a convex surface).
-    float near = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz);
-    return classify(q - nOut * near) == o || classify(q - nOut * max(frame.lightGrid.z, frame.lightGrid.w)) == o;
+    if (classify(q - nOut * (1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz))) == o) return true;
+    float reach = 3.0 * max(frame.lightGrid.z, frame.lightGrid.w) / max(abs(ln), 0.2);
+    for (int k = 0; k < 16; ++k)
+        if (classify(q + l * (reach * ((float(k) + 0.5) / 8.0 - 1.0))) == o) return true;
+    return false;
 }
 
 // The light of light `light` deposited on receiver o (which has a slot) around p, bilinear in
@@ -335,6 +338,13 @@ DepositSample depositedLight(vec3 p, vec3 nOut, int o, uint light) {
         uint i = base + texelOffset(t);
         vec3 fl = vec3(lightFlux[i], lightFlux[i + c], lightFlux[i + 2u * c]);
         vec3 ds = vec3(lightFlux[i + 3u * c], lightFlux[i + 4u * c], lightFlux[i + 5u * c]);
+        // Rays that travel out of the surface here met another face on the same column (the one
+        // the light meets first, an opaque ball's lit side behind its dark side): none of it
+        // reaches this face, which counts the texel as dark.
+        if (dot(ds, nOut) > 0.0) {
+            fl = vec3(0.0);
+            ds = vec3(0.0);
+        }
         for (int set = 0; set < 2; ++set) {
             if (set == 1 && !columnMeetsReceiver(t, p, nOut, o, light)) continue;
             flux[set] += bw * fl;

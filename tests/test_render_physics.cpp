@@ -79,6 +79,52 @@ TEST_F(SweepPhysics, LambertianFloorRadiance) {
     }
 }
 
+// An opaque white ball lit from the side, seen with its dark side: the lit side is
+// albedo E cos(theta) / pi, the side facing away from the light is dark. The light's columns
+// through the dark side meet the lit side first and hold its deposits (the deposits are kept by
+// column), which must not light the dark side; and a column that passes the ball's outline (as
+// the light sees it) and lands on the floor must not darken the lit side next to it.
+TEST_F(SweepPhysics, OpaqueBallIsLitOnItsLitSideOnly) {
+    const Scene scene = parseScene(R"(
+render { width 96 height 72 slices 64 }
+camera { eye 0 1.5 3  target 0 0.4 0  up 0 1 0  fov 35 }
+light { direction 0.85 -0.5 -0.2  irradiance 2 2 2 }
+bounds { min -2 -0.05 -2  max 2 1.5 2 }
+environment { radiance 0 0 0 }
+material white { albedo 0.8 0.8 0.8  schlick 1 }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+object ball { material white  sphere { center 0 0.5 0  radius 0.4 } }
+)",
+                                   "opaque-ball.scene");
+    const ImageRGBA img = render(scene);
+    const glm::dvec3 light = glm::normalize(glm::dvec3(0.85, -0.5, -0.2)), centre(0, 0.5, 0);
+    double worstLit = 0.0, brightestDark = 0.0;
+    int lit = 0, dark = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const Ray ray = pixelRay(scene, x, y);
+            const glm::dvec3 oc = ray.origin - centre;
+            const double b = glm::dot(oc, ray.dir), c = glm::dot(oc, oc) - 0.16;
+            if (b * b - c < 0.0) continue;
+            const glm::dvec3 n = glm::normalize(ray.origin + (-b - std::sqrt(b * b - c)) * ray.dir - centre);
+            const double cosine = -glm::dot(n, light);
+            if (cosine > 0.3) {
+                const double expected = 0.8 * 2.0 * cosine / kPi;
+                worstLit = std::max(worstLit, std::abs(img.at(x, y)[1] - expected) / expected);
+                ++lit;
+            } else if (cosine < -0.1) {
+                brightestDark = std::max(brightestDark, double(img.at(x, y)[1]));
+                ++dark;
+            }
+        }
+    std::printf("[physics] opaque ball lit from the side: lit side worst relative error %.2g over %d pixels, dark side "
+                "at most %.3g over %d\n", worstLit, lit, brightestDark, dark);
+    EXPECT_GT(lit, 100);
+    EXPECT_GT(dark, 100);
+    EXPECT_LT(worstLit, 0.02);
+    EXPECT_LT(brightestDark, 1e-3);
+}
+
 // Receivers beyond the deposits' slots (the first gpu::MAX_RECEIVER_SLOTS opaque objects inside
 // the bounds) look the light up on the plane before them: a floor declared after nine small
 // opaque balls (out of view, their shadows too) has no slot, one declared before them has;
