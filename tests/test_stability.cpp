@@ -594,7 +594,8 @@ object ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.25 }} }}
     // rendered here: too slow on a CPU device).
     for (int size : {4096, 8192}) {
         const Scene s = parseScene(scene(size, size, 16, 40), "huge.scene");
-        const SweepSize sweep = sweepSize(makeFrameParams(s), packScene(s));
+        SweepSize sweep = sweepSize(makeFrameParams(s), packScene(s));
+        fitReceiverDeposits(context(), sweep);  // as the renderer does: without them where they do not fit
         const MemoryEstimate m = estimateMemory(sweep);
         try {
             checkResources(context(), sweep);

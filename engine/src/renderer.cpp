@@ -362,6 +362,17 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
     }
 }
 
+std::string fitReceiverDeposits(const vk::Context& context, SweepSize& size) {
+    if (size.receiverSlots == 0) return {};
+    try {
+        checkResources(context, size);
+        return {};
+    } catch (const ResourceError& e) {
+        size.receiverSlots = 0;
+        return e.what();
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 
 struct Renderer::Impl {
@@ -505,15 +516,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     // by the flux the light rays deposit on them, shaded after the sweep; without it, or where
     // the deposits do not fit the device's limits, they look the light up.
     if (!scene.render.deposits || !anyDeposits) size.receiverSlots = 0;
-    std::string depositsLeftOut;
-    if (size.receiverSlots > 0) {
-        try {
-            checkResources(ctx, size);
-        } catch (const ResourceError& e) {
-            size.receiverSlots = 0;
-            depositsLeftOut = e.what();
-        }
-    }
+    const std::string depositsLeftOut = fitReceiverDeposits(ctx, size);
     frame.counts.z = size.receiverSlots;
     checkResources(ctx, size);  // before anything is allocated
 

@@ -64,6 +64,11 @@ MemoryEstimate estimateMemory(const SweepSize& size);
 // (VK_EXT_memory_budget where present).
 void checkResources(const vk::Context& context, const SweepSize& size);
 
+// Leaves the receivers' deposits out of `size` where the sweep with them does not pass
+// checkResources; returns why ("" where they fit, or there are none). Renderer::render does
+// this before checking the sweep itself.
+std::string fitReceiverDeposits(const vk::Context& context, SweepSize& size);
+
 struct RenderOptions {
     // Called after each submission with the planes done so far and the plane count.
     std::function<void(int planesDone, int planes)> progress;
