@@ -27,9 +27,9 @@ CAUSTICA_CONST BINDING_MATERIALS = 5;        // GpuMaterial[]
 CAUSTICA_CONST BINDING_LIGHT_INTENSITY = 6;  // image2DArray rgba32f: rgb intensity; layer 2*light + (plane & 1)
 CAUSTICA_CONST BINDING_LIGHT_DIRECTION = 7;  // image2DArray rgba32f: xyz direction, w = index of refraction
 CAUSTICA_CONST BINDING_VIEW_POSITION = 8;    // image2D rgba32f: xyz position, w = state (see VIEW_*)
-CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, w = medium (material index + 1, 0 = outside)
+CAUSTICA_CONST BINDING_VIEW_DIRECTION = 9;   // image2D rgba32f: xyz direction, w = medium (object index + 1, 0 = outside; at VIEW_RECEIVER the receiver + 1)
 CAUSTICA_CONST BINDING_VIEW_RADIANCE = 10;   // image2D rgba32f: rgb accumulated radiance, a = opacity
-CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path
+CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput of the path, w = beam widening (at VIEW_RECEIVER the surface's object)
 CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: the ledger, then the flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
 CAUSTICA_CONST BINDING_LIGHT_RAYS = 13;      // vec4[]: the forward transport's light rays on even planes (LIGHT_RAY_VEC4S per ray and light)
 CAUSTICA_CONST BINDING_LIGHT_RAYS_ODD = 14;  // vec4[]: the same on odd planes (two buffers: each stays within maxStorageBufferRange longer)
