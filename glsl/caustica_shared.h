@@ -111,7 +111,7 @@ struct GpuMaterial {
 };
 
 struct GpuLight {
-    vec4 direction;   // world space, unit, the direction of travel; w = 1: it deposits on receivers (kMinDepositTexels)
+    vec4 direction;   // world space, unit, the direction of travel; w = 1: it deposits on receivers (render.deposits, kMinDepositTexels)
     vec4 irradiance;  // rgb; w = 0
     // The light's grid: texel (u, v) of plane j lies at camera-space x, y = grid.xy + (u, v) *
     // texel + j * grid.zw. The shear grid.zw follows the light, so light that is not refracted

@@ -50,16 +50,18 @@ bool rayMeetsObjects(vec3 x, vec3 d) {
     return false;
 }
 
+// Whether object o's box meets the box lo..hi.
+bool objectBoxMeets(uint o, vec3 lo, vec3 hi) {
+    return all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo));
+}
+
 // Whether the box around segment a-b, grown by `margin`, meets the box of a transparent object:
 // away from them light travels straight and unabsorbed, and the medium need not be sampled.
 bool nearTransparent(vec3 a, vec3 b, float margin) {
     if (!HAS_TRANSPARENT) return false;  // specialized: no media at all
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
-    for (uint o = 0u; o < frame.counts.x; ++o) {
-        if (materials[objects[o].info.z].absorption.w <= 0.0) continue;
-        if (all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo)))
-            return true;
-    }
+    for (uint o = 0u; o < frame.counts.x; ++o)
+        if (materials[objects[o].info.z].absorption.w > 0.0 && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
 
@@ -129,11 +131,8 @@ vec2 lightColumnCoord(vec3 p, uint light) {
 bool nearReceiver(vec3 a, vec3 b, float margin) {
     if (frame.counts.z == 0u) return false;
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
-    for (uint o = 0u; o < frame.counts.x; ++o) {
-        if (receiverSlot(int(o)) < 0) continue;
-        if (all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo)))
-            return true;
-    }
+    for (uint o = 0u; o < frame.counts.x; ++o)
+        if (receiverSlot(int(o)) >= 0 && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
 

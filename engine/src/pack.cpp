@@ -232,10 +232,6 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     // shadows and caustics cast from outside the view do not vanish. Texels are square and shared.
     const std::size_t lights = std::min<std::size_t>(scene.lights.size(), gpu::MAX_LIGHTS);
     double widestSection = 0.0;  // the long side of the bounds' widest cross-section with a plane
-    for (int j = 0; j < slices; ++j) {
-        glm::dvec2 a, b;
-        if (crossSection(z0 + spacing * j, a, b)) widestSection = std::max({widestSection, b.x - a.x, b.y - a.y});
-    }
     std::vector<glm::dvec3> dirs(lights);
     std::vector<glm::dvec2> shear(lights), gridLo(lights), gridHi(lights);
     double texel = 0.0;
@@ -252,6 +248,7 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
         for (int j = 0; j < slices; ++j) {
             glm::dvec2 a, b;
             if (!crossSection(z0 + spacing * j, a, b)) continue;
+            widestSection = std::max({widestSection, b.x - a.x, b.y - a.y});
             a -= double(j) * shear[i];
             b -= double(j) * shear[i];
             gridLo[i] = any ? glm::min(gridLo[i], a) : a;
@@ -281,8 +278,11 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f,
                           float(scene.render.gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT));
     f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
+    // The lights deposit on the receivers unless the scene says not to, or the grid is too coarse
+    // for the bounds (kMinDepositTexels).
+    const bool deposits = scene.render.deposits && widestSection >= kMinDepositTexels * texel;
     for (std::size_t i = 0; i < lights; ++i) {
-        f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), widestSection >= kMinDepositTexels * texel ? 1.0f : 0.0f);
+        f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), deposits ? 1.0f : 0.0f);
         f.lights[i].irradiance = gpu::vec4(glm::vec3(scene.lights[i].irradiance), 0);
         f.lights[i].grid = gpu::vec4(float(gridLo[i].x), float(gridLo[i].y), float(shear[i].x), float(shear[i].y));
     }

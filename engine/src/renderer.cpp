@@ -245,7 +245,11 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     s.lights = frame.counts.y;
     s.planes = std::uint32_t(std::max(1.0f, std::round(frame.sweep.z)));
     s.lightRays = frame.shading.w == float(gpu::LIGHT_SPLAT);
-    s.receiverSlots = s.lightRays ? packed.receiverSlots : 0u;
+    // Deposits with the forward transport, where the lights make them (makeFrameParams: the
+    // scene's `deposits` and a grid fine enough for the bounds).
+    bool deposits = false;
+    for (std::uint32_t l = 0; l < s.lights; ++l) deposits = deposits || frame.lights[l].direction.w > 0.5f;
+    s.receiverSlots = s.lightRays && deposits ? packed.receiverSlots : 0u;
     s.bufferBytes[gpu::BINDING_FRAME] = sizeof(gpu::FrameParams);
     s.bufferBytes[gpu::BINDING_SHAPES] = arrayBytes(packed.shapes);
     s.bufferBytes[gpu::BINDING_PERTURBATIONS] = arrayBytes(packed.perturbations);
@@ -509,13 +513,8 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     if (frame.shading.w == float(gpu::LIGHT_SPLAT) && !ctx.atomicFloatAddSupported())
         frame.shading.w = float(gpu::LIGHT_GATHER);
     SweepSize size = sweepSize(frame, packed);
-    // Deposits on receivers where they fit; otherwise the receivers look the light up.
-    bool anyDeposits = false;
-    for (std::uint32_t l = 0; l < frame.counts.y; ++l) anyDeposits = anyDeposits || frame.lights[l].direction.w > 0.5f;
-    // The scene's `deposits`: receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) lit
-    // by the flux the light rays deposit on them, shaded after the sweep; without it, or where
-    // the deposits do not fit the device's limits, they look the light up.
-    if (!scene.render.deposits || !anyDeposits) size.receiverSlots = 0;
+    // Receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) are lit by the flux the light
+    // rays deposit on them where the deposits fit; otherwise they look the light up.
     const std::string depositsLeftOut = fitReceiverDeposits(ctx, size);
     frame.counts.z = size.receiverSlots;
     checkResources(ctx, size);  // before anything is allocated
