@@ -1,6 +1,6 @@
 # The engine: packing of scene models for the GPU, the CPU evaluator, the Vulkan plane sweep.
 # It knows nothing of the command line; the `caustica` program lives in cli/.
-file(GLOB CAUSTICA_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB_RECURSE CAUSTICA_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(caustica_engine STATIC ${CAUSTICA_ENGINE_SOURCES})
 target_include_directories(caustica_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(caustica_engine PUBLIC caustica_dsl caustica_glsl Vulkan::Headers fmt::fmt

@@ -33,6 +33,13 @@ CAUSTICA_CONST BINDING_VIEW_THROUGHPUT = 11; // image2D rgba32f: rgb throughput 
 CAUSTICA_CONST BINDING_LIGHT_FLUX = 12;      // float[]: the ledger, then the flux splatted onto the next plane (LIGHT_FLUX_CHANNELS per texel and light)
 CAUSTICA_CONST BINDING_LIGHT_RAYS = 13;      // vec4[]: the forward transport's light rays on even planes (LIGHT_RAY_VEC4S per ray and light)
 CAUSTICA_CONST BINDING_LIGHT_RAYS_ODD = 14;  // vec4[]: the same on odd planes (two buffers: each stays within maxStorageBufferRange longer)
+CAUSTICA_CONST BINDING_VIEW_RECORDS = 15;    // vec4[]: the light queries the view rays leave (VIEW_RECORD_VEC4S per record, VIEW_RECORDS_PER_PIXEL per pixel)
+CAUSTICA_CONST BINDING_RECORD_INDEX = 16;    // uint[]: the records bucketed by plane (see RECORD_INDEX_*)
+CAUSTICA_CONST BINDING_RECORD_DISPATCH = 17; // uint[]: per plane the indirect dispatch (x, y, z) that answers its records
+CAUSTICA_CONST BINDING_LIGHT_PLAN = 18;      // uvec4[]: per light and plane, the texels whose rays the light passes step (x0, y0, x1, y1)
+CAUSTICA_CONST BINDING_LIGHT_QUEUE = 19;     // uint[]: per light, plane and queue the rays counted, then per light and queue the rays to step (see LIGHT_QUEUE_*)
+CAUSTICA_CONST BINDING_LIGHT_QUEUE_DISPATCH = 20;  // uint[]: per light, plane and queue the indirect dispatch (x, y, z) that steps them
+CAUSTICA_CONST BINDING_COUNT = 21;
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;
@@ -54,6 +61,38 @@ CAUSTICA_CONST MAX_SPLAT_RADIUS = 4;     // widest footprint of a light ray's sp
 // after the splat targets, for the first MAX_RECEIVER_SLOTS opaque objects (GpuObject.info.w).
 CAUSTICA_CONST MAX_RECEIVER_SLOTS = 8;
 
+// The view rays are traced through the whole sweep in one dispatch (view_trace.comp); where
+// they need the light of a plane (a highlight on glass, a receiver that looks the light up) they
+// leave a record, answered by view_answer.comp right after that plane's light is resolved.
+// Record: (point xyz, plane), (normal facing the ray xyz, medium + 1), (towards the eye xyz,
+// highlight roughness or RECORD_RECEIVER), (path throughput rgb, object crossed into + 1). An
+// answered record holds (radiance rgb, RECORD_ANSWERED) in its first vec4. The records come from
+// a pool of VIEW_RECORDS_PER_PIXEL per pixel on average (FrameParams.counts.w); each pixel's form
+// a list.
+CAUSTICA_CONST VIEW_RECORD_VEC4S = 4;
+CAUSTICA_CONST VIEW_RECORDS_PER_PIXEL = 4;
+CAUSTICA_CONST VIEW_ANSWER_GROUP = WORKGROUP_X * WORKGROUP_Y;  // records answered per workgroup
+#define RECORD_ANSWERED (-1.0)  // in an answered record's first w: its rgb is the radiance it adds
+#define RECORD_RECEIVER (-1.0)  // in the third w: a receiver's light, not a highlight
+// The record index: a header (records dropped beyond the pool, records taken), then per plane the
+// count, the first sorted slot and a fill counter, per pixel its first record + 1, per record the
+// next of its pixel + 1, and the record ids sorted by plane.
+CAUSTICA_CONST RECORD_INDEX_HEADER = 4;
+CAUSTICA_CONST RECORD_INDEX_DROPPED = 0;
+CAUSTICA_CONST RECORD_INDEX_TOTAL = 1;
+
+// light_classify.comp sorts the light rays of a plane into queues by the work their step needs,
+// so that each light_splat.comp pipeline runs only the code its rays need (on CPU drivers every
+// branch of a shader runs for every lane): rays whose step comes near a transparent object (media
+// to cross, refraction), rays that go straight but may meet a receiver or an opaque object, and
+// rays that go straight through empty space and land near resolved texels. Rays that go straight
+// and land where nothing is resolved are moved by the classifier itself.
+CAUSTICA_CONST LIGHT_QUEUE_MEDIA = 0;
+CAUSTICA_CONST LIGHT_QUEUE_RECEIVER = 1;
+CAUSTICA_CONST LIGHT_QUEUE_STRAIGHT = 2;
+CAUSTICA_CONST LIGHT_QUEUES = 3;
+CAUSTICA_CONST LIGHT_QUEUE_GROUP = WORKGROUP_X * WORKGROUP_Y;  // rays stepped per workgroup
+
 // How light is carried from plane to plane (FrameParams.shading.w).
 CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: light rays keep their own state and splat their flux onto each plane (conserves energy)
 CAUSTICA_CONST LIGHT_GATHER = 1;  // backward: the paper's back-trace and per-plane area ratio
@@ -69,6 +108,7 @@ CAUSTICA_CONST SPEC_HAS_REFRACTION = 103;     // bool: some transparent material
 CAUSTICA_CONST SPEC_HAS_ABSORPTION = 104;     // bool: some transparent material absorbs
 CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (default ~0u: FrameParams.counts.y)
 CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can meet no object box (default off)
+CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
 
 // Node opcodes of an object's postfix program.
 CAUSTICA_CONST NODE_SHAPE = 0;      // push shape `arg`
@@ -131,7 +171,7 @@ struct FrameParams {
     vec4 boundsMin;
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
-    uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = 0
+    uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = view records per pixel (0: none)
     GpuLight lights[MAX_LIGHTS];
 };
 
@@ -150,6 +190,10 @@ struct SweepPush {
     // Forward light pass: the texels of plane j-1 whose unrefracted light can land on swept ones
     // of plane j (a light ray still on its own texel outside them is unchanged by this plane).
     uvec4 sources;
+    // Light passes: the texels of plane j whose light is resolved into the light images (the
+    // others are read by no lookup; flux splatted there is dropped). View trace: x, y = the first
+    // and last plane stepped.
+    uvec4 resolved;
 };
 
 #ifdef __cplusplus
@@ -162,7 +206,7 @@ static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, image) == 160);
 static_assert(offsetof(FrameParams, lights) == 192);
 static_assert(sizeof(FrameParams) == 192 + 48 * MAX_LIGHTS);
-static_assert(sizeof(SweepPush) == 64);
+static_assert(sizeof(SweepPush) == 80);
 }  // namespace caustica::gpu
 #endif
 

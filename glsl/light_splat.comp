@@ -1,6 +1,5 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_shader_atomic_float : require
 // Light pass for plane j, forward (LIGHT_SPLAT): every light ray moves from plane j-1 to plane j
 // along its own direction, bent by the index gradient and attenuated on the way, and splats its
 // flux onto the texels around where it lands, over a footprint as wide as the spacing of its
@@ -10,62 +9,7 @@
 // direction, rays that meet at a focus part again behind it, and beams that cross pass through
 // each other. A ray that meets a receiver deposits its flux where it met it (see
 // depositedLight in sweep.glsl), and ends.
-#include "sweep.glsl"
-
-// Tent weight of tap k around x with half-width h.
-float tent(float k, float x, float h) { return max(0.0, 1.0 - abs(k - x) / h); }
-
-// Adds w times the flux (and its luminance times the direction) to texel t of the targets at
-// `base` (planeFluxBase or receiverFluxBase). On plane j, flux landing outside the swept texels
-// has left the bounds (it was refracted inside them): it never comes back and no receiver sees
-// it.
-void splat(uint base, bool onPlane, ivec2 t, float w, vec3 flux, vec3 d) {
-    if (w <= 0.0 || (onPlane ? !sweptTexel(t) : !inLightGrid(t))) return;
-    float lum = dot(flux, vec3(1.0 / 3.0));
-    uint i = base + texelOffset(t), c = lightTexels();
-    atomicAdd(lightFlux[i], w * flux.r);
-    atomicAdd(lightFlux[i + c], w * flux.g);
-    atomicAdd(lightFlux[i + 2u * c], w * flux.b);
-    atomicAdd(lightFlux[i + 3u * c], w * lum * d.x);
-    atomicAdd(lightFlux[i + 4u * c], w * lum * d.y);
-    atomicAdd(lightFlux[i + 5u * c], w * lum * d.z);
-}
-
-// Splats the flux over the tent of half-width h around f (grid coordinates), normalised so that
-// all of it lands.
-void splatTent(uint base, bool onPlane, vec2 f, vec2 h, vec3 flux, vec3 d) {
-    ivec2 lo = ivec2(ceil(f - h)), hi = ivec2(floor(f + h));
-    float sumX = 0.0, sumY = 0.0;
-    for (int x = lo.x; x <= hi.x; ++x) sumX += tent(float(x), f.x, h.x);
-    for (int y = lo.y; y <= hi.y; ++y) sumY += tent(float(y), f.y, h.y);
-    if (sumX <= 0.0 || sumY <= 0.0) return;
-    for (int y = lo.y; y <= hi.y; ++y) {
-        float wy = tent(float(y), f.y, h.y) / sumY;
-        if (wy <= 0.0) continue;
-        for (int x = lo.x; x <= hi.x; ++x) splat(base, onPlane, ivec2(x, y), wy * tent(float(x), f.x, h.x) / sumX, flux, d);
-    }
-}
-
-// Light that was not refracted lands on its own texel: snap float noise away, so that one texel
-// takes the flux instead of four.
-vec2 snapToTexel(vec2 f) {
-    vec2 nearest = round(f);
-    return all(lessThan(abs(f - nearest), vec2(1e-3))) ? nearest : f;
-}
-
-// Books light the transport cannot follow (luminance) in the ledger of light `light`.
-void book(uint light, uint entry, vec3 flux) {
-    float lum = dot(flux, vec3(1.0 / 3.0));
-    if (lum > 0.0) atomicAdd(lightFlux[light * LIGHT_LEDGER_FLOATS + entry], lum);
-}
-
-// Where a ray of plane j-1 lands on plane j if it goes straight on (grid coordinates): the grid is
-// sheared along the light, so light that is not refracted stays on its texel.
-vec2 straightOn(LightRay r, uint light) {
-    float df = max(dot(r.dir, frame.forward.xyz), 1e-3);
-    vec2 lateral = vec2(dot(r.dir, frame.right.xyz), dot(r.dir, frame.up.xyz)) * (frame.sweep.y / df);
-    return r.pos + (lateral - frame.lights[light].grid.zw) / frame.lightGrid.zw;
-}
+#include "light.glsl"
 
 // The spacing on plane j of the rays next to ray t along `axis`: the shorter of the two one-sided
 // differences, so that at the rim of a lens (one neighbour refracted, the other not) the ray's
@@ -89,11 +33,16 @@ vec2 neighbourSpacing(ivec2 t, ivec2 axis, vec2 here, uint light, uint j) {
 }
 
 
+// The queue this pipeline steps (light_classify.comp): LIGHT_QUEUE_RECEIVER leaves out the code
+// of media, LIGHT_QUEUE_STRAIGHT that of receivers too.
+layout(constant_id = SPEC_LIGHT_QUEUE) const uint QUEUE = LIGHT_QUEUE_MEDIA;
+
 void main() {
-    bool run;
-    ivec2 t = dispatchTexel(run);  // the rays that may be refracted by now, by their first texel
-    if (!run) return;
     uint light = push.light, j = push.plane;
+    uint i = gl_WorkGroupID.x * LIGHT_QUEUE_GROUP + gl_LocalInvocationIndex;
+    if (i >= lightQueue[queueSlot(light, j, QUEUE)]) return;
+    uint texel = lightQueue[queueEntry(light, QUEUE, i)];
+    ivec2 t = ivec2(texel % uint(lightGridSize().x), texel / uint(lightGridSize().x));
     LightRay ray = loadLightRay(t, light, j - 1u);
     vec3 lightDir = frame.lights[light].direction.xyz;
     bool straight = ray.pos == vec2(t) && ray.dir == lightDir;
@@ -115,13 +64,14 @@ void main() {
     vec3 flux = ray.flux;
     vec4 receiverHit = vec4(0.0, 0.0, 0.0, -1.0);  // where the ray meets a receiver (w: the object; -1 none)
     vec3 hitFlux = flux;
-    if (cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
+    bool media = QUEUE == LIGHT_QUEUE_MEDIA, objects = QUEUE != LIGHT_QUEUE_STRAIGHT;
+    if (media && cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
         b = a;
         flux *= traceLightToPlane(b, d, planeDepth(j));
         book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
         receiverHit = tracedReceiverHit;
         hitFlux = ray.flux * tracedReceiverTransmittance;
-    } else if (cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.sweep.y)) {
+    } else if (objects && cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.sweep.y)) {
         // Straight through empty space: the first receiver on the way, if any (outside every
         // transparent object, the ray is outside every object).
         vec3 pa, pb;
@@ -169,6 +119,6 @@ void main() {
     next.pos = f;
     next.dir = d;
     next.flux = flux;
-    storeLightRay(t, light, j, absorbed || isOpaque(classify(b)) ? dead : next);
+    storeLightRay(t, light, j, absorbed || (objects && isOpaque(classify(b))) ? dead : next);
     splatTent(planeFluxBase(light), true, f, h, flux, d);
 }

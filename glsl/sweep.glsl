@@ -55,6 +55,14 @@ bool objectBoxMeets(uint o, vec3 lo, vec3 hi) {
     return all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo));
 }
 
+// Whether the box around segment a-b, grown by `margin`, meets the box of any object.
+bool nearObject(vec3 a, vec3 b, float margin) {
+    vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
+    for (uint o = 0u; o < frame.counts.x; ++o)
+        if (objectBoxMeets(o, lo, hi)) return true;
+    return false;
+}
+
 // Whether the box around segment a-b, grown by `margin`, meets the box of a transparent object:
 // away from them light travels straight and unabsorbed, and the medium need not be sampled.
 bool nearTransparent(vec3 a, vec3 b, float margin) {
@@ -68,6 +76,7 @@ bool nearTransparent(vec3 a, vec3 b, float margin) {
 // ---------------------------------------------------------------------------------------------
 // Planes and the light grid.
 
+uint planeCount() { return uint(max(1.0, round(frame.sweep.z))); }
 float planeDepth(uint j) { return frame.sweep.x + float(j) * frame.sweep.y; }
 float depthOf(vec3 p) { return dot(p - frame.eye.xyz, frame.forward.xyz); }
 

@@ -2,8 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 // After the last plane: rays still travelling see the environment (as it is seen from the medium
 // they are in), and rays that ended on a receiver with deposits are shaded from the light the
-// light rays deposited on it.
-#include "sweep.glsl"
+// light rays deposited on it; the answered records of the pixel (view_answer.comp) add their
+// light.
+#include "view.glsl"
 
 // The light that the lights with deposits bring to receiver o at p (seen along d, on the surface
 // of object `surface`).
@@ -41,6 +42,12 @@ void main() {
     } else if (position.w == float(VIEW_RECEIVER)) {
         vec4 direction = imageLoad(viewDirection, px), throughput = imageLoad(viewThroughput, px);
         radiance.rgb += throughput.rgb * shadeReceiver(position.xyz, direction.xyz, int(direction.w) - 1, int(throughput.w));
+    }
+    if (recordCapacity() > 0u) {
+        for (uint next = recordIndex[pixelHeadAt(px)]; next != 0u; next = recordIndex[recordNextAt(next - 1u)]) {
+            vec4 r = viewRecords[recordBase(next - 1u)];
+            if (r.w == RECORD_ANSWERED) radiance.rgb += r.rgb;
+        }
     }
     imageStore(viewRadiance, px, vec4(radiance.rgb, 1.0));
 }

@@ -38,6 +38,7 @@ RenderOptions general() {
     o.skipEmptyPixels = false;
     o.skipLightOutsideBounds = false;
     o.skipInvisibleLight = false;
+    o.skipStraightLight = false;
     return o;
 }
 
@@ -113,14 +114,28 @@ TEST_P(SampleSpecialization, EachOptimisationAloneKeepsTheImage) {
     const Scene scene = sample(GetParam(), 48, 36, 16);
     const RenderResult reference = render(scene, general());
     const char* names[] = {"specialize", "skipEmptyPlanes", "skipEmptyPixels", "skipLightOutsideBounds",
-                           "skipInvisibleLight"};
-    for (int which = 0; which < 5; ++which) {
+                           "skipInvisibleLight", "skipStraightLight"};
+    for (int which = 0; which < 6; ++which) {
         RenderOptions o = general();
         bool* flags[] = {&o.specialize, &o.skipEmptyPlanes, &o.skipEmptyPixels, &o.skipLightOutsideBounds,
-                         &o.skipInvisibleLight};
+                         &o.skipInvisibleLight, &o.skipStraightLight};
         *flags[which] = true;
         expectSame(reference.image, render(scene, o).image, fmt::format("{} with {}", GetParam(), names[which]));
     }
+}
+
+// The view rays traced through the whole sweep in one dispatch, their light answered by records
+// on the planes, give the picture of the per-plane view pass (kept as this oracle).
+TEST_P(SampleSpecialization, TracedViewRaysEqualThePerPlaneViewPass) {
+    const Scene scene = sample(GetParam());
+    RenderOptions perPlane;
+    perPlane.perPlaneView = true;
+    const RenderResult oracle = render(scene, perPlane);
+    const RenderResult traced = render(scene, RenderOptions{});
+    EXPECT_EQ(oracle.viewRecords, 0u);
+    EXPECT_GT(traced.viewRecords, 0u) << "the samples have glass in view: highlights are records";
+    EXPECT_EQ(traced.viewRecordsDropped, 0u);
+    expectSame(oracle.image, traced.image, GetParam());
 }
 
 INSTANTIATE_TEST_SUITE_P(Samples, SampleSpecialization,
@@ -247,6 +262,7 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
     for (const Case& c : cases) {
         const Scene scene = parseScene(base + c.extra, "invisible-light.scene");
         RenderOptions o;
+        o.skipStraightLight = false;  // every swept texel is stepped, so the counts compare
         o.skipInvisibleLight = false;
         const RenderResult all = render(scene, o);
         o.skipInvisibleLight = true;

@@ -360,12 +360,25 @@ TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
     // in two buffers for even and odd planes).
     const std::uint64_t scene = sizeof(gpu::FrameParams) + 5 * 16,
                         flux = 4ull * 4 * gpu::MAX_LIGHTS + 6ull * 4 * 320 * 200 * 3;
-    EXPECT_EQ(m.buffers, scene + flux + 2ull * 16 * 2 * 320 * 200 * 3);
+    // The light queues: a count per light, plane (at least one) and queue, and a ray id per texel,
+    // light and queue; their indirect dispatches, three words each.
+    const std::uint64_t queues = 4ull * 3 * 3 * (1 + 320 * 200), queueDispatch = 12ull * 3 * 3;
+    // Without records: a token record buffer, the index's header and a dispatch for one plane.
+    const std::uint64_t noRecords = 16 + 4 * 4 + 12;
+    EXPECT_EQ(m.viewRecords, noRecords);
+    EXPECT_EQ(m.buffers, scene + flux + 2ull * 16 * 2 * 320 * 200 * 3 + queues + queueDispatch + noRecords);
     EXPECT_EQ(m.readback, 640ull * 480 * 16);
     EXPECT_EQ(m.totalBytes(), m.viewImages + m.lightImages + m.buffers + m.readback);
-    // The backward transport keeps no rays (token buffers are bound).
+    // The view rays' light records: 64 bytes each, 4 per pixel on average; the index has per
+    // plane three words, per pixel a list head, per record a link and a sorted slot.
+    SweepSize r = s;
+    r.viewRecords = 4;
+    r.planes = 100;
+    const std::uint64_t pixels = 640ull * 480;
+    EXPECT_EQ(estimateMemory(r).viewRecords, 64 * 4 * pixels + 4 * (4 + 3 * 100 + pixels + 2 * 4 * pixels) + 12 * 100);
+    // The backward transport keeps no rays and no queues (token buffers are bound).
     s.lightRays = false;
-    EXPECT_EQ(estimateMemory(s).buffers, scene + flux + 2 * 16);
+    EXPECT_EQ(estimateMemory(s).buffers, scene + flux + 2 * 16 + 16 + queueDispatch + noRecords);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -390,6 +403,7 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
     options.firstSubmissionPlanes = 2;
     options.submissionTargetMs = 1e-6;  // forces one plane per later submission
     options.skipEmptyPlanes = false;    // every plane is stepped, so the counts below hold
+    options.skipStraightLight = false;  // and every plane's light is stepped
     RenderResult r = renderer.render(scene, options);
 
     EXPECT_EQ(r.image.width, 16);
@@ -397,18 +411,25 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
     EXPECT_EQ(r.planes, int(N));
     // The light transport the renderer uses: forward splatting needs float atomic adds.
     const bool splat = makeFrameParams(scene).shading.w == float(gpu::LIGHT_SPLAT) && context().atomicFloatAddSupported();
+    // The sample has glass in view: its highlights are records the view rays leave.
+    EXPECT_GT(r.viewRecords, 0u);
+    EXPECT_EQ(r.viewRecordsDropped, 0u);
     if (splat) {
-        // light_init per light + view_init, (light_splat and light_resolve per light + view_step)
-        // per later plane, view_finish.
-        EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (2 * L + 1) + 1);
-        // layout transition, flux cleared, after init, three per later plane, around the readback
-        // copy, before the ledger's copy.
-        EXPECT_EQ(r.barriers, 1 + 1 + 1 + 3 * (N - 1) + 2 + 1);
+        // light_init per light + view_trace + the records' sort and scatter; per later plane
+        // light_classify, light_splat for each of its three queues and light_resolve per light,
+        // and view_answer; view_finish.
+        EXPECT_EQ(r.dispatches, L + 3 + (N - 1) * (5 * L + 1) + 1);
+        // layout transition, flux, record index and queues cleared, after the trace, sort and
+        // scatter, four per later plane, around the readback copy, before the ledger's and
+        // records' copies.
+        EXPECT_EQ(r.barriers, 1 + 3 + 3 + 4 * (N - 1) + 2 + 1);
     } else {
-        // light_init per light + view_init, (light_step per light + view_step) per later plane, view_finish.
-        EXPECT_EQ(r.dispatches, L + 1 + (N - 1) * (L + 1) + 1);
-        // layout transition, after init, two per later plane, before and after the readback copy.
-        EXPECT_EQ(r.barriers, 1 + 1 + 2 * (N - 1) + 2);
+        // light_init per light + view_trace + sort + scatter, (light_step per light +
+        // view_answer) per later plane, view_finish.
+        EXPECT_EQ(r.dispatches, L + 3 + (N - 1) * (L + 1) + 1);
+        // layout transition, record index cleared, after trace, sort and scatter, two per later
+        // plane, around the readback copy, before the records' copy.
+        EXPECT_EQ(r.barriers, 1 + 1 + 3 + 2 * (N - 1) + 2 + 1);
     }
     // planes 0-1 in the first submission, then one plane each.
     EXPECT_EQ(r.submissions, 1 + (N - 2));

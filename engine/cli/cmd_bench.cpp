@@ -40,6 +40,7 @@ struct BenchCliOptions {
     int warmup = 1;
     std::string csv, json;
     bool compareGeneral = false;
+    bool probe = false;
     bool quick = false;
     std::vector<std::string> sets;
     std::string device;
@@ -91,6 +92,8 @@ struct Row {
     Stat light, view, gpu, wall;
     double nsPerPixelPlane = -1.0;  // GPU total / (pixels x slices)
     std::optional<double> ratio;    // general / specialized, on both rows of a comparison
+    Stat probe;                     // --probe: the floor kernel's GPU time
+    std::optional<double> probeRatio;  // the sweep's GPU time / the floor's
 };
 
 nlohmann::json toJson(const Stat& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
@@ -184,14 +187,20 @@ int runBench(const BenchCliOptions& options) {
                 general.render.skipEmptyPixels = false;
                 general.render.skipLightOutsideBounds = false;
                 general.render.skipInvisibleLight = false;
+                general.render.skipStraightLight = false;
                 modes.push_back(std::move(general));
             }
             modes.push_back({"specialized", {}, {}, {}});
             for (auto& m : modes) m.render.passTimings = true;
 
             // Alternating runs, so that a machine that slows down or speeds up over time
-            // affects both alike.
+            // affects both alike (and the floor kernel, with --probe).
+            std::vector<double> probeMs;
             for (int run = 0; run < options.warmup + options.runs; ++run) {
+                if (options.probe) {
+                    const ProbeResult p = renderer.probe(scene);
+                    if (run >= options.warmup && p.gpuMs >= 0.0) probeMs.push_back(p.gpuMs);
+                }
                 for (auto& m : modes) {
                     RenderResult r;
                     try {
@@ -231,6 +240,8 @@ int runBench(const BenchCliOptions& options) {
                 row.wall = stat(m.samples.wall);
                 const double t = row.gpu.median >= 0.0 ? row.gpu.median : row.wall.median;
                 row.nsPerPixelPlane = t * 1e6 / (double(size.width) * size.height * std::max(1, row.slices));
+                row.probe = stat(probeMs);
+                if (row.probe.median > 0.0 && row.gpu.median >= 0.0) row.probeRatio = row.gpu.median / row.probe.median;
                 group.push_back(std::move(row));
             }
             if (group.size() == 2) {
@@ -246,6 +257,11 @@ int runBench(const BenchCliOptions& options) {
                            row.firstPlane, row.lastPlane,
                            row.ratio && row.mode == "specialized" ? fmt::format(" | ratio general/specialized {:.2f}", *row.ratio)
                                                                   : std::string());
+                if (row.probeRatio)
+                    fmt::print("  floor (--probe): {} ms, {:.1f} ns/pixel/plane; the sweep is {:.1f}x the floor\n",
+                               ms(row.probe),
+                               row.probe.median * 1e6 / (double(size.width) * size.height * std::max(1, row.slices)),
+                               *row.probeRatio);
                 std::fflush(stdout);
                 rows.push_back(row);
             }
@@ -270,6 +286,10 @@ int runBench(const BenchCliOptions& options) {
                                     {"gpu_ms", toJson(r.gpu)},     {"wall_ms", toJson(r.wall)},
                                     {"ns_per_pixel_plane", r.nsPerPixelPlane}};
                 if (r.ratio) o["ratio"] = *r.ratio;
+                if (r.probeRatio) {
+                    o["probe_ms"] = toJson(r.probe);
+                    o["probe_ratio"] = *r.probeRatio;
+                }
                 j["results"].push_back(std::move(o));
             }
             std::ofstream out(options.json);
@@ -310,6 +330,9 @@ const RegisterCommand registerBench(70, [](CLI::App& app) -> std::function<int()
     sub->add_flag("--compare-general", options->compareGeneral,
                   "Also run the general pipelines (no specialization, no skipping), alternating, and print the ratio "
                   "general / specialized");
+    sub->add_flag("--probe", options->probe,
+                  "Also time the device's floor, a minimal kernel (an object's field and gradient and a refraction "
+                  "update per pixel and plane, all planes in one dispatch), and print the sweep's ratio to it");
     sub->add_flag("--quick", options->quick, "Small sizes (96x72,160x120) and at most 64 slices, unless given");
     sub->add_option("--set", options->sets, "Override a render setting of every scene, key=value")->take_all();
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");

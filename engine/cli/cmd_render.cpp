@@ -16,6 +16,8 @@
 
 #include <fmt/format.h>
 
+#include <caustica_shared.h>
+
 #include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
@@ -126,6 +128,11 @@ int runRender(const RenderCliOptions& options) {
         if (!result.depositsLeftOut.empty())
             fmt::print("note: the receivers look the light up on the plane before them: their deposits do not fit ({})\n",
                        result.depositsLeftOut);
+        if (result.viewRecordsDropped > 0)
+            fmt::print("warning: {} of the view rays' {} light queries were left out (their pool of {} per pixel was "
+                       "full): some highlights are missing\n",
+                       result.viewRecordsDropped, result.viewRecords + result.viewRecordsDropped,
+                       gpu::VIEW_RECORDS_PER_PIXEL);
         printLedger(result);
         fmt::print("wrote {}\n", output);
     }

@@ -18,18 +18,26 @@
 #include <fmt/format.h>
 
 #include <caustica/features.hpp>
+#include <caustica/sweep/plan.hpp>
 #include <caustica/vk/commands.hpp>
 #include <caustica/vk/context.hpp>
 #include <caustica/vk/memory.hpp>
 #include <caustica/vk/pipeline.hpp>
 
+#include <caustica/shaders/bench_probe.h>
+#include <caustica/shaders/light_classify.h>
 #include <caustica/shaders/light_init.h>
 #include <caustica/shaders/light_resolve.h>
 #include <caustica/shaders/light_splat.h>
 #include <caustica/shaders/light_step.h>
+#include <caustica/shaders/light_straight.h>
+#include <caustica/shaders/view_answer.h>
 #include <caustica/shaders/view_finish.h>
 #include <caustica/shaders/view_init.h>
+#include <caustica/shaders/view_records_scatter.h>
+#include <caustica/shaders/view_records_sort.h>
 #include <caustica/shaders/view_step.h>
+#include <caustica/shaders/view_trace.h>
 
 namespace caustica {
 
@@ -49,190 +57,6 @@ std::string gib(std::uint64_t bytes) { return fmt::format("{:.2f} GiB", double(b
 // the start, one after the initialisation's light and view parts, two per plane, one at the end.
 constexpr int kMaxPlanesPerSubmission = 4096;
 constexpr std::uint32_t kPassQueries = 2 * kMaxPlanesPerSubmission + 4;
-
-// The planes the light and view steps must sweep (inclusive), from the depth range of the
-// objects' boxes: the plane just in front of the nearest box (the light is initialised one plane
-// earlier, where nothing has met it yet) to one plane behind the farthest.
-std::pair<int, int> occupiedPlanes(const gpu::FrameParams& frame, const PackedScene& packed, int planes) {
-    const glm::dvec3 eye(frame.eye), forward(frame.forward);
-    double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
-    for (const auto& o : packed.objects) {
-        if (o.boxMin.x > o.boxMax.x || o.boxMin.y > o.boxMax.y || o.boxMin.z > o.boxMax.z) continue;
-        for (int i = 0; i < 8; ++i) {
-            const glm::dvec3 c((i & 1) ? o.boxMax.x : o.boxMin.x, (i & 2) ? o.boxMax.y : o.boxMin.y,
-                               (i & 4) ? o.boxMax.z : o.boxMin.z);
-            const double z = glm::dot(c - eye, forward);
-            zmin = std::min(zmin, z);
-            zmax = std::max(zmax, z);
-        }
-    }
-    if (!(zmin <= zmax)) return {1, 0};  // no object inside the bounds: nothing to sweep
-    const double z0 = frame.sweep.x, dz = frame.sweep.y;
-    if (!(dz > 0.0)) return {1, planes - 1};
-    const double front = std::floor((zmin - z0) / dz) - 1.0, back = std::ceil((zmax - z0) / dz) + 1.0;
-    const int first = int(std::clamp(front, 1.0, double(planes)));
-    const int last = int(std::clamp(back, 0.0, double(planes - 1)));
-    return {first, last};
-}
-
-// Texels x0 <= x < x1, y0 <= y < y1 of a light grid.
-struct TexelRect {
-    std::uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-    std::uint64_t area() const { return std::uint64_t(x1 - x0) * std::uint64_t(y1 - y0); }
-    bool empty() const { return x1 <= x0 || y1 <= y0; }
-};
-
-TexelRect unite(const TexelRect& a, const TexelRect& b) {
-    if (a.empty()) return b;
-    if (b.empty()) return a;
-    return {std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
-}
-
-TexelRect intersect(const TexelRect& a, const TexelRect& b) {
-    const TexelRect r{std::max(a.x0, b.x0), std::max(a.y0, b.y0), std::min(a.x1, b.x1), std::min(a.y1, b.y1)};
-    return r.empty() ? TexelRect{} : r;
-}
-
-// The extent, in camera space (x right, y up), of a convex region's cross-section with the plane
-// at depth z; false where the plane misses it.
-using Section = std::function<bool(double z, glm::dvec2& lo, glm::dvec2& hi)>;
-
-// Per plane, the texels of light `light`'s grid near the cross-section of a convex region with the
-// plane: taken over the depths from plane j-1 to j+1 (the extent is piecewise linear in depth, with
-// breaks at `breaks`, which are included) and grown by `margin` texels.
-std::vector<TexelRect> texelsNear(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
-                                  const Section& section, std::span<const double> breaks) {
-    const double z0 = f.sweep.x, dz = f.sweep.y, texel = f.lightGrid.z;
-    const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
-    const auto gridW = std::int64_t(f.image.z), gridH = std::int64_t(f.image.w);
-    std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
-    for (int j = 0; j < planes; ++j) {
-        glm::dvec2 gmin(std::numeric_limits<double>::infinity()), gmax(-std::numeric_limits<double>::infinity());
-        auto at = [&](double z) {  // the cross-section at depth z, in grid coordinates
-            glm::dvec2 lo, hi;
-            if (!section(z, lo, hi)) return;
-            const glm::dvec2 offset = origin + (dz > 0.0 ? (z - z0) / dz : 0.0) * shear;
-            gmin = glm::min(gmin, (lo - offset) / texel);
-            gmax = glm::max(gmax, (hi - offset) / texel);
-        };
-        const double za = z0 + dz * (j - 1), zb = z0 + dz * (j + 1);
-        at(za);
-        at(z0 + dz * j);
-        at(zb);
-        for (double z : breaks)
-            if (z > za && z < zb) at(z);
-        if (!(gmin.x <= gmax.x)) continue;  // the plane misses the region
-        auto clampTo = [](double v, std::int64_t n) { return std::uint32_t(std::clamp<std::int64_t>(std::int64_t(v), 0, n)); };
-        TexelRect& r = rects[std::size_t(j)];
-        r.x0 = clampTo(std::floor(gmin.x) - margin, gridW);
-        r.y0 = clampTo(std::floor(gmin.y) - margin, gridH);
-        r.x1 = clampTo(std::ceil(gmax.x) + margin + 1, gridW);
-        r.y1 = clampTo(std::ceil(gmax.y) + margin + 1, gridH);
-    }
-    return rects;
-}
-
-CameraCorners frameCorners(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::dvec3& hi) {
-    return cameraSpaceCorners(lo, hi, glm::dvec3(f.eye), glm::dvec3(f.right), glm::dvec3(f.up), glm::dvec3(f.forward));
-}
-
-// texelsNear for the box lo..hi.
-std::vector<TexelRect> texelsNearBox(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
-                                     const glm::dvec3& lo, const glm::dvec3& hi) {
-    const CameraCorners corners = frameCorners(f, lo, hi);
-    std::array<double, 8> depths{};
-    for (std::size_t i = 0; i < corners.size(); ++i) depths[i] = corners[i].z;
-    return texelsNear(f, light, planes, margin,
-                      [&](double z, glm::dvec2& a, glm::dvec2& b) { return crossSectionBox(corners, z, a, b); }, depths);
-}
-
-// Whether some part of the box lo..hi may be in view: not all of its corners beyond one side of
-// the view frustum or behind the eye.
-bool boxMayBeInView(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::dvec3& hi) {
-    const CameraCorners corners = frameCorners(f, lo, hi);
-    const double tx = double(f.eye.w) * double(f.right.w), ty = f.eye.w;
-    auto allBeyond = [&](auto distance) {
-        return std::all_of(corners.begin(), corners.end(), [&](const glm::dvec3& c) { return distance(c) > 0.0; });
-    };
-    return !(allBeyond([&](const glm::dvec3& c) { return c.x - c.z * tx; }) ||
-             allBeyond([&](const glm::dvec3& c) { return -c.x - c.z * tx; }) ||
-             allBeyond([&](const glm::dvec3& c) { return c.y - c.z * ty; }) ||
-             allBeyond([&](const glm::dvec3& c) { return -c.y - c.z * ty; }) ||
-             allBeyond([&](const glm::dvec3& c) { return -c.z; }));
-}
-
-bool isTransparent(const PackedScene& packed, const gpu::GpuObject& o) {
-    return packed.materials[o.info.z].absorption.w > 0.0f;
-}
-
-// Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'
-// cross-section with the plane, grown by `margin` texels for the lookups around points inside
-// the bounds. A texel column follows the light and the bounds are convex, so a column is inside
-// them over one run of planes: before it the light there has met nothing (it is what light_init
-// wrote), after it the light has left the bounds for good.
-std::vector<TexelRect> sweptLightTexels(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin) {
-    return texelsNearBox(f, light, planes, margin, glm::dvec3(f.boundsMin), glm::dvec3(f.boundsMax));
-}
-
-// Per plane, the texels from which a light ray can be refracted on its way from plane j-1 to j: a
-// ray only bends (or is reflected) within the index band of a transparent object's box, and until
-// then it stays on the texel it started from. The boxes are grown by the band and one step of the
-// light (and a texel), so a ray whose step comes near the band counts.
-std::vector<TexelRect> refractingLightTexels(const gpu::FrameParams& f, const PackedScene& packed, std::uint32_t light,
-                                             int planes) {
-    std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
-    const double cosine = std::max(1e-3, double(glm::dot(glm::vec3(f.lights[light].direction), glm::vec3(f.forward))));
-    const double grow = double(f.sweep.w) + double(f.sweep.y) / cosine + double(f.lightGrid.z);
-    for (const gpu::GpuObject& o : packed.objects) {
-        if (!isTransparent(packed, o)) continue;  // opaque: nothing bends
-        const glm::dvec3 lo = glm::dvec3(o.boxMin) - grow, hi = glm::dvec3(o.boxMax) + grow;
-        if (!(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z)) continue;
-        const std::vector<TexelRect> near = texelsNearBox(f, light, planes, 1, lo, hi);
-        for (std::size_t j = 0; j < rects.size(); ++j) rects[j] = unite(rects[j], near[j]);
-    }
-    return rects;
-}
-
-// Per plane, the light texels whose light can still reach a point the view rays look up (the
-// forward transport). Light that is not refracted keeps its texel column from plane to plane, so
-// before any light can have been refracted a column matters only if it meets the view frustum on
-// this plane or a later one, or can still be refracted (by a transparent object, which may send
-// it anywhere): the columns outside both carry light that nothing visible receives. From the
-// first plane where light may have been refracted every texel can matter (refracted rays move
-// across columns), and so can every texel on every plane when view rays may be refracted (a
-// transparent object in view sees the scene beyond it in any direction). `refracting` is
-// refractingLightTexels of the light.
-std::vector<TexelRect> visibleLightTexels(const gpu::FrameParams& f, const PackedScene& packed, std::uint32_t light,
-                                          int planes, int margin, const std::vector<TexelRect>& refracting) {
-    const TexelRect whole{0, 0, f.image.z, f.image.w};
-    std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)), whole);
-    const glm::dvec3 grow(f.sweep.w);
-    for (const gpu::GpuObject& o : packed.objects)
-        if (isTransparent(packed, o) && boxMayBeInView(f, glm::dvec3(o.boxMin) - grow, glm::dvec3(o.boxMax) + grow))
-            return rects;
-    const double tx = double(f.eye.w) * double(f.right.w), ty = f.eye.w;
-    const double nearest = 1e-6 * std::max(1.0, double(f.sweep.y));
-    const Section frustum = [&](double z, glm::dvec2& lo, glm::dvec2& hi) {
-        if (z <= 0.0) return false;  // behind the eye
-        lo = {-z * tx, -z * ty};
-        hi = {z * tx, z * ty};
-        return true;
-    };
-    const double breaks[] = {nearest};
-    const std::vector<TexelRect> seen = texelsNear(f, light, planes, margin, frustum, breaks);
-    std::size_t firstRefracting = rects.size();
-    for (std::size_t j = 0; j < rects.size(); ++j)
-        if (!refracting[j].empty()) {
-            firstRefracting = j;
-            break;
-        }
-    TexelRect later;  // over the planes from j on: the columns that meet the view or may be refracted
-    for (std::size_t j = rects.size(); j-- > 0;) {
-        later = unite(later, unite(seen[j], refracting[j]));
-        if (j < firstRefracting) rects[j] = later;
-    }
-    return rects;
-}
 
 }  // namespace
 
@@ -275,6 +99,56 @@ static VkDeviceSize lightRayBytes(const SweepSize& s) {
            std::max<std::uint32_t>(1, s.lights);
 }
 
+// The view rays' light records: VIEW_RECORD_VEC4S vec4s per record, `viewRecords` per pixel
+// on average.
+static VkDeviceSize viewRecordBytes(const SweepSize& s) {
+    return std::max<VkDeviceSize>(kMinBuffer, VkDeviceSize(gpu::VIEW_RECORD_VEC4S) * sizeof(gpu::vec4) * s.width *
+                                                  s.height * s.viewRecords);
+}
+// Their index: the header, three words per plane, a list head per pixel, a link and a sorted
+// slot per record.
+static VkDeviceSize recordIndexBytes(const SweepSize& s) {
+    const std::uint64_t pixels = s.viewRecords > 0 ? std::uint64_t(s.width) * s.height : 0;
+    return sizeof(std::uint32_t) * (gpu::RECORD_INDEX_HEADER + 3ull * s.planes + pixels + 2 * pixels * s.viewRecords);
+}
+// The light queues (light_classify.comp): a count per light, plane and queue, and per light and
+// queue a ray id per texel of the grid (the forward transport only); and their indirect dispatches.
+static VkDeviceSize lightQueueBytes(const SweepSize& s) {
+    if (!s.lightRays) return kMinBuffer;
+    const std::uint64_t lights = std::max<std::uint32_t>(1, s.lights);
+    return sizeof(std::uint32_t) * gpu::LIGHT_QUEUES * lights *
+           (std::uint64_t(std::max(1u, s.planes)) + std::uint64_t(s.lightWidth) * s.lightHeight);
+}
+static VkDeviceSize lightQueueDispatchBytes(const SweepSize& s) {
+    return 3ull * sizeof(std::uint32_t) * gpu::LIGHT_QUEUES * std::max<std::uint32_t>(1, s.lights) * std::max(1u, s.planes);
+}
+
+// One indirect dispatch (x, y, z) per plane.
+static VkDeviceSize recordDispatchBytes(const SweepSize& s) { return 3ull * sizeof(std::uint32_t) * std::max(1u, s.planes); }
+
+static bool isTransparentObject(const PackedScene& packed, const gpu::GpuObject& o) {
+    return packed.materials[o.info.z].absorption.w > 0.0f;
+}
+
+// Whether some receiver (opaque object) looks some light up on the planes: a light without
+// deposits, or a receiver beyond the deposit slots.
+static bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s) {
+    bool every = true;  // every light deposits
+    for (std::uint32_t l = 0; l < s.lights; ++l) every = every && frame.lights[l].direction.w > 0.5f && s.receiverSlots > 0;
+    for (const gpu::GpuObject& o : packed.objects)
+        if (!isTransparentObject(packed, o) && (!every || o.info.w == 0 || o.info.w > s.receiverSlots)) return true;
+    return false;
+}
+
+// Light records per pixel (on average): where the view rays look some light up (a highlight on a
+// transparent object, a receiver that looks the light up), VIEW_RECORDS_PER_PIXEL.
+static std::uint32_t viewRecordsPerPixel(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s) {
+    if (s.lights == 0) return 0;
+    const bool glass = std::any_of(packed.objects.begin(), packed.objects.end(),
+                                   [&](const gpu::GpuObject& o) { return isTransparentObject(packed, o); });
+    return glass || receiversLookLightUp(frame, packed, s) ? gpu::VIEW_RECORDS_PER_PIXEL : 0;
+}
+
 MemoryEstimate estimateMemory(const SweepSize& s) {
     MemoryEstimate m;
     const std::uint64_t pixels = std::uint64_t(s.width) * s.height;
@@ -283,9 +157,12 @@ MemoryEstimate estimateMemory(const SweepSize& s) {
     m.lightImages = 2 * std::uint64_t(s.lightWidth) * s.lightHeight * lightLayers * kTexel;
     for (auto b : s.bufferBytes) m.buffers += b;
     m.readback = pixels * kTexel;
-    m.buffers += lightFluxBytes(s) + 2 * lightRayBytes(s);
+    m.viewRecords = viewRecordBytes(s) + recordIndexBytes(s) + recordDispatchBytes(s);
+    m.buffers += lightFluxBytes(s) + 2 * lightRayBytes(s) + m.viewRecords + lightQueueBytes(s) + lightQueueDispatchBytes(s);
     return m;
 }
+
+static std::string bigSideOf(const SweepSize& s) { return s.width >= s.height ? "width" : "height"; }
 
 void checkResources(const vk::Context& context, const SweepSize& s) {
     const VkPhysicalDeviceLimits& limits = context.limits();
@@ -316,6 +193,12 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
                                 fmt::format("storage buffer {} needs {} bytes, {} allows {} (maxStorageBufferRange); "
                                             "simplify the scene",
                                             b, s.bufferBytes[b], device, limits.maxStorageBufferRange));
+    if (viewRecordBytes(s) > limits.maxStorageBufferRange || recordIndexBytes(s) > limits.maxStorageBufferRange)
+        throw ResourceError(bigSideOf(s),
+                            fmt::format("the view rays' light records of a {}x{} image need {} bytes, {} allows {} "
+                                        "(maxStorageBufferRange); lower `{}` {}",
+                                        s.width, s.height, viewRecordBytes(s), device, limits.maxStorageBufferRange,
+                                        bigSideOf(s), howTo));
     for (const auto& [name, bytes] : {std::pair{"light flux", lightFluxBytes(s)}, std::pair{"light rays", lightRayBytes(s)}})
         if (bytes > limits.maxStorageBufferRange)
             throw ResourceError("light_scale",
@@ -324,7 +207,7 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
                                             name, s.lightWidth, s.lightHeight, s.lights, bytes, device,
                                             limits.maxStorageBufferRange, howTo));
 
-    const std::string bigSide = s.width >= s.height ? "width" : "height";
+    const std::string bigSide = bigSideOf(s);
     const std::uint64_t viewImage = std::uint64_t(s.width) * s.height * kTexel;
     const std::uint64_t lightImage = std::uint64_t(s.lightWidth) * s.lightHeight * layers * kTexel;
     const std::uint64_t maxAlloc = context.maxMemoryAllocationSize();
@@ -393,6 +276,10 @@ struct Renderer::Impl {
     std::optional<vk::Buffer> readback;
     std::optional<vk::Buffer> lightFlux, lightRaysEven, lightRaysOdd;
     std::optional<vk::Buffer> ledgerReadback;  // the light flux buffer's ledger, read after the sweep
+    std::optional<vk::Buffer> viewRecords, recordIndex, recordDispatch;
+    std::optional<vk::Buffer> recordReadback;  // the record index's header, read after the sweep
+    std::optional<vk::Buffer> lightPlan;       // the texels stepped per light and plane (light_straight.comp)
+    std::optional<vk::Buffer> lightQueue, lightQueueDispatch;
     vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
 
     explicit Impl(vk::Context& c)
@@ -440,6 +327,44 @@ struct Renderer::Impl {
             layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRaysEven);
             layout.bind(gpu::BINDING_LIGHT_RAYS_ODD, *lightRaysOdd);
         }
+        if (!viewRecords || viewRecords->size() != viewRecordBytes(s)) {
+            viewRecords.reset();
+            viewRecords.emplace(context, viewRecordBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
+                                "view light records");
+            layout.bind(gpu::BINDING_VIEW_RECORDS, *viewRecords);
+        }
+        if (!recordIndex || recordIndex->size() != recordIndexBytes(s)) {
+            recordIndex.reset();
+            recordIndex.emplace(context, recordIndexBytes(s),
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                                    VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                vk::MemoryUse::DeviceLocal, "view record index");
+            layout.bind(gpu::BINDING_RECORD_INDEX, *recordIndex);
+        }
+        if (!recordDispatch || recordDispatch->size() != recordDispatchBytes(s)) {
+            recordDispatch.reset();
+            recordDispatch.emplace(context, recordDispatchBytes(s),
+                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT,
+                                   vk::MemoryUse::DeviceLocal, "view record dispatches");
+            layout.bind(gpu::BINDING_RECORD_DISPATCH, *recordDispatch);
+        }
+        if (!lightQueue || lightQueue->size() != lightQueueBytes(s)) {
+            lightQueue.reset();
+            lightQueue.emplace(context, lightQueueBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                               vk::MemoryUse::DeviceLocal, "light queues");
+            layout.bind(gpu::BINDING_LIGHT_QUEUE, *lightQueue);
+        }
+        if (!lightQueueDispatch || lightQueueDispatch->size() != lightQueueDispatchBytes(s)) {
+            lightQueueDispatch.reset();
+            lightQueueDispatch.emplace(context, lightQueueDispatchBytes(s),
+                                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
+                                           VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                       vk::MemoryUse::DeviceLocal, "light queue dispatches");
+            layout.bind(gpu::BINDING_LIGHT_QUEUE_DISPATCH, *lightQueueDispatch);
+        }
+        if (!recordReadback)
+            recordReadback.emplace(context, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                   vk::MemoryUse::Readback, "view record header readback");
         if (!viewPosition || viewPosition->width() != s.width || viewPosition->height() != s.height) {
             viewPosition.reset();
             viewDirection.reset();
@@ -472,6 +397,23 @@ struct Renderer::Impl {
         }
     }
 
+    // Uploads the stepped texels of every light and plane (a token where there are none).
+    void uploadLightPlan(const SweepPlan& plan) {
+        std::vector<gpu::uvec4> stepped;
+        if (plan.straightLight)
+            for (const LightPlan& lp : plan.lights)
+                for (const TexelRect& t : lp.stepped) stepped.push_back(t.corners());
+        if (stepped.empty()) stepped.emplace_back(0u);
+        const VkDeviceSize bytes = stepped.size() * sizeof(gpu::uvec4);
+        if (!lightPlan || lightPlan->size() < bytes) {
+            lightPlan.reset();
+            lightPlan.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                              vk::MemoryUse::DeviceLocal, "light plan");
+            layout.bind(gpu::BINDING_LIGHT_PLAN, *lightPlan);
+        }
+        vk::upload(stream, *lightPlan, stepped.data(), bytes);
+    }
+
     void ensurePassQueries() {
         if (passQueries) return;
         auto info = vk::make<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
@@ -481,6 +423,26 @@ struct Renderer::Impl {
         VK_CHECK(vkCreateQueryPool(context.device(), &info, nullptr, &pool));
         passQueries = vk::UniqueQueryPool(context.device(), pool);
         context.name(pool, VK_OBJECT_TYPE_QUERY_POOL, "sweep pass timestamps");
+    }
+
+    void uploadScene(const gpu::FrameParams& frame, const PackedScene& packed) {
+        vk::upload(stream, *buffers[gpu::BINDING_FRAME], &frame, sizeof frame);
+        uploadArray(gpu::BINDING_SHAPES, packed.shapes);
+        uploadArray(gpu::BINDING_PERTURBATIONS, packed.perturbations);
+        uploadArray(gpu::BINDING_NODES, packed.nodes);
+        uploadArray(gpu::BINDING_OBJECTS, packed.objects);
+        uploadArray(gpu::BINDING_MATERIALS, packed.materials);
+    }
+
+    // The GPU time between the two timestamps of `queries`, in nanoseconds.
+    double elapsedNs() const {
+        std::array<std::uint64_t, 2> ticks{};
+        VK_CHECK(vkGetQueryPoolResults(context.device(), queries.get(), 0, 2, sizeof ticks, ticks.data(),
+                                       sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+        const std::uint64_t mask =
+            context.timestampValidBits() >= 64 ? ~0ull : ((1ull << context.timestampValidBits()) - 1);
+        const std::uint64_t delta = ((ticks[1] & mask) - (ticks[0] & mask)) & mask;
+        return double(delta) * context.timestampPeriodNs();
     }
 
     template <class T>
@@ -501,6 +463,48 @@ Renderer::~Renderer() {
     if (context_ && context_->device()) vkDeviceWaitIdle(context_->device());
 }
 
+ProbeResult Renderer::probe(const Scene& scene) {
+    Impl& r = *impl_;
+    const PackedScene packed = packScene(scene);
+    const gpu::FrameParams frame = makeFrameParams(scene);
+    SweepSize size = sweepSize(frame, packed);
+    size.receiverSlots = 0;
+    checkResources(*context_, size);
+    r.ensureResources(size);
+    r.uploadScene(frame, packed);
+    const VkPipeline pipeline =
+        r.pipelines.get(CAUSTICA_SHADER(bench_probe), specializationConstants(deriveFeatures(scene)));
+    const SweepPlan plan = planSweep(frame, packed, SweepSkips{}, false, false);
+    ProbeResult result;
+    result.firstPlane = plan.firstPlane;
+    result.lastPlane = plan.lastPlane;
+    // The object evaluated: the first transparent one (the method's costly case), or the first.
+    std::uint32_t object = 0;
+    for (std::uint32_t o = 0; o < packed.objects.size(); ++o)
+        if (isTransparentObject(packed, packed.objects[o])) {
+            object = o;
+            break;
+        }
+    vk::Recorder rec(r.stream.begin());
+    const VkImage radiance = r.viewRadiance->get();
+    rec.imagesToGeneral({&radiance, 1});
+    if (r.queries) {
+        vkCmdResetQueryPool(rec.commands(), r.queries.get(), 0, 2);
+        vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, r.queries.get(), 0);
+    }
+    rec.bindDescriptorSet(r.layout.pipelineLayout(), r.layout.set());
+    rec.bindPipeline(pipeline);
+    gpu::SweepPush push{};
+    push.light = object;
+    push.resolved = gpu::uvec4(std::uint32_t(plan.firstPlane), std::uint32_t(std::max(plan.firstPlane - 1, plan.lastPlane)), 0, 0);
+    rec.push(r.layout.pipelineLayout(), &push, sizeof push);
+    rec.dispatchCovering(size.width, size.height, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+    if (r.queries) vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, r.queries.get(), 1);
+    r.stream.submit();
+    if (r.queries) result.gpuMs = r.elapsedNs() * 1e-6;
+    return result;
+}
+
 RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) {
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
@@ -517,6 +521,10 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     // rays deposit on them where the deposits fit; otherwise they look the light up.
     const std::string depositsLeftOut = fitReceiverDeposits(ctx, size);
     frame.counts.z = size.receiverSlots;
+    // The view rays leave records where they need the light (not with the per-plane oracle,
+    // which looks it up on its plane).
+    size.viewRecords = options.perPlaneView ? 0u : viewRecordsPerPixel(frame, packed, size);
+    frame.counts.w = size.viewRecords;
     checkResources(ctx, size);  // before anything is allocated
 
     RenderResult result;
@@ -526,12 +534,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     result.planes = int(size.planes);
 
     r.ensureResources(size);
-    vk::upload(r.stream, *r.buffers[gpu::BINDING_FRAME], &frame, sizeof frame);
-    r.uploadArray(gpu::BINDING_SHAPES, packed.shapes);
-    r.uploadArray(gpu::BINDING_PERTURBATIONS, packed.perturbations);
-    r.uploadArray(gpu::BINDING_NODES, packed.nodes);
-    r.uploadArray(gpu::BINDING_OBJECTS, packed.objects);
-    r.uploadArray(gpu::BINDING_MATERIALS, packed.materials);
+    r.uploadScene(frame, packed);
 
     // Specialization: the scene's features as constants (unset ones keep the general defaults).
     vk::SpecConstants constants;
@@ -542,46 +545,44 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     const VkPipeline lightInit = r.pipelines.get(CAUSTICA_SHADER(light_init), constants);
     const bool splat = frame.shading.w == float(gpu::LIGHT_SPLAT);
     const VkPipeline lightStep = splat ? VK_NULL_HANDLE : r.pipelines.get(CAUSTICA_SHADER(light_step), constants);
-    const VkPipeline lightSplat = splat ? r.pipelines.get(CAUSTICA_SHADER(light_splat), constants) : VK_NULL_HANDLE;
+    const VkPipeline lightClassify = splat ? r.pipelines.get(CAUSTICA_SHADER(light_classify), constants) : VK_NULL_HANDLE;
+    // One light_splat pipeline per queue, each with only the code its rays need.
+    std::array<VkPipeline, gpu::LIGHT_QUEUES> lightSplat{};
+    for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES && splat; ++q) {
+        vk::SpecConstants queue = constants;
+        if (q != gpu::LIGHT_QUEUE_MEDIA) queue.set(gpu::SPEC_LIGHT_QUEUE, q);
+        lightSplat[q] = r.pipelines.get(CAUSTICA_SHADER(light_splat), queue);
+    }
     const VkPipeline lightResolve = splat ? r.pipelines.get(CAUSTICA_SHADER(light_resolve), constants) : VK_NULL_HANDLE;
-    const VkPipeline viewInit = r.pipelines.get(CAUSTICA_SHADER(view_init), constants);
-    const VkPipeline viewStep = r.pipelines.get(CAUSTICA_SHADER(view_step), constants);
+    const VkPipeline lightStraight = splat ? r.pipelines.get(CAUSTICA_SHADER(light_straight), constants) : VK_NULL_HANDLE;
+    const bool perPlaneView = options.perPlaneView;
+    const bool records = size.viewRecords > 0;
+    const VkPipeline viewInit = perPlaneView ? r.pipelines.get(CAUSTICA_SHADER(view_init), constants) : VK_NULL_HANDLE;
+    const VkPipeline viewStep = perPlaneView ? r.pipelines.get(CAUSTICA_SHADER(view_step), constants) : VK_NULL_HANDLE;
+    const VkPipeline viewTrace = perPlaneView ? VK_NULL_HANDLE : r.pipelines.get(CAUSTICA_SHADER(view_trace), constants);
+    const VkPipeline recordsSort = records ? r.pipelines.get(CAUSTICA_SHADER(view_records_sort), constants) : VK_NULL_HANDLE;
+    const VkPipeline recordsScatter =
+        records ? r.pipelines.get(CAUSTICA_SHADER(view_records_scatter), constants) : VK_NULL_HANDLE;
+    const VkPipeline viewAnswer = records ? r.pipelines.get(CAUSTICA_SHADER(view_answer), constants) : VK_NULL_HANDLE;
     const VkPipeline viewFinish = r.pipelines.get(CAUSTICA_SHADER(view_finish), constants);
     const VkPipelineLayout pipelineLayout = r.layout.pipelineLayout();
 
     const int planes = int(size.planes);
-    // Planes 1 .. planes-1 are stepped; with skipping only those near the objects' boxes.
-    const auto [firstPlane, lastPlane] =
-        options.skipEmptyPlanes ? occupiedPlanes(frame, packed, planes) : std::pair<int, int>{1, planes - 1};
+    SweepSkips skips;
+    skips.emptyPlanes = options.skipEmptyPlanes;
+    skips.lightOutsideBounds = options.skipLightOutsideBounds;
+    skips.invisibleLight = options.skipInvisibleLight;
+    skips.straightLight = options.skipStraightLight;
+    const SweepPlan plan = planSweep(frame, packed, skips, splat, !receiversLookLightUp(frame, packed, size));
+    const int firstPlane = plan.firstPlane, lastPlane = plan.lastPlane;
     result.firstPlane = firstPlane;
     result.lastPlane = lastPlane;
-    // The light texels each plane sweeps: near the bounds' cross-section, or the whole grid. The
-    // margin covers the lookups around points inside the bounds (bilinear, the filter's taps, the
-    // back-trace of lightAt).
-    std::vector<std::vector<TexelRect>> sweptTexels(size.lights), refractingTexels(size.lights);
-    const int lookupMargin = 3 + int(std::ceil(std::max(0.0f, frame.shading.x)));
-    const std::vector<TexelRect> wholeGrid(std::size_t(planes), TexelRect{0, 0, size.lightWidth, size.lightHeight});
-    for (std::uint32_t l = 0; l < size.lights; ++l) {
-        sweptTexels[l] = options.skipLightOutsideBounds ? sweptLightTexels(frame, l, planes, lookupMargin) : wholeGrid;
-        if (!splat) continue;
-        // The texels whose light a transparent object may bend: the skipping of light outside the
-        // bounds and of light nothing visible receives both start from them.
-        const std::vector<TexelRect> refracting = options.skipLightOutsideBounds || options.skipInvisibleLight
-                                                      ? refractingLightTexels(frame, packed, l, planes)
-                                                      : wholeGrid;
-        refractingTexels[l] = options.skipLightOutsideBounds ? refracting : wholeGrid;
-        // Light that nothing visible receives (the forward transport only: the gather's filter
-        // mixes neighbouring columns).
-        if (options.skipInvisibleLight) {
-            const std::vector<TexelRect> visible = visibleLightTexels(frame, packed, l, planes, lookupMargin, refracting);
-            for (int j = 0; j < planes; ++j)
-                sweptTexels[l][std::size_t(j)] = intersect(sweptTexels[l][std::size_t(j)], visible[std::size_t(j)]);
-        }
+    r.uploadLightPlan(plan);
+    if (splat) {  // every queue's dispatch starts with no workgroup (x = 0, y = z = 1)
+        std::vector<std::uint32_t> args(lightQueueDispatchBytes(size) / sizeof(std::uint32_t), 1u);
+        for (std::size_t i = 0; i < args.size(); i += 3) args[i] = 0;
+        vk::upload(r.stream, *r.lightQueueDispatch, args.data(), args.size() * sizeof(std::uint32_t));
     }
-    // Per light, the texels (where they started) of the rays that may have been refracted by now:
-    // the union of the texels they can be refracted from on the planes so far (grown plane by
-    // plane in the loop below). The others are still on their own texels.
-    std::vector<TexelRect> refractedRays(size.lights);
     const bool timed = bool(r.queries);
     const bool passTimed = timed && options.passTimings;
     if (passTimed) r.ensurePassQueries();
@@ -620,11 +621,11 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         // A light pass over `texels` of plane `plane`, whose swept texels are `swept` (and whose
         // unrefracted light comes from `sources` of the plane before).
         auto dispatchLight = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
-                                 const TexelRect& swept, const TexelRect& sources) {
+                                 const TexelRect& swept, const TexelRect& sources, const TexelRect& resolved) {
             if (texels.empty()) return;
             rec.bindPipeline(pipeline);
-            auto corners = [](const TexelRect& t) { return gpu::uvec4(t.x0, t.y0, t.x1, t.y1); };
-            const gpu::SweepPush push{plane, light, 0, 0, corners(texels), corners(swept), corners(sources)};
+            const gpu::SweepPush push{plane,           light,          0, 0, texels.corners(), swept.corners(),
+                                      sources.corners(), resolved.corners()};
             rec.push(pipelineLayout, &push, sizeof push);
             rec.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
         };
@@ -632,7 +633,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
                             std::uint32_t h) {
             const TexelRect all{0, 0, w, h};
-            dispatchLight(pipeline, plane, light, all, all, all);
+            dispatchLight(pipeline, plane, light, all, all, all, all);
         };
 
         int plane = first;
@@ -643,42 +644,93 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             rec.imagesToGeneral(images);
             // The splat targets start empty; light_resolve empties them again after each plane.
             if (splat) rec.zeroForCompute(r.lightFlux->get());
+            if (records) rec.zeroForCompute(r.recordIndex->get());  // no record counted yet
+            if (splat) rec.zeroForCompute(r.lightQueue->get());      // no ray queued yet
             // The light starts on the plane before the first one stepped: in front of it nothing
             // has met the light yet. The view rays start on plane 0.
             for (std::uint32_t l = 0; l < size.lights; ++l)
                 dispatch(lightInit, std::uint32_t(firstPlane - 1), l, size.lightWidth, size.lightHeight);
+            if (plan.straightLight) {  // the straight light, in one step per ray, up to where it is stepped
+                rec.computeToCompute();
+                for (std::uint32_t l = 0; l < size.lights; ++l) {
+                    rec.bindPipeline(lightStraight);
+                    gpu::SweepPush push{};
+                    push.light = l;
+                    push.resolved = gpu::uvec4(std::uint32_t(firstPlane), std::uint32_t(lastPlane), 0, 0);
+                    rec.push(pipelineLayout, &push, sizeof push);
+                    rec.dispatchCovering(size.lightWidth, size.lightHeight, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+                }
+            }
             mark(0);
-            dispatch(viewInit, 0, 0, size.width, size.height);
-            rec.computeToCompute();
+            if (perPlaneView) {
+                dispatch(viewInit, 0, 0, size.width, size.height);
+            } else {
+                // Every view ray through every plane, leaving its records; then the records are
+                // bucketed by plane and each plane's answer dispatch is sized.
+                rec.bindPipeline(viewTrace);
+                gpu::SweepPush push{};
+                push.resolved = gpu::uvec4(std::uint32_t(firstPlane), std::uint32_t(lastPlane), 0, 0);
+                rec.push(pipelineLayout, &push, sizeof push);
+                rec.dispatchCovering(size.width, size.height, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+                if (records) {
+                    rec.computeToCompute();
+                    dispatch(recordsSort, 0, 0, 1, 1);
+                    rec.computeToCompute();
+                    dispatch(recordsScatter, 0, 0, size.width, size.height);
+                }
+            }
+            if (records) rec.computeToIndirectAndCompute();
+            else rec.computeToCompute();
             mark(1);
             initialised = true;
         }
         for (; plane < last; ++plane) {
-            auto swept = [&](std::uint32_t l, int j) -> const TexelRect& { return sweptTexels[l][std::size_t(j)]; };
+            const std::size_t j = std::size_t(plane);
             if (splat) {
                 for (std::uint32_t l = 0; l < size.lights; ++l) {
-                    // Sources: the texels of plane j-1 whose unrefracted light can land on plane
-                    // j's swept ones. The rays run by the texel they started from: those there,
-                    // and those that may have been refracted before.
-                    const TexelRect sources = unite(swept(l, plane - 1), swept(l, plane));
-                    refractedRays[l] = unite(refractedRays[l], refractingTexels[l][std::size_t(plane)]);
-                    dispatchLight(lightSplat, std::uint32_t(plane), l, unite(sources, refractedRays[l]), swept(l, plane),
-                                  sources);
+                    const LightPlan& lp = plan.lights[l];
+                    dispatchLight(lightClassify, std::uint32_t(plane), l, lp.stepped[j], lp.swept[j], lp.sources[j],
+                                  lp.resolved[j]);
+                }
+                rec.computeToIndirectAndCompute();  // the queues of plane j -> their steps
+                for (std::uint32_t l = 0; l < size.lights; ++l) {
+                    const LightPlan& lp = plan.lights[l];
+                    for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES; ++q) {
+                        rec.bindPipeline(lightSplat[q]);
+                        const gpu::SweepPush push{std::uint32_t(plane), l, 0, 0, lp.stepped[j].corners(),
+                                                  lp.swept[j].corners(), lp.sources[j].corners(), lp.resolved[j].corners()};
+                        rec.push(pipelineLayout, &push, sizeof push);
+                        const std::uint64_t slot = (std::uint64_t(l) * size.planes + j) * gpu::LIGHT_QUEUES + q;
+                        rec.dispatchIndirect(r.lightQueueDispatch->get(), slot * 3 * sizeof(std::uint32_t));
+                    }
                 }
                 rec.computeToCompute();  // flux splatted onto plane j -> its resolve
-                for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatchLight(lightResolve, std::uint32_t(plane), l, swept(l, plane), swept(l, plane), swept(l, plane));
+                for (std::uint32_t l = 0; l < size.lights; ++l) {
+                    const TexelRect& resolved = plan.lights[l].resolved[j];
+                    dispatchLight(lightResolve, std::uint32_t(plane), l, resolved, resolved, resolved, resolved);
+                }
             } else {
-                for (std::uint32_t l = 0; l < size.lights; ++l)
-                    dispatchLight(lightStep, std::uint32_t(plane), l, swept(l, plane), swept(l, plane), swept(l, plane));
+                for (std::uint32_t l = 0; l < size.lights; ++l) {
+                    const TexelRect& swept = plan.lights[l].swept[j];
+                    dispatchLight(lightStep, std::uint32_t(plane), l, swept, swept, swept, swept);
+                }
             }
-            for (std::uint32_t l = 0; l < size.lights; ++l) result.lightTexelsSwept += swept(l, plane).area();
+            for (std::uint32_t l = 0; l < size.lights; ++l)
+                result.lightTexelsSwept += (plan.straightLight ? plan.lights[l].stepped[j] : plan.lights[l].swept[j]).area();
             result.lightTexelsInGrid += std::uint64_t(size.lights) * size.lightWidth * size.lightHeight;
-            rec.computeToCompute();  // light of plane j -> view pass of plane j
             mark(0);
-            dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);
+            if (perPlaneView || records) rec.computeToCompute();  // light of plane j -> view pass of plane j
+            if (perPlaneView) {
+                dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);
+            } else if (records) {  // the records of plane j, answered from the light of plane j-1
+                rec.bindPipeline(viewAnswer);
+                gpu::SweepPush push{};
+                push.plane = std::uint32_t(plane);
+                rec.push(pipelineLayout, &push, sizeof push);
+                rec.dispatchIndirect(r.recordDispatch->get(), VkDeviceSize(plane) * 3 * sizeof(std::uint32_t));
+            }
             rec.computeToCompute();  // view and light of plane j -> plane j + 1
-            mark(1);
+            if (perPlaneView || records) mark(1);
         }
         const bool finished = last > lastPlane;
         if (finished) {
@@ -694,10 +746,14 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
             region.imageExtent = {size.width, size.height, 1};
             vkCmdCopyImageToBuffer(rec.commands(), r.viewRadiance->get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                                    r.readback->get(), 1, &region);
+            if (splat || records) rec.computeToTransfer();
             if (splat) {
-                rec.computeToTransfer();
                 const VkBufferCopy ledger{0, 0, gpu::LIGHT_FLUX_HEADER * sizeof(float)};
                 vkCmdCopyBuffer(rec.commands(), r.lightFlux->get(), r.ledgerReadback->get(), 1, &ledger);
+            }
+            if (records) {
+                const VkBufferCopy header{0, 0, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t)};
+                vkCmdCopyBuffer(rec.commands(), r.recordIndex->get(), r.recordReadback->get(), 1, &header);
             }
             rec.transferToHost();
         }
@@ -747,6 +803,12 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     }
     result.image = ImageRGBA(int(size.width), int(size.height));
     r.readback->read(result.image.pixels.data(), result.image.pixels.size() * sizeof(float));
+    if (records) {
+        std::array<std::uint32_t, gpu::RECORD_INDEX_HEADER> header{};
+        r.recordReadback->read(header.data(), sizeof header);
+        result.viewRecordsDropped = header[gpu::RECORD_INDEX_DROPPED];
+        result.viewRecords = header[gpu::RECORD_INDEX_TOTAL] - result.viewRecordsDropped;
+    }
     if (splat) {
         std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
         r.ledgerReadback->read(ledger.data(), sizeof ledger);

@@ -59,6 +59,18 @@ void Recorder::dispatchCovering(std::uint32_t width, std::uint32_t height, std::
     dispatches_++;
 }
 
+void Recorder::dispatchIndirect(VkBuffer buffer, VkDeviceSize offset) {
+    vkCmdDispatchIndirect(commands_, buffer, offset);
+    dispatches_++;
+}
+
+void Recorder::computeToIndirectAndCompute() {
+    memoryBarrier(VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                  VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                  VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_READ_BIT |
+                      VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+}
+
 void Recorder::memoryBarrier(VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                              VkAccessFlags2 dstAccess) {
     auto barrier = make<VkMemoryBarrier2>(VK_STRUCTURE_TYPE_MEMORY_BARRIER_2);

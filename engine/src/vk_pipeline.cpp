@@ -49,9 +49,9 @@ namespace {
 bool isImageBinding(std::uint32_t binding) {
     return binding >= gpu::BINDING_LIGHT_INTENSITY && binding <= gpu::BINDING_VIEW_THROUGHPUT;
 }
-constexpr std::uint32_t kBindingCount = gpu::BINDING_LIGHT_RAYS_ODD + 1;
+constexpr std::uint32_t kBindingCount = gpu::BINDING_COUNT;
 constexpr std::uint32_t kImageBindings = gpu::BINDING_VIEW_THROUGHPUT + 1 - gpu::BINDING_LIGHT_INTENSITY;
-static_assert(kBindingCount == 15 && kImageBindings == 6);
+static_assert(kBindingCount == 21 && kImageBindings == 6);
 static_assert(gpu::BINDING_LIGHT_INTENSITY == 6 && gpu::BINDING_VIEW_POSITION == 8);
 }  // namespace
 

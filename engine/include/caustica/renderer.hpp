@@ -42,6 +42,7 @@ struct SweepSize {
     std::uint32_t planes = 0;
     bool lightRays = true;              // the forward light transport, which keeps a ray per light texel
     std::uint32_t receiverSlots = 0;    // receivers the forward transport deposits light on (PackedScene)
+    std::uint32_t viewRecords = 0;      // light records per pixel the view rays may leave (0: they need no light)
     std::uint64_t bufferBytes[6] = {};  // bindings 0-5 as uploaded (each at least 16 bytes)
 };
 
@@ -53,6 +54,7 @@ struct MemoryEstimate {
     std::uint64_t lightImages = 0;  // 2 x lightWidth x lightHeight x (2 x lights) x 16
     std::uint64_t buffers = 0;      // the scene's storage buffers
     std::uint64_t readback = 0;     // host-visible copy of the radiance, width x height x 16
+    std::uint64_t viewRecords = 0;  // the view rays' light records and their index (included in buffers)
     std::uint64_t deviceBytes() const { return viewImages + lightImages + buffers; }
     std::uint64_t totalBytes() const { return deviceBytes() + readback; }
 };
@@ -95,8 +97,16 @@ struct RenderOptions {
     // rays look up (without refraction in view, the texel columns that meet the view frustum on
     // this plane or a later one, or can still be refracted). Gives the same image.
     bool skipInvisibleLight = true;
+    // Forward transport, where every receiver is lit by deposits: step plane by plane only the
+    // light rays that a transparent object may refract (and those whose light a highlight looks
+    // up); the others keep their texel column and go straight to the receiver they meet, in one
+    // pass (light_straight.comp). Gives the same image.
+    bool skipStraightLight = true;
     // Timestamps around every light pass and view pass (RenderResult::lightMs, viewMs).
     bool passTimings = false;
+    // The per-plane view pass the sweep had before the view rays were traced in one dispatch
+    // (view_step.comp, one dispatch per plane): kept as the test oracle of view_trace.comp.
+    bool perPlaneView = false;
 };
 
 // Light of one light that the forward transport could not follow, as luminance flux (the
@@ -126,8 +136,18 @@ struct RenderResult {
     MemoryEstimate memory;
     std::vector<LightLedger> lightLedger;  // per light, with the forward transport; empty with the gather
     std::uint32_t receiverSlots = 0;       // receivers lit by deposits (0: every receiver looked the light up)
+    std::uint64_t viewRecords = 0;         // light records the view rays left (highlights, receivers looking the light up)
+    std::uint64_t viewRecordsDropped = 0;  // ... and those beyond the records a pixel has (their light is missing)
     std::string depositsLeftOut;           // why the scene's receivers could have had deposits but had none ("" = they had, or could not)
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
+};
+
+// The device's floor for a scene (Renderer::probe): one dispatch that does per pixel and plane
+// only an object's field (value and gradient) and a refraction update, over the planes the sweep
+// steps.
+struct ProbeResult {
+    double gpuMs = -1.0;  // < 0: no timestamps
+    int firstPlane = 1, lastPlane = 0;
 };
 
 // Renders scene models with one context. Pipelines persist across renders; images and buffers
@@ -140,6 +160,8 @@ public:
     Renderer& operator=(const Renderer&) = delete;
 
     RenderResult render(const Scene& scene, const RenderOptions& options = {});
+    // Times the floor kernel (bench_probe.comp) on the scene's sweep size (`caustica bench --probe`).
+    ProbeResult probe(const Scene& scene);
 
     vk::Context& context() const noexcept { return *context_; }
 

@@ -45,8 +45,13 @@ public:
     // Dispatches enough workgroups of size local (x, y) to cover width x height invocations.
     void dispatchCovering(std::uint32_t width, std::uint32_t height, std::uint32_t localX, std::uint32_t localY);
 
+    // One dispatch whose workgroup counts a compute shader wrote into `buffer` at `offset`.
+    void dispatchIndirect(VkBuffer buffer, VkDeviceSize offset);
+
     // Compute-shader storage writes before -> compute-shader storage reads and writes after.
     void computeToCompute();
+    // The same, and indirect dispatches that read what they wrote as their workgroup counts.
+    void computeToIndirectAndCompute();
     // Compute-shader storage writes before -> copies after (readback).
     void computeToTransfer();
     // Copies before -> host reads after the fence (readback).

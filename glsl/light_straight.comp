@@ -1,0 +1,86 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// Light that goes straight, in one step per ray (the forward transport, where every receiver is
+// lit by deposits): a light ray that no transparent object can refract yet keeps its own texel
+// column, so it needs no plane-by-plane sweep. Each ray of light push.light follows its column
+// from the first plane (push.resolved.x) up to the plane where the light passes start stepping
+// it (the first plane whose stepped texels, BINDING_LIGHT_PLAN, hold its texel; they only grow),
+// probing plane by plane only where the column crosses a receiver's box, exactly as
+// light_splat.comp probes a straight ray: where it meets a receiver it deposits its flux there
+// and ends; a ray that lands inside an opaque object ends too. Runs once, after light_init.comp.
+#include "light.glsl"
+
+layout(std430, set = 0, binding = BINDING_LIGHT_PLAN) readonly buffer LightPlanBuffer { uvec4 lightPlan[]; };
+
+// The first plane in [first, last] whose stepped texels hold t, last + 1 where none does.
+uint firstSteppedPlane(ivec2 t, uint light, uint first, uint last) {
+    uint base = light * planeCount(), lo = first, hi = last + 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi) / 2u;
+        if (inTexelRect(t, lightPlan[base + mid])) hi = mid;
+        else lo = mid + 1u;
+    }
+    return lo;
+}
+
+void main() {
+    ivec2 t = ivec2(gl_GlobalInvocationID.xy);
+    if (!inLightGrid(t)) return;
+    uint light = push.light, first = push.resolved.x, last = push.resolved.y;
+    LightRay ray = loadLightRay(t, light, first - 1u);
+    if (!lightRayAlive(ray)) return;
+    uint stop = firstSteppedPlane(t, light, first, last);  // from there on the light passes step it
+    if (stop <= first) return;
+
+    // The planes where the column can meet a receiver: its line clipped by their boxes.
+    vec3 d = ray.dir, fwd = frame.forward.xyz;
+    float cosIn = dot(d, fwd);
+    if (cosIn <= 1e-3) return;
+    vec3 origin = lightGridPoint(vec2(t), first - 1u, light);
+    float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
+    float zFrom = 3.0e38, zTo = -3.0e38;
+    for (uint o = 0u; o < frame.counts.x; ++o) {
+        if (receiverSlot(int(o)) < 0 || !all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz))) continue;
+        float s0 = 0.0, s1 = 3.0e38;
+        if (!clipToBox(origin, d, objects[o].boxMin.xyz - margin, objects[o].boxMax.xyz + margin, s0, s1)) continue;
+        zFrom = min(zFrom, depthOf(origin + d * s0));
+        zTo = max(zTo, depthOf(origin + d * s1));
+    }
+    if (zFrom > zTo) return;
+    // Plane step k covers the depths from plane k-1 to plane k.
+    float kFrom = max(float(first), floor((zFrom - frame.sweep.x) / frame.sweep.y));
+    float kTo = min(float(stop - 1u), ceil((zTo - frame.sweep.x) / frame.sweep.y) + 1.0);
+    float step = frame.sweep.y / max(cosIn, 1e-3);
+    // Its neighbours go straight too (a neighbour that may have been refracted would have put
+    // this texel among the stepped ones): the footprint of light_splat.comp's straight rays.
+    vec2 here = straightOn(ray, light);
+    LightRay nu = ray, nv = ray;
+    nu.pos += vec2(1.0, 0.0);
+    nv.pos += vec2(0.0, 1.0);
+    vec2 h = clamp(abs(straightOn(nu, light) - here) + abs(straightOn(nv, light) - here), vec2(1.0),
+                   vec2(float(MAX_SPLAT_RADIUS)));
+    for (float k = kFrom; k <= kTo; k += 1.0) {
+        uint j = uint(k);
+        vec3 a = lightGridPoint(ray.pos, j - 1u, light);
+        vec3 b = a + d * step;
+        if (!nearReceiver(a, b, 1e-4 * frame.sweep.y)) continue;
+        vec3 pa, pb;
+        int o = probeOwner(a, d, step, -1, kLightProbes, pa, pb);
+        bool ends = false;
+        if (o >= 0) {
+            o = bisectOwner(pa, pb, -1, o, int(frame.shading.z));
+            int slot = receiverSlot(o);
+            if (slot >= 0)
+                splatTent(receiverFluxBase(light, uint(slot)), false,
+                          snapToTexel(lightColumnCoord(0.5 * (pa + pb), light)), h, ray.flux, d);
+            ends = true;
+        }
+        if (ends || isOpaque(classify(b))) {
+            LightRay dead = ray;
+            dead.flux = vec3(0.0);
+            storeLightRay(t, light, 0u, dead);
+            storeLightRay(t, light, 1u, dead);
+            return;
+        }
+    }
+}

@@ -1,0 +1,151 @@
+// What the view rays need wherever they are traced (view_trace.comp, and view_step.comp, the
+// per-plane form kept as the test oracle): the finish of rays that leave the sweep, the
+// highlight's footprint, and the records through which the view asks for the light of a plane.
+#ifndef CAUSTICA_VIEW_GLSL
+#define CAUSTICA_VIEW_GLSL
+
+#include "sweep.glsl"
+
+const int kMaxCrossings = 4;  // surfaces one ray may cross between two planes
+
+// The fraction of light l that reaches p straight, outside the sweep: 0 behind an opaque object,
+// Beer-Lambert through media (their refraction is not followed).
+vec3 straightLight(vec3 p, uint l, float h) {
+    vec3 toLight = -frame.lights[l].direction.xyz;
+    vec3 tr = vec3(1.0);
+    for (int k = 1; k < 512; ++k) {
+        vec3 q = p + toLight * (h * float(k));
+        if (!inBounds(q)) return tr;
+        int o = classify(q);
+        if (isOpaque(o)) return vec3(0.0);
+        tr *= exp(-absorptionOf(o) * h);
+    }
+    return tr;
+}
+
+// A view ray that can no longer reach the next plane (totally reflected inside glass, it turns
+// back toward the camera or runs along the planes) leaves the sweep: its light buffers are gone.
+// It is finished by marching it through the scene: refraction and Fresnel at interfaces as in the
+// sweep, and at the receiver it meets, the environment and the lights as they arrive straight
+// (shadowed by opaque objects, absorbed by media, not refracted); after four more total
+// reflections it takes the environment. Returns the radiance it adds, before the path's
+// throughput. Paths reflected several times inside glass are chaotic: the smallest change of
+// where they start moves where they end.
+vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
+    float h = length(frame.boundsMax.xyz - frame.boundsMin.xyz) / 256.0;
+    vec3 sum = vec3(0.0), beta = vec3(1.0);
+    int reflections = 0;
+    for (int k = 0; k < 1024; ++k) {
+        vec3 y = x + d * h;
+        if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
+        int objectY = classify(y);
+        if (objectY == medium) {
+            beta *= exp(-absorptionOf(medium) * h);
+            x = y;
+            continue;
+        }
+        vec3 a = x, b = y;
+        int objectB = bisectOwner(a, b, medium, objectY, bisections);
+        vec3 hit = 0.5 * (a + b);
+        beta *= exp(-absorptionOf(medium) * length(hit - x));
+        int surface = interfaceObject(medium, objectB);
+        vec3 nOut = outwardNormal(surface, hit);
+        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;
+        if (isOpaque(objectB)) {
+            GpuMaterial m = materials[materialOf(objectB)];
+            vec3 lit = m.albedo.rgb * env;
+            for (uint l = 0u; l < lightCount(); ++l)
+                lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *
+                       receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, -d, -frame.lights[l].direction.xyz);
+            return sum + beta * lit;
+        }
+        float n1 = iorOf(medium), n2 = iorOf(objectB);
+        float fr = fresnelDielectric(dot(n, -d), n1, n2);
+        if (fr >= 1.0) {
+            if (++reflections > 4) return sum + beta * env * envInMedium(medium);
+            d = reflect(d, n);
+            x = a;
+        } else {
+            sum += beta * fr * env;
+            beta *= (1.0 - fr) * radianceRatio(n1, n2);
+            d = refract(d, n, n1 / n2);
+            x = b;
+            medium = objectB;
+        }
+    }
+    return sum + beta * env * envInMedium(medium);
+}
+
+// The roughness that a surface's highlight shows over one pixel: the lobe's alpha widened by how
+// much the normal turns across the pixel's footprint on the surface (geometric specular
+// antialiasing, after Tokuyoshi and Kaplanyan 2019). A pixel shows the mean of the highlight
+// over its footprint; a lobe sharper than the normal's turn across a pixel, evaluated at the
+// pixel's centre alone, would put the lobe's whole peak into the one pixel that meets it (a
+// sharp light on a smooth ball seen from afar). With normal differences dn_u, dn_v across the
+// pixel, a lobe that falls inside it shows its mean over the pixel's normals, 1 / (|dn_u| |dn_v|)
+// (the lobe integrates to 1 over the normals); GGX's peak 1 / (pi alpha^2) equals it when
+// alpha^2 = (|dn_u|^2 + |dn_v|^2) / (2 pi). That is added to the lobe's alpha^2, kept below 0.18
+// (where one pixel covers a whole curved surface). The footprint is the pixel's width at the
+// hit's distance from the eye, times the beam's widening by the refractions on the way
+// (`widening`) and by the surface's obliquity (1 / cos), both taken as the geometric mean over
+// the two axes (one widens, the other does not).
+float footprintRoughness(float alpha, int surface, vec3 hit, vec3 nOut, float widening, float cosV) {
+    float pixel = 2.0 * frame.eye.w / float(frame.image.y) * length(hit - frame.eye.xyz) *
+                  sqrt(widening / max(cosV, 1e-2));
+    vec3 u = normalize(cross(nOut, abs(nOut.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    vec3 v = cross(nOut, u);
+    vec3 du = outwardNormal(surface, hit + u * pixel) - nOut, dv = outwardNormal(surface, hit + v * pixel) - nOut;
+    float added = min((dot(du, du) + dot(dv, dv)) / (2.0 * PI), 0.18);
+    return sqrt(alpha * alpha + added);
+}
+
+// How a refraction from cosI to cosT (of the angles with the normal) widens a beam across the
+// plane of incidence: width cosT / cosI after it. Kept within [1/16, 16].
+float refractionWidening(float cosI, float cosT) { return clamp(cosT / max(cosI, 1e-3), 1.0 / 16.0, 16.0); }
+
+
+// ---------------------------------------------------------------------------------------------
+// Light records (caustica_shared.h): VIEW_RECORD_VEC4S vec4s each, taken from a pool of
+// frame.counts.w per pixel on average; each pixel keeps its records as a list.
+
+layout(std430, set = 0, binding = BINDING_VIEW_RECORDS) buffer ViewRecordBuffer { vec4 viewRecords[]; };
+layout(std430, set = 0, binding = BINDING_RECORD_INDEX) buffer RecordIndexBuffer { uint recordIndex[]; };
+
+uint pixelCount() { return frame.image.x * frame.image.y; }
+uint recordCapacity() { return frame.counts.w * pixelCount(); }
+// The record index (caustica_shared.h, RECORD_INDEX_*): the header, per plane its count, first
+// sorted slot and fill counter, per pixel its first record + 1 (0: none), per record the next
+// record of its pixel + 1, then the record ids sorted by plane.
+uint recordCountAt(uint j) { return RECORD_INDEX_HEADER + j; }
+uint recordOffsetAt(uint j) { return RECORD_INDEX_HEADER + planeCount() + j; }
+uint recordFillAt(uint j) { return RECORD_INDEX_HEADER + 2u * planeCount() + j; }
+uint pixelHeadAt(ivec2 px) { return RECORD_INDEX_HEADER + 3u * planeCount() + uint(px.y) * frame.image.x + uint(px.x); }
+uint recordNextAt(uint record) { return RECORD_INDEX_HEADER + 3u * planeCount() + pixelCount() + record; }
+uint sortedRecordAt(uint i) { return RECORD_INDEX_HEADER + 3u * planeCount() + pixelCount() + recordCapacity() + i; }
+uint recordBase(uint record) { return record * VIEW_RECORD_VEC4S; }
+
+// Leaves a record on the pixel's list `head` (its first record + 1): the light of plane j - 1
+// that point a (on the surface with normal n facing the ray, seen from v, in `medium`) reflects
+// towards the eye, times `weight`. `alpha` is the highlight's roughness, or RECORD_RECEIVER for
+// a receiver (object `into`'s material). Beyond the pool's capacity records are dropped and
+// counted.
+void leaveRecord(inout uint head, uint j, vec3 a, vec3 n, int medium, vec3 v, float alpha, vec3 weight, int into) {
+    uint record = atomicAdd(recordIndex[RECORD_INDEX_TOTAL], 1u);
+    if (record >= recordCapacity()) {
+        atomicAdd(recordIndex[RECORD_INDEX_DROPPED], 1u);
+        return;
+    }
+    uint b = recordBase(record);
+    viewRecords[b] = vec4(a, float(j));
+    viewRecords[b + 1u] = vec4(n, float(medium + 1));
+    viewRecords[b + 2u] = vec4(v, alpha);
+    viewRecords[b + 3u] = vec4(weight, float(into + 1));
+    recordIndex[recordNextAt(record)] = head;
+    head = record + 1u;
+    atomicAdd(recordIndex[recordCountAt(j)], 1u);
+}
+void endRecords(ivec2 px, uint head) {
+    if (recordCapacity() > 0u) recordIndex[pixelHeadAt(px)] = head;
+}
+
+#endif

@@ -1,0 +1,39 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// Answers the records of plane j (an indirect dispatch of view_records_sort.comp's size), right
+// after the light of plane j is resolved, while the light of plane j-1 is still in its layer:
+// at a glass surface each light's Cook-Torrance highlight, at a receiver that looks the light up
+// its BRDF, as view_step.comp shaded them on its plane. The radiance, times the path's
+// throughput, replaces the record (view_finish.comp adds it to the pixel).
+#include "view.glsl"
+
+void main() {
+    uint i = gl_WorkGroupID.x * VIEW_ANSWER_GROUP + gl_LocalInvocationIndex;
+    uint j = push.plane;
+    if (i >= recordIndex[recordCountAt(j)]) return;
+    uint b = recordBase(recordIndex[sortedRecordAt(recordIndex[recordOffsetAt(j)] + i)]);
+    vec4 r0 = viewRecords[b], r1 = viewRecords[b + 1u], r2 = viewRecords[b + 2u], r3 = viewRecords[b + 3u];
+    vec3 a = r0.xyz, n = r1.xyz, v = r2.xyz;
+    int medium = int(r1.w) - 1, into = int(r3.w) - 1;
+    vec3 lit = vec3(0.0);
+    if (r2.w == RECORD_RECEIVER) {
+        GpuMaterial m = materials[materialOf(into)];
+        for (uint l = 0u; l < lightCount(); ++l) {
+            if (lightDeposits(l) && receiverSlot(into) >= 0) continue;  // view_finish.comp adds its light
+            LightSample s = lightAt(a, l, j, medium);
+            lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, -s.direction);
+        }
+    } else {
+        float n1 = iorOf(medium), n2 = iorOf(into);
+        for (uint l = 0u; l < lightCount(); ++l) {
+            LightSample s = lightAt(a, l, j, medium);
+            // Light arriving from a spread of directions s (near a focus) widens the highlight to
+            // the half vector's spread s/2 where that is wider than the lobe, with s^2 = 2 (1 -
+            // coherence): the energy stays, the peak that one mean direction would put into one
+            // pixel spreads.
+            float spread = max(r2.w, sqrt(0.5 * (1.0 - s.coherence)));
+            lit += s.intensity * cookTorrance(n, v, -s.direction, spread, n1, n2);
+        }
+    }
+    viewRecords[b] = vec4(r3.rgb * lit, RECORD_ANSWERED);
+}

@@ -1,0 +1,175 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// The view rays through the whole sweep, in one dispatch (paper steps 7-9): each ray starts at
+// the eye's pixel centre on plane 0 and is stepped plane by plane from push.resolved.x to
+// push.resolved.y, its state in registers. Outside every object it jumps to the plane where it
+// enters the next object's box; inside boxes it probes every plane step, and each surface it
+// crosses is one turn of the event loop: bisection, Fresnel, refraction or total internal
+// reflection, as view_step.comp did on its plane. A view ray's path does not depend on the light,
+// which only adds to its radiance: where a crossing needs the light of plane j-1 (a highlight on
+// glass, a receiver that looks the light up) the ray leaves a record that view_answer.comp
+// answers once that plane's light is resolved; receivers lit by deposits are shaded by
+// view_finish.comp after the sweep. Media absorb by Beer-Lambert; radiance is composited front to
+// back through the path's throughput.
+#include "view.glsl"
+
+// The first t >= 0 where the ray x + t d enters an object's box grown by a small margin (0 where
+// it is in one); false where it meets none.
+bool nextBoxEntry(vec3 x, vec3 d, out float tEnter) {
+    float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
+    tEnter = 3.0e38;
+    bool any = false;
+    for (uint o = 0u; o < frame.counts.x; ++o) {
+        if (!all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz))) continue;
+        float t0 = 0.0, t1 = 3.0e38;
+        if (clipToBox(x, d, objects[o].boxMin.xyz - margin, objects[o].boxMax.xyz + margin, t0, t1)) {
+            tEnter = min(tEnter, t0);
+            any = true;
+        }
+    }
+    return any;
+}
+
+void main() {
+    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
+    vec2 ndc = (vec2(px) + 0.5) / vec2(frame.image.xy) * 2.0 - 1.0;
+    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
+    // On plane 0, or at the eye when plane 0 lies behind it (the camera is inside the bounds).
+    vec3 x = frame.eye.xyz + d * (max(planeDepth(0u), 0.0) / dot(d, frame.forward.xyz));
+    int medium = classify(x);
+    uint records = 0u;
+    if (isOpaque(medium)) {  // the first plane starts inside an opaque object: nothing is seen
+        imageStore(viewPosition, px, vec4(x, float(VIEW_DONE)));
+        imageStore(viewDirection, px, vec4(d, float(medium + 1)));
+        imageStore(viewRadiance, px, vec4(0.0, 0.0, 0.0, 1.0));
+        imageStore(viewThroughput, px, vec4(vec3(0.0), 1.0));
+        endRecords(px, records);
+        return;
+    }
+
+    vec3 radiance = vec3(0.0), throughput = vec3(1.0);
+    float widening = 1.0;  // the beam's widening by refractions so far (footprintRoughness)
+    vec3 fwd = frame.forward.xyz, env = frame.environment.rgb;
+    bool done = false, atReceiver = false, offSweep = false;
+    int bisections = int(frame.shading.z);
+    int surfaceAtReceiver = 0;
+    uint j = push.resolved.x, lastPlane = push.resolved.y;
+    int crossed = 0;  // surfaces crossed on the way to plane j so far
+
+    // The event loop: each turn advances the ray plane by plane (the inner loop, kept small: on
+    // CPU drivers every branch of a loop body runs for every lane) to its next surface, then
+    // crosses that surface.
+    while (!done) {
+        vec3 a, b;
+        int objectY = medium;
+        bool found = false;
+        while (j <= lastPlane) {
+            float df = dot(d, fwd);
+            if (df <= 1e-4) {  // it cannot reach the next plane: it leaves the sweep sideways or back
+                offSweep = true;
+                break;
+            }
+            // Empty-space skipping: outside every object no surface lies before the next box, so
+            // the ray goes straight to the last plane in front of it (or, meeting none, sees the
+            // environment, as view_finish.comp would give it after the last plane).
+            if (SKIP_EMPTY_PIXELS && medium < 0 && crossed == 0) {
+                float tEnter;
+                if (!nextBoxEntry(x, d, tEnter)) {
+                    radiance += throughput * env;
+                    done = true;
+                    break;
+                }
+                float front = floor((depthOf(x + d * tEnter) - frame.sweep.x) / frame.sweep.y);
+                if (front >= float(j)) {
+                    uint p = uint(min(front, float(lastPlane)));
+                    x += d * ((planeDepth(p) - depthOf(x)) / df);
+                    j = p + 1u;
+                    continue;
+                }
+            }
+            float t = (planeDepth(j) - depthOf(x)) / df;
+            if (t > 0.0) {
+                objectY = crossed == kMaxCrossings ? medium : probeOwner(x, d, t, medium, kViewProbes, a, b);
+                if (objectY != medium) {
+                    found = true;
+                    break;
+                }
+                throughput *= exp(-absorptionOf(medium) * t);
+                x += d * t;
+            }
+            ++j;
+            crossed = 0;
+        }
+        if (!found) break;
+
+        // The crossing: located by bisection between the probes either side of it.
+        ++crossed;
+        int objectB = bisectOwner(a, b, medium, objectY, bisections);
+        vec3 hit = 0.5 * (a + b);
+        throughput *= exp(-absorptionOf(medium) * length(hit - x));
+        int surface = interfaceObject(medium, objectB);
+        vec3 nOut = outwardNormal(surface, hit);
+        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
+        vec3 v = -d;
+
+        if (isOpaque(objectB)) {  // a receiver: shade and stop
+            GpuMaterial m = materials[materialOf(objectB)];
+            radiance += throughput * m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
+            // The lights that deposit on it are added by view_finish.comp; the others are looked
+            // up on plane j-1 (a record).
+            bool deferred = false, looked = false;
+            for (uint l = 0u; l < lightCount(); ++l) {
+                if (lightDeposits(l) && receiverSlot(objectB) >= 0) deferred = true;
+                else looked = true;
+            }
+            if (looked) leaveRecord(records, j, a, n, medium, v, RECORD_RECEIVER, throughput, objectB);
+            if (deferred) {
+                x = a;
+                medium = objectB;
+                surfaceAtReceiver = surface;
+                atReceiver = true;
+            } else {
+                throughput = vec3(0.0);
+            }
+            done = true;
+            break;
+        }
+
+        float n1 = iorOf(medium), n2 = iorOf(objectB);
+        float fr = fresnelDielectric(dot(n, v), n1, n2);
+        // At total internal reflection the ray itself carries the reflection on (and will see the
+        // environment where it leaves): adding the environment here as well would count it once
+        // per bounce.
+        if (fr < 1.0) radiance += throughput * fr * env;
+        if (lightCount() > 0u) {
+            float alpha = footprintRoughness(materials[materialOf(surface)].surface.x, surface, hit, nOut, widening, dot(n, v));
+            leaveRecord(records, j, a, n, medium, v, alpha, throughput, objectB);
+        }
+        if (fr >= 1.0) {  // total internal reflection: stays in the medium
+            d = reflect(d, n);
+            x = a;
+        } else {
+            throughput *= (1.0 - fr) * radianceRatio(n1, n2);
+            vec3 dIn = d;
+            d = refract(d, n, n1 / n2);
+            widening *= refractionWidening(dot(n, -dIn), dot(-n, d));
+            x = b;
+            medium = objectB;
+        }
+    }
+    // A ray that can no longer reach the next plane is finished off the sweep (rare: once, here).
+    if (offSweep) {
+        radiance += throughput * finishOffSweep(x, d, medium, env, bisections);
+        done = true;
+    }
+
+    // At a receiver some lights deposit on (VIEW_RECEIVER): its point, the ray's direction, the
+    // receiver + 1, the path's throughput and the object whose surface it is.
+    imageStore(viewPosition, px, vec4(x, float(atReceiver ? VIEW_RECEIVER : done ? VIEW_DONE : VIEW_ALIVE)));
+    imageStore(viewDirection, px, vec4(d, float(medium + 1)));
+    imageStore(viewRadiance, px, vec4(radiance, 1.0));
+    imageStore(viewThroughput, px, vec4(throughput, atReceiver ? float(surfaceAtReceiver) : widening));
+    endRecords(px, records);
+}
