@@ -18,7 +18,7 @@ using mat4 = glm::mat4;
 #endif
 
 // Descriptor set 0 bindings.
-CAUSTICA_CONST BINDING_FRAME = 0;            // FrameParams (storage buffer)
+CAUSTICA_CONST BINDING_FRAME = 0;            // FrameParams (the sweep's: a uniform buffer; the reference's: a storage buffer)
 CAUSTICA_CONST BINDING_SHAPES = 1;           // GpuShape[]
 CAUSTICA_CONST BINDING_PERTURBATIONS = 2;    // GpuPerturbation[]
 CAUSTICA_CONST BINDING_NODES = 3;            // GpuNode[] (postfix programs, one per object)
@@ -39,7 +39,20 @@ CAUSTICA_CONST BINDING_RECORD_DISPATCH = 17; // uint[]: per plane the indirect d
 CAUSTICA_CONST BINDING_LIGHT_PLAN = 18;      // uvec4[]: per light and plane, the texels whose rays the light passes step (x0, y0, x1, y1)
 CAUSTICA_CONST BINDING_LIGHT_QUEUE = 19;     // uint[]: per light, plane and queue the rays counted, then per light and queue the rays to step (see LIGHT_QUEUE_*)
 CAUSTICA_CONST BINDING_LIGHT_QUEUE_DISPATCH = 20;  // uint[]: per light, plane and queue the indirect dispatch (x, y, z) that steps them
-CAUSTICA_CONST BINDING_COUNT = 21;
+CAUSTICA_CONST BINDING_SHAPES_UBO = 21;         // the scene's arrays 1-5 again, as uniform buffers of SCENE_UBO_* entries
+CAUSTICA_CONST BINDING_PERTURBATIONS_UBO = 22;
+CAUSTICA_CONST BINDING_NODES_UBO = 23;
+CAUSTICA_CONST BINDING_OBJECTS_UBO = 24;
+CAUSTICA_CONST BINDING_MATERIALS_UBO = 25;
+CAUSTICA_CONST BINDING_COUNT = 26;
+
+// The capacities of the scene's uniform buffers (each within 64 KiB, the least
+// maxUniformBufferRange devices have): a scene that fits is read from them (SPEC_SCENE_IN_UBO).
+CAUSTICA_CONST SCENE_UBO_SHAPES = 800;         // x 80 bytes
+CAUSTICA_CONST SCENE_UBO_PERTURBATIONS = 800;  // x 80 bytes
+CAUSTICA_CONST SCENE_UBO_NODES = 4096;         // x 16 bytes
+CAUSTICA_CONST SCENE_UBO_OBJECTS = 1024;       // x 48 bytes
+CAUSTICA_CONST SCENE_UBO_MATERIALS = 1024;     // x 48 bytes
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;
@@ -108,7 +121,8 @@ CAUSTICA_CONST SPEC_HAS_REFRACTION = 103;     // bool: some transparent material
 CAUSTICA_CONST SPEC_HAS_ABSORPTION = 104;     // bool: some transparent material absorbs
 CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (default ~0u: FrameParams.counts.y)
 CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can meet no object box (default off)
-CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
+CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;
+CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
 
 // Node opcodes of an object's postfix program.
 CAUSTICA_CONST NODE_SHAPE = 0;      // push shape `arg`

@@ -40,9 +40,9 @@ void main() {
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
     float zFrom = 3.0e38, zTo = -3.0e38;
     for (uint o = 0u; o < frame.counts.x; ++o) {
-        if (receiverSlot(int(o)) < 0 || !all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz))) continue;
+        if (receiverSlot(int(o)) < 0 || !all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
         float s0 = 0.0, s1 = 3.0e38;
-        if (!clipToBox(origin, d, objects[o].boxMin.xyz - margin, objects[o].boxMax.xyz + margin, s0, s1)) continue;
+        if (!clipToBox(origin, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, s0, s1)) continue;
         zFrom = min(zFrom, depthOf(origin + d * s0));
         zTo = max(zTo, depthOf(origin + d * s1));
     }

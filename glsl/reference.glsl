@@ -96,12 +96,12 @@ vec3 rayQuadric(mat4 q, vec3 o, vec3 d) {
 }
 
 void loadShape(uint s, vec3 o, vec3 d) {
-    shapeBase = rayQuadric(shapes[s].q, o, d);
-    uvec4 info = shapes[s].info;
+    shapeBase = rayQuadric(shapeQ(s), o, d);
+    uvec4 info = shapeInfo(s);
     shapePertCount = min(int(info.y), int(REF_MAX_PERTURBATIONS));
     for (int i = 0; i < shapePertCount; ++i) {
         uint k = info.x + uint(i);
-        shapePert[i] = vec4(rayQuadric(perturbations[k].q, o, d), perturbations[k].factor.x);
+        shapePert[i] = vec4(rayQuadric(perturbationQ(k), o, d), perturbationFactor(k).x);
     }
 }
 
@@ -288,12 +288,12 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
             bestBefore = 0.0;
         } else if (tExit > t) {
             for (uint o = 0u; o < frame.counts.x; ++o) {
-                vec2 ob = boxSlab(x, d, objects[o].boxMin.xyz, objects[o].boxMax.xyz);
+                vec2 ob = boxSlab(x, d, objectBoxMin(o).xyz, objectBoxMax(o).xyz);
                 float lo = max(t, ob.x), hi = min(best, ob.y);
                 if (!(hi > lo)) continue;
-                uint first = objects[o].info.x, count = objects[o].info.y;
+                uint first = objectInfo(o).x, count = objectInfo(o).y;
                 for (uint n = first; n < first + count; ++n) {
-                    uvec4 code = nodes[n].code;
+                    uvec4 code = nodeCode(n);
                     if (code.x != NODE_SHAPE) continue;
                     loadShape(code.y, x, d);
                     float tb, ta;

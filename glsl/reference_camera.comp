@@ -108,7 +108,7 @@ void main() {
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
 
         if (isOpaque(e.owner)) {
-            GpuMaterial m = materials[materialOf(e.owner)];
+            GpuMaterial m = materialAt(materialOf(e.owner));
             vec3 origin = before + n * offset;
             if (beforeFirstReceiver && (specularBefore || medium >= 0)) {
                 // Light reaches it through glass only (inside a medium there is no next-event
@@ -136,7 +136,7 @@ void main() {
             if (lightNee && medium < 0) {  // the lights' highlight, as the sweep shades it
                 neeLight = 0u;
                 neeReceiver = false;
-                neeMaterial = materials[materialOf(surface)];
+                neeMaterial = materialAt(materialOf(surface));
                 neeN1 = n1;
                 neeN2 = n2;
                 neeOrigin = before + n * offset;

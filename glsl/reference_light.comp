@@ -99,10 +99,10 @@ void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, ui
                     if (nl <= 0.0) continue;
                     vec3 f;
                     if (kind == REF_VISIBLE_RECEIVER) {
-                        GpuMaterial m = materials[materialOf(object)];
+                        GpuMaterial m = materialAt(materialOf(object));
                         f = receiverBrdfCos(m.albedo.rgb, m.albedo.w, vp.normal.xyz, vp.view.xyz, toLight) / nl;
                     } else {
-                        float alpha = materials[materialOf(object)].surface.x;
+                        float alpha = materialSurface(materialOf(object)).x;
                         f = vec3(cookTorrance(vp.normal.xyz, vp.view.xyz, toLight, alpha, vp.normal.w, vp.view.w) / nl);
                     }
                     vec3 value = flux * f * vp.throughput.rgb * norm;
@@ -162,7 +162,7 @@ void main() {
         if (isOpaque(e.owner)) {
             if (!counts) break;  // a directly lit receiver: the camera pass's
             if (density) gatherAt(REF_VISIBLE_RECEIVER, e.owner, before, n, toLight, flux0 * beta, photon);
-            GpuMaterial m = materials[materialOf(e.owner)];
+            GpuMaterial m = materialAt(materialOf(e.owner));
             vec3 origin = before + n * offset;
             vec3 toEye;
             float r;

@@ -7,12 +7,54 @@
 
 #include "caustica_shared.h"
 
+#ifdef CAUSTICA_SCENE_UBO  // the sweep's frame is a uniform buffer (see below)
+layout(std140, set = 0, binding = BINDING_FRAME) uniform FrameUniforms { FrameParams frame; };
+#else
 layout(std430, set = 0, binding = BINDING_FRAME) readonly buffer FrameBuffer { FrameParams frame; };
+#endif
 layout(std430, set = 0, binding = BINDING_SHAPES) readonly buffer ShapeBuffer { GpuShape shapes[]; };
 layout(std430, set = 0, binding = BINDING_PERTURBATIONS) readonly buffer PerturbationBuffer { GpuPerturbation perturbations[]; };
 layout(std430, set = 0, binding = BINDING_NODES) readonly buffer NodeBuffer { GpuNode nodes[]; };
 layout(std430, set = 0, binding = BINDING_OBJECTS) readonly buffer ObjectBuffer { GpuObject objects[]; };
 layout(std430, set = 0, binding = BINDING_MATERIALS) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
+
+// The same arrays as uniform buffers of fixed capacity (SCENE_UBO_*), for the sweep's shaders
+// (CAUSTICA_SCENE_UBO) where the scene fits them (SPEC_SCENE_IN_UBO): CPU drivers load uniform
+// buffers at a varying index several times faster than storage buffers. The accessors below
+// read whichever holds the scene.
+#ifdef CAUSTICA_SCENE_UBO
+layout(constant_id = SPEC_SCENE_IN_UBO) const bool SCENE_IN_UBO = false;
+layout(std140, set = 0, binding = BINDING_SHAPES_UBO) uniform ShapeUniforms { GpuShape shapesU[SCENE_UBO_SHAPES]; };
+layout(std140, set = 0, binding = BINDING_PERTURBATIONS_UBO) uniform PerturbationUniforms { GpuPerturbation perturbationsU[SCENE_UBO_PERTURBATIONS]; };
+layout(std140, set = 0, binding = BINDING_NODES_UBO) uniform NodeUniforms { GpuNode nodesU[SCENE_UBO_NODES]; };
+layout(std140, set = 0, binding = BINDING_OBJECTS_UBO) uniform ObjectUniforms { GpuObject objectsU[SCENE_UBO_OBJECTS]; };
+layout(std140, set = 0, binding = BINDING_MATERIALS_UBO) uniform MaterialUniforms { GpuMaterial materialsU[SCENE_UBO_MATERIALS]; };
+// One accessor per member (the uniform and the storage blocks' structs are distinct types; their
+// members are not).
+mat4 shapeQ(uint i) { return SCENE_IN_UBO ? shapesU[i].q : shapes[i].q; }
+uvec4 shapeInfo(uint i) { return SCENE_IN_UBO ? shapesU[i].info : shapes[i].info; }
+mat4 perturbationQ(uint i) { return SCENE_IN_UBO ? perturbationsU[i].q : perturbations[i].q; }
+vec4 perturbationFactor(uint i) { return SCENE_IN_UBO ? perturbationsU[i].factor : perturbations[i].factor; }
+uvec4 nodeCode(uint i) { return SCENE_IN_UBO ? nodesU[i].code : nodes[i].code; }
+uvec4 objectInfo(uint i) { return SCENE_IN_UBO ? objectsU[i].info : objects[i].info; }
+vec4 objectBoxMin(uint i) { return SCENE_IN_UBO ? objectsU[i].boxMin : objects[i].boxMin; }
+vec4 objectBoxMax(uint i) { return SCENE_IN_UBO ? objectsU[i].boxMax : objects[i].boxMax; }
+vec4 materialAbsorption(uint i) { return SCENE_IN_UBO ? materialsU[i].absorption : materials[i].absorption; }
+vec4 materialAlbedo(uint i) { return SCENE_IN_UBO ? materialsU[i].albedo : materials[i].albedo; }
+vec4 materialSurface(uint i) { return SCENE_IN_UBO ? materialsU[i].surface : materials[i].surface; }
+#else
+mat4 shapeQ(uint i) { return shapes[i].q; }
+uvec4 shapeInfo(uint i) { return shapes[i].info; }
+mat4 perturbationQ(uint i) { return perturbations[i].q; }
+vec4 perturbationFactor(uint i) { return perturbations[i].factor; }
+uvec4 nodeCode(uint i) { return nodes[i].code; }
+uvec4 objectInfo(uint i) { return objects[i].info; }
+vec4 objectBoxMin(uint i) { return objects[i].boxMin; }
+vec4 objectBoxMax(uint i) { return objects[i].boxMax; }
+vec4 materialAbsorption(uint i) { return materials[i].absorption; }
+vec4 materialAlbedo(uint i) { return materials[i].albedo; }
+vec4 materialSurface(uint i) { return materials[i].surface; }
+#endif
 
 const float PI = 3.14159265358979;
 
@@ -35,15 +77,15 @@ vec4 quadricEval(mat4 q, vec3 p) {
 
 // F' = F + sum f_i R_i, R_i = Q_i^3 where Q_i >= 0 (C^2, grad R = 3 Q^2 grad Q).
 vec4 shapeEval(uint s, vec3 p) {
-    uvec4 info = shapes[s].info;
-    vec4 f = quadricEval(shapes[s].q, p);
+    uvec4 info = shapeInfo(s);
+    vec4 f = quadricEval(shapeQ(s), p);
     if (MAX_PERTURBATIONS == 0u) return f;  // specialized: the loop is compiled out
     for (uint i = 0u; i < min(info.y, MAX_PERTURBATIONS); ++i) {
         uint k = info.x + i;
-        vec4 q = quadricEval(perturbations[k].q, p);
+        vec4 q = quadricEval(perturbationQ(k), p);
         if (q.w > 0.0) {
             float q2 = q.w * q.w;
-            f += perturbations[k].factor.x * vec4(3.0 * q2 * q.xyz, q2 * q.w);
+            f += perturbationFactor(k).x * vec4(3.0 * q2 * q.xyz, q2 * q.w);
         }
     }
     return f;
@@ -51,14 +93,14 @@ vec4 shapeEval(uint s, vec3 p) {
 
 // Runs the object's postfix program: union = max, intersect = min, subtract = min(a, -b).
 vec4 objectEval(uint o, vec3 p) {
-    if (!HAS_CSG) return shapeEval(nodes[objects[o].info.x].code.y, p);  // specialized: one shape per object
-    uint first = objects[o].info.x, count = objects[o].info.y;
+    if (!HAS_CSG) return shapeEval(nodeCode(objectInfo(o).x).y, p);  // specialized: one shape per object
+    uint first = objectInfo(o).x, count = objectInfo(o).y;
     // A single shape needs no stack (a dynamically indexed local array is slow on CPU drivers).
-    if (count == 1u) return shapeEval(nodes[first].code.y, p);
+    if (count == 1u) return shapeEval(nodeCode(first).y, p);
     vec4 stack[CSG_STACK];
     int sp = 0;
     for (uint n = first; n < first + count; ++n) {
-        uvec4 code = nodes[n].code;
+        uvec4 code = nodeCode(n);
         if (code.x == NODE_SHAPE) {
             stack[sp++] = shapeEval(code.y, p);
         } else {
@@ -80,15 +122,17 @@ bool inBounds(vec3 p) { return inBox(p, frame.boundsMin.xyz, frame.boundsMax.xyz
 int classify(vec3 p) {
     if (!inBounds(p)) return -1;
     for (int o = int(frame.counts.x) - 1; o >= 0; --o) {
-        if (!inBox(p, objects[o].boxMin.xyz, objects[o].boxMax.xyz)) continue;
+        if (!inBox(p, objectBoxMin(o).xyz, objectBoxMax(o).xyz)) continue;
         if (objectEval(uint(o), p).w > 0.0) return o;
     }
     return -1;
 }
 
-uint materialOf(int o) { return objects[o].info.z; }
-bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materials[materialOf(o)].absorption.w <= 0.0); }
-float iorOf(int o) { return o < 0 ? 1.0 : max(materials[materialOf(o)].absorption.w, 1e-3); }
+GpuMaterial materialAt(uint i) { return GpuMaterial(materialAbsorption(i), materialAlbedo(i), materialSurface(i)); }
+
+uint materialOf(int o) { return objectInfo(o).z; }
+bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materialAbsorption(materialOf(o)).w <= 0.0); }
+float iorOf(int o) { return o < 0 ? 1.0 : max(materialAbsorption(materialOf(o)).w, 1e-3); }
 // Radiance in a medium of index n is n^2 times what it is in vacuum along the same ray (L / n^2 is
 // conserved): the environment, defined outside every object, seen from inside medium o (a ray
 // that leaves the bounds inside it) is n^2 times brighter, and a view ray refracted from index n1
@@ -98,7 +142,7 @@ float envInMedium(int o) {
     return n * n;
 }
 float radianceRatio(float n1, float n2) { return (n1 / n2) * (n1 / n2); }
-vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materials[materialOf(o)].absorption.rgb; }
+vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materialAbsorption(materialOf(o)).rgb; }
 
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
 int interfaceObject(int from, int to) { return to > from ? to : from; }
@@ -117,9 +161,9 @@ vec4 indexField(vec3 p, float width) {
     vec4 field = vec4(0.0, 0.0, 0.0, 1.0);
     if (!HAS_REFRACTION || !inBounds(p)) return field;  // every index is 1: a constant field
     for (uint o = 0u; o < frame.counts.x; ++o) {
-        float nO = materials[objects[o].info.z].absorption.w;
+        float nO = materialAbsorption(objectInfo(o).z).w;
         if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
-        if (!inBox(p, objects[o].boxMin.xyz - width, objects[o].boxMax.xyz + width)) continue;
+        if (!inBox(p, objectBoxMin(o).xyz - width, objectBoxMax(o).xyz + width)) continue;
         vec4 f = objectEval(o, p);
         float gl = length(f.xyz);
         if (gl < 1e-20) continue;

@@ -4,6 +4,7 @@
 #ifndef CAUSTICA_SWEEP_GLSL
 #define CAUSTICA_SWEEP_GLSL
 
+#define CAUSTICA_SCENE_UBO  // the sweep binds the scene's uniform buffers too
 #include "scene.glsl"
 
 layout(local_size_x = WORKGROUP_X, local_size_y = WORKGROUP_Y) in;
@@ -43,16 +44,16 @@ bool clipToBox(vec3 x, vec3 d, vec3 lo, vec3 hi, inout float t0, inout float t1)
 bool rayMeetsObjects(vec3 x, vec3 d) {
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
     for (uint o = 0u; o < frame.counts.x; ++o) {
-        if (!all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz))) continue;
+        if (!all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
         float t0 = 0.0, t1 = 3.0e38;
-        if (clipToBox(x, d, objects[o].boxMin.xyz - margin, objects[o].boxMax.xyz + margin, t0, t1)) return true;
+        if (clipToBox(x, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, t0, t1)) return true;
     }
     return false;
 }
 
 // Whether object o's box meets the box lo..hi.
 bool objectBoxMeets(uint o, vec3 lo, vec3 hi) {
-    return all(lessThanEqual(objects[o].boxMin.xyz, hi)) && all(greaterThanEqual(objects[o].boxMax.xyz, lo));
+    return all(lessThanEqual(objectBoxMin(o).xyz, hi)) && all(greaterThanEqual(objectBoxMax(o).xyz, lo));
 }
 
 // Whether the box around segment a-b, grown by `margin`, meets the box of any object.
@@ -69,7 +70,7 @@ bool nearTransparent(vec3 a, vec3 b, float margin) {
     if (!HAS_TRANSPARENT) return false;  // specialized: no media at all
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
     for (uint o = 0u; o < frame.counts.x; ++o)
-        if (materials[objects[o].info.z].absorption.w > 0.0 && objectBoxMeets(o, lo, hi)) return true;
+        if (materialAbsorption(objectInfo(o).z).w > 0.0 && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
 
@@ -118,7 +119,7 @@ bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(les
 // beyond the slots, or no deposits at all: the backward transport, or they did not fit).
 int receiverSlot(int o) {
     if (o < 0) return -1;
-    uint s = objects[o].info.w;
+    uint s = objectInfo(o).w;
     return s == 0u || s > frame.counts.z ? -1 : int(s) - 1;
 }
 // Whether light `light` deposits its flux on the receivers (GpuLight.direction.w): where its

@@ -52,7 +52,7 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
         vec3 nOut = outwardNormal(surface, hit);
         vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;
         if (isOpaque(objectB)) {
-            GpuMaterial m = materials[materialOf(objectB)];
+            GpuMaterial m = materialAt(materialOf(objectB));
             vec3 lit = m.albedo.rgb * env;
             for (uint l = 0u; l < lightCount(); ++l)
                 lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *

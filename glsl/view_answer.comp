@@ -17,7 +17,7 @@ void main() {
     int medium = int(r1.w) - 1, into = int(r3.w) - 1;
     vec3 lit = vec3(0.0);
     if (r2.w == RECORD_RECEIVER) {
-        GpuMaterial m = materials[materialOf(into)];
+        GpuMaterial m = materialAt(materialOf(into));
         for (uint l = 0u; l < lightCount(); ++l) {
             if (lightDeposits(l) && receiverSlot(into) >= 0) continue;  // view_finish.comp adds its light
             LightSample s = lightAt(a, l, j, medium);

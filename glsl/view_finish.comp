@@ -9,7 +9,7 @@
 // The light that the lights with deposits bring to receiver o at p (seen along d, on the surface
 // of object `surface`).
 vec3 shadeReceiver(vec3 p, vec3 d, int o, int surface) {
-    GpuMaterial m = materials[materialOf(o)];
+    GpuMaterial m = materialAt(materialOf(o));
     vec3 nOut = outwardNormal(surface, p);
     vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
     vec3 v = -d;

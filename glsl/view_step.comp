@@ -53,7 +53,7 @@ void main() {
         vec3 v = -d;
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
-            GpuMaterial m = materials[materialOf(objectB)];
+            GpuMaterial m = materialAt(materialOf(objectB));
             vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
             // The lights that deposit their flux on it are added by view_finish.comp, once every
             // light ray has met the receiver: the light that meets the surface between planes
@@ -84,7 +84,7 @@ void main() {
 
         float n1 = iorOf(medium), n2 = iorOf(objectB);
         float fr = fresnelDielectric(dot(n, v), n1, n2);
-        float alpha = footprintRoughness(materials[materialOf(surface)].surface.x, surface, hit, nOut, widening, dot(n, v));
+        float alpha = footprintRoughness(materialSurface(materialOf(surface)).x, surface, hit, nOut, widening, dot(n, v));
         // At total internal reflection the ray itself carries the reflection on (and will see the
         // environment where it leaves): adding the environment here as well would count it once
         // per bounce, and a ray caught between parallel faces would gather it without bound.

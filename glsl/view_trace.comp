@@ -20,9 +20,9 @@ bool nextBoxEntry(vec3 x, vec3 d, out float tEnter) {
     tEnter = 3.0e38;
     bool any = false;
     for (uint o = 0u; o < frame.counts.x; ++o) {
-        if (!all(lessThanEqual(objects[o].boxMin.xyz, objects[o].boxMax.xyz))) continue;
+        if (!all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
         float t0 = 0.0, t1 = 3.0e38;
-        if (clipToBox(x, d, objects[o].boxMin.xyz - margin, objects[o].boxMax.xyz + margin, t0, t1)) {
+        if (clipToBox(x, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, t0, t1)) {
             tEnter = min(tEnter, t0);
             any = true;
         }
@@ -115,7 +115,7 @@ void main() {
         vec3 v = -d;
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
-            GpuMaterial m = materials[materialOf(objectB)];
+            GpuMaterial m = materialAt(materialOf(objectB));
             radiance += throughput * m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
             // The lights that deposit on it are added by view_finish.comp; the others are looked
             // up on plane j-1 (a record).
@@ -144,7 +144,7 @@ void main() {
         // per bounce.
         if (fr < 1.0) radiance += throughput * fr * env;
         if (lightCount() > 0u) {
-            float alpha = footprintRoughness(materials[materialOf(surface)].surface.x, surface, hit, nOut, widening, dot(n, v));
+            float alpha = footprintRoughness(materialSurface(materialOf(surface)).x, surface, hit, nOut, widening, dot(n, v));
             leaveRecord(records, j, a, n, medium, v, alpha, throughput, objectB);
         }
         if (fr >= 1.0) {  // total internal reflection: stays in the medium

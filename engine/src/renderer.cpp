@@ -280,6 +280,8 @@ struct Renderer::Impl {
     std::optional<vk::Buffer> recordReadback;  // the record index's header, read after the sweep
     std::optional<vk::Buffer> lightPlan;       // the texels stepped per light and plane (light_straight.comp)
     std::optional<vk::Buffer> lightQueue, lightQueueDispatch;
+    // The scene's arrays as uniform buffers of fixed capacity (BINDING_SHAPES_UBO..), made once.
+    std::array<std::optional<vk::Buffer>, 5> sceneUniforms;
     vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
 
     explicit Impl(vk::Context& c)
@@ -391,7 +393,8 @@ struct Renderer::Impl {
             const VkDeviceSize limit = context.limits().maxStorageBufferRange;
             const VkDeviceSize size =
                 b == 0 ? s.bufferBytes[b] : std::max<VkDeviceSize>(s.bufferBytes[b], std::min(limit, 2 * s.bufferBytes[b]));
-            buffers[b].emplace(context, size, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+            const VkBufferUsageFlags usage = b == gpu::BINDING_FRAME ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+            buffers[b].emplace(context, size, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                vk::MemoryUse::DeviceLocal, names[b]);
             layout.bind(std::uint32_t(b), *buffers[b]);
         }
@@ -425,7 +428,40 @@ struct Renderer::Impl {
         context.name(pool, VK_OBJECT_TYPE_QUERY_POOL, "sweep pass timestamps");
     }
 
+    // Capacities of the scene's uniform buffers, bytes, per array (shapes .. materials).
+    static constexpr std::array<VkDeviceSize, 5> kSceneUniformBytes{
+        gpu::SCENE_UBO_SHAPES * sizeof(gpu::GpuShape), gpu::SCENE_UBO_PERTURBATIONS * sizeof(gpu::GpuPerturbation),
+        gpu::SCENE_UBO_NODES * sizeof(gpu::GpuNode), gpu::SCENE_UBO_OBJECTS * sizeof(gpu::GpuObject),
+        gpu::SCENE_UBO_MATERIALS * sizeof(gpu::GpuMaterial)};
+
+    // Whether the scene fits its uniform buffers (SPEC_SCENE_IN_UBO).
+    static bool fitsSceneUniforms(const PackedScene& packed) {
+        return packed.shapes.size() <= gpu::SCENE_UBO_SHAPES && packed.perturbations.size() <= gpu::SCENE_UBO_PERTURBATIONS &&
+               packed.nodes.size() <= gpu::SCENE_UBO_NODES && packed.objects.size() <= gpu::SCENE_UBO_OBJECTS &&
+               packed.materials.size() <= gpu::SCENE_UBO_MATERIALS;
+    }
+
+    template <class T>
+    void uploadUniforms(std::size_t index, const std::vector<T>& data) {
+        if (!sceneUniforms[index]) {
+            static const char* names[5] = {"shape uniforms", "perturbation uniforms", "node uniforms", "object uniforms",
+                                           "material uniforms"};
+            sceneUniforms[index].emplace(context, kSceneUniformBytes[index],
+                                         VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                         vk::MemoryUse::DeviceLocal, names[index]);
+            layout.bind(gpu::BINDING_SHAPES_UBO + std::uint32_t(index), *sceneUniforms[index]);
+        }
+        if (!data.empty()) vk::upload(stream, *sceneUniforms[index], data.data(), data.size() * sizeof(T));
+    }
+
     void uploadScene(const gpu::FrameParams& frame, const PackedScene& packed) {
+        // The uniform copies where the scene fits them (their buffers are bound in any case).
+        const bool fits = fitsSceneUniforms(packed);
+        uploadUniforms(0, fits ? packed.shapes : std::vector<gpu::GpuShape>{});
+        uploadUniforms(1, fits ? packed.perturbations : std::vector<gpu::GpuPerturbation>{});
+        uploadUniforms(2, fits ? packed.nodes : std::vector<gpu::GpuNode>{});
+        uploadUniforms(3, fits ? packed.objects : std::vector<gpu::GpuObject>{});
+        uploadUniforms(4, fits ? packed.materials : std::vector<gpu::GpuMaterial>{});
         vk::upload(stream, *buffers[gpu::BINDING_FRAME], &frame, sizeof frame);
         uploadArray(gpu::BINDING_SHAPES, packed.shapes);
         uploadArray(gpu::BINDING_PERTURBATIONS, packed.perturbations);
@@ -472,8 +508,9 @@ ProbeResult Renderer::probe(const Scene& scene) {
     checkResources(*context_, size);
     r.ensureResources(size);
     r.uploadScene(frame, packed);
-    const VkPipeline pipeline =
-        r.pipelines.get(CAUSTICA_SHADER(bench_probe), specializationConstants(deriveFeatures(scene)));
+    vk::SpecConstants constants = specializationConstants(deriveFeatures(scene));
+    if (Impl::fitsSceneUniforms(packed)) constants.set(gpu::SPEC_SCENE_IN_UBO, true);
+    const VkPipeline pipeline = r.pipelines.get(CAUSTICA_SHADER(bench_probe), constants);
     const SweepPlan plan = planSweep(frame, packed, SweepSkips{}, false, false);
     ProbeResult result;
     result.firstPlane = plan.firstPlane;
@@ -538,7 +575,10 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
 
     // Specialization: the scene's features as constants (unset ones keep the general defaults).
     vk::SpecConstants constants;
-    if (options.specialize) constants = specializationConstants(deriveFeatures(scene));
+    if (options.specialize) {
+        constants = specializationConstants(deriveFeatures(scene));
+        if (Impl::fitsSceneUniforms(packed)) constants.set(gpu::SPEC_SCENE_IN_UBO, true);
+    }
     if (options.skipEmptyPixels) constants.set(gpu::SPEC_SKIP_EMPTY_PIXELS, true);
     result.specialization = constants.key();
 

@@ -46,12 +46,18 @@ std::string SpecConstants::key() const {
 std::uint32_t SweepLayout::pushBytes() { return sizeof(gpu::SweepPush); }
 
 namespace {
-bool isImageBinding(std::uint32_t binding) {
-    return binding >= gpu::BINDING_LIGHT_INTENSITY && binding <= gpu::BINDING_VIEW_THROUGHPUT;
+// The kind of each binding of the sweep's set (caustica_shared.h numbers them): the light and view
+// images, the frame's and the scene's uniform buffers, and storage buffers for the rest.
+VkDescriptorType descriptorType(std::uint32_t binding) {
+    if (binding >= gpu::BINDING_LIGHT_INTENSITY && binding <= gpu::BINDING_VIEW_THROUGHPUT)
+        return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    if (binding == gpu::BINDING_FRAME || (binding >= gpu::BINDING_SHAPES_UBO && binding <= gpu::BINDING_MATERIALS_UBO))
+        return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
+bool isImageBinding(std::uint32_t binding) { return descriptorType(binding) == VK_DESCRIPTOR_TYPE_STORAGE_IMAGE; }
 constexpr std::uint32_t kBindingCount = gpu::BINDING_COUNT;
-constexpr std::uint32_t kImageBindings = gpu::BINDING_VIEW_THROUGHPUT + 1 - gpu::BINDING_LIGHT_INTENSITY;
-static_assert(kBindingCount == 21 && kImageBindings == 6);
+static_assert(kBindingCount == 26);
 static_assert(gpu::BINDING_LIGHT_INTENSITY == 6 && gpu::BINDING_VIEW_POSITION == 8);
 }  // namespace
 
@@ -60,7 +66,7 @@ SweepLayout::SweepLayout(Context& context) : context_(&context) {
     for (std::uint32_t b = 0; b < kBindingCount; ++b) {
         VkDescriptorSetLayoutBinding binding{};
         binding.binding = b;
-        binding.descriptorType = isImageBinding(b) ? VK_DESCRIPTOR_TYPE_STORAGE_IMAGE : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        binding.descriptorType = descriptorType(b);
         binding.descriptorCount = 1;
         binding.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
         bindings.push_back(binding);
@@ -84,13 +90,17 @@ SweepLayout::SweepLayout(Context& context) : context_(&context) {
     pipelineLayout_ = UniquePipelineLayout(context.device(), pipelineLayout);
     context.name(pipelineLayout, VK_OBJECT_TYPE_PIPELINE_LAYOUT, "sweep pipeline layout");
 
-    const VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBindingCount - kImageBindings},
-        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, kImageBindings},
+    VkDescriptorPoolSize sizes[] = {
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0},
+        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 0},
+        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 0},
     };
+    for (std::uint32_t b = 0; b < kBindingCount; ++b)
+        for (auto& size : sizes)
+            if (size.type == descriptorType(b)) size.descriptorCount++;
     auto poolInfo = make<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     poolInfo.maxSets = 1;
-    poolInfo.poolSizeCount = 2;
+    poolInfo.poolSizeCount = 3;
     poolInfo.pPoolSizes = sizes;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VK_CHECK(vkCreateDescriptorPool(context.device(), &poolInfo, nullptr, &pool));
@@ -107,13 +117,13 @@ SweepLayout::SweepLayout(Context& context) : context_(&context) {
 
 void SweepLayout::bind(std::uint32_t binding, const Buffer& buffer) {
     if (binding >= kBindingCount || isImageBinding(binding))
-        throw std::invalid_argument(fmt::format("binding {} is not a storage buffer binding", binding));
+        throw std::invalid_argument(fmt::format("binding {} is not a buffer binding", binding));
     VkDescriptorBufferInfo info{buffer.get(), 0, VK_WHOLE_SIZE};
     auto write = make<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
     write.dstSet = set_;
     write.dstBinding = binding;
     write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    write.descriptorType = descriptorType(binding);
     write.pBufferInfo = &info;
     vkUpdateDescriptorSets(context_->device(), 1, &write, 0, nullptr);
 }

@@ -46,9 +46,10 @@ private:
     mutable VkSpecializationInfo info_{};
 };
 
-// Descriptor set layout with bindings 0..14 (0-5 and 12-14 storage buffers, 6-7 storage image 2D
-// arrays, 8-11 storage images 2D), a pipeline layout with one push-constant range of
-// sizeof(gpu::SweepPush) bytes, and one descriptor set to fill.
+// Descriptor set layout with the bindings of caustica_shared.h (6-7 storage image 2D arrays, 8-11
+// storage images 2D, the scene's uniform buffers BINDING_SHAPES_UBO..BINDING_MATERIALS_UBO, storage
+// buffers for the rest), a pipeline layout with one push-constant range of sizeof(gpu::SweepPush)
+// bytes, and one descriptor set to fill.
 class SweepLayout {
 public:
     explicit SweepLayout(Context& context);
@@ -58,7 +59,7 @@ public:
     VkDescriptorSet set() const noexcept { return set_; }
     static std::uint32_t pushBytes();
 
-    // Points `binding` at the whole of `buffer` (bindings 0-5, 12-14) or at `image` in GENERAL layout
+    // Points `binding` at the whole of `buffer` (a buffer binding) or at `image` in GENERAL layout
     // (bindings 6-11). Only call while no submitted work uses the set.
     void bind(std::uint32_t binding, const Buffer& buffer);
     void bind(std::uint32_t binding, const Image& image);
