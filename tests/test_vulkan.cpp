@@ -455,7 +455,15 @@ TEST_F(VulkanTest, RepeatedRendersReuseResourcesAndAgree) {
     RenderResult b = renderer.render(scene);
     EXPECT_EQ(context().allocator().stats().allocations, allocations) << "the second render allocated";
     ASSERT_EQ(a.image.pixels.size(), b.image.pixels.size());
-    EXPECT_EQ(a.image.pixels, b.image.pixels);
+    // The same picture up to the order of float additions: the light rays are queued by atomic
+    // counters and splat their flux with float atomics, whose order between workgroups running at
+    // once is not fixed (on any device).
+    double peak = 1.0, largest = 0.0;
+    for (std::size_t i = 0; i < a.image.pixels.size(); ++i) {
+        peak = std::max(peak, double(std::abs(a.image.pixels[i])));
+        largest = std::max(largest, double(std::abs(a.image.pixels[i] - b.image.pixels[i])));
+    }
+    EXPECT_LE(largest, 1e-5 * peak);
     // Not all black: the sample has a lit floor and an environment.
     float sum = 0;
     for (std::size_t i = 0; i < a.image.pixels.size(); i += 4) sum += a.image.pixels[i];
