@@ -186,6 +186,7 @@ struct FrameParams {
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
     uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = view records per pixel (0: none)
+    uvec4 shapes;      // x = 1 where every object is one quadric without perturbations (crossings solved exactly), yzw = 0
     GpuLight lights[MAX_LIGHTS];
 };
 
@@ -218,8 +219,8 @@ static_assert(sizeof(GpuObject) == 48);
 static_assert(sizeof(GpuMaterial) == 48);
 static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, image) == 160);
-static_assert(offsetof(FrameParams, lights) == 192);
-static_assert(sizeof(FrameParams) == 192 + 48 * MAX_LIGHTS);
+static_assert(offsetof(FrameParams, lights) == 208);
+static_assert(sizeof(FrameParams) == 208 + 48 * MAX_LIGHTS);
 static_assert(sizeof(SweepPush) == 80);
 }  // namespace caustica::gpu
 #endif

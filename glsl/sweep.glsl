@@ -446,7 +446,15 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
 
 // Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
 // returns the new owner, with a, b narrowed around the crossing.
+// Scenes whose objects are all single quadrics (no perturbations, no trees) have their crossings
+// found exactly: the owner can only change where the ray meets a quadric, an object's box or the
+// bounds, so probeOwner solves for those places instead of sampling the piece, and nothing is
+// left to bisect. (Perturbed shapes are probed and bisected.)
+// (FrameParams.shapes.x says so for the general pipelines; object o's shape is then shape o.)
+bool exactCrossings() { return (MAX_PERTURBATIONS == 0u && !HAS_CSG) || frame.shapes.x != 0u; }
+
 int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
+    if (exactCrossings()) return objectB;  // probeOwner found the crossing itself
     for (int k = 0; k < steps; ++k) {
         vec3 m = 0.5 * (a + b);
         int om = classify(m);
@@ -463,7 +471,68 @@ int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) 
 // thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
 // bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
 // a plane step (a floor) is found where the rays leave through it.
+// Where on (lo, hi] the ray x + s d may change owner, the first place above `after`: the roots of
+// each object's quadric (F = A s^2 + B s + C along the ray) and its box's faces, and the bounds.
+float nextCandidate(vec3 x, vec3 d, float after, float hi) {
+    float best = 3.0e38;
+    for (uint o = 0u; o < frame.counts.x; ++o) {
+        mat4 q = shapeQ(o);
+        vec4 h = vec4(x, 1.0), e = vec4(d, 0.0);
+        vec4 qe = q * e;
+        float A = dot(e, qe), B = 2.0 * dot(h, qe), C = dot(h, q * h);
+        if (abs(A) > 1e-12 * (abs(B) + abs(C)) ) {
+            float disc = B * B - 4.0 * A * C;
+            if (disc >= 0.0) {
+                float r = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
+                float s1 = r / A, s2 = r != 0.0 ? C / r : s1;
+                if (s1 > after) best = min(best, s1);
+                if (s2 > after) best = min(best, s2);
+            }
+        } else if (B != 0.0) {
+            float s1 = -C / B;
+            if (s1 > after) best = min(best, s1);
+        }
+        vec3 lo = objectBoxMin(o).xyz, hiB = objectBoxMax(o).xyz;
+        for (int k = 0; k < 3; ++k) {
+            if (abs(d[k]) < 1e-12) continue;
+            float ta = (lo[k] - x[k]) / d[k], tb = (hiB[k] - x[k]) / d[k];
+            if (ta > after) best = min(best, ta);
+            if (tb > after) best = min(best, tb);
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        if (abs(d[k]) < 1e-12) continue;
+        float ta = (frame.boundsMin[k] - x[k]) / d[k], tb = (frame.boundsMax[k] - x[k]) / d[k];
+        if (ta > after) best = min(best, ta);
+        if (tb > after) best = min(best, tb);
+    }
+    return best <= hi ? best : -1.0;
+}
+
+// probeOwner with exactCrossings(): the first candidate place on the piece past which the owner is
+// another, with a, b just either side of it.
+int exactOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
+    float eps = max(1e-6, 1e-6 * t);
+    float after = 0.0;
+    for (uint k = 0u; k < 8u * frame.counts.x + 6u; ++k) {  // at most every candidate
+        float s = nextCandidate(x, d, after, t);
+        if (s < 0.0) break;
+        float past = min(s + eps, t);
+        int o = classify(x + d * past);
+        if (o != medium) {
+            a = x + d * max(s - eps, 0.0);
+            b = x + d * past;
+            return o;
+        }
+        after = s;
+    }
+    a = x;
+    b = x + d * t;
+    return medium;
+}
+
 int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, out vec3 a, out vec3 b) {
+    if (exactCrossings()) return exactOwner(x, d, t, medium, a, b);
     float t0 = 0.0, t1 = t;
     a = x;
     b = x + d * t;

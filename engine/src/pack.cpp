@@ -278,6 +278,11 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f,
                           float(scene.render.gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT));
     f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
+    // Every object one quadric without perturbations: the sweep solves for its crossings.
+    const bool quadricsOnly = std::all_of(scene.objects.begin(), scene.objects.end(), [](const Object& o) {
+        return o.root.op == NodeOp::Shape && o.root.shape.perturbations.empty();
+    });
+    f.shapes = gpu::uvec4(quadricsOnly ? 1u : 0u, 0u, 0u, 0u);
     // The lights deposit on the receivers unless the scene says not to, or the grid is too coarse
     // for the bounds (kMinDepositTexels).
     const bool deposits = scene.render.deposits && widestSection >= kMinDepositTexels * texel;
