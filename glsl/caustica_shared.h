@@ -80,8 +80,8 @@ CAUSTICA_CONST MAX_RECEIVER_SLOTS = 8;
 // Record: (point xyz, plane), (normal facing the ray xyz, medium + 1), (towards the eye xyz,
 // highlight roughness or RECORD_RECEIVER), (path throughput rgb, object crossed into + 1). An
 // answered record holds (radiance rgb, RECORD_ANSWERED) in its first vec4. The records come from
-// a pool of VIEW_RECORDS_PER_PIXEL per pixel on average (FrameParams.counts.w); each pixel's form
-// a list.
+// a pool (FrameParams.counts.w) of VIEW_RECORDS_PER_PIXEL per pixel, as far as one storage
+// buffer holds them; each pixel's form a list.
 CAUSTICA_CONST VIEW_RECORD_VEC4S = 4;
 CAUSTICA_CONST VIEW_RECORDS_PER_PIXEL = 4;
 CAUSTICA_CONST VIEW_ANSWER_GROUP = WORKGROUP_X * WORKGROUP_Y;  // records answered per workgroup
@@ -185,7 +185,7 @@ struct FrameParams {
     vec4 boundsMin;
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
-    uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = view records per pixel (0: none)
+    uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = the pool of view records (0: none)
     uvec4 shapes;      // x = 1 where every object is one quadric without perturbations (crossings solved exactly), yzw = 0
     GpuLight lights[MAX_LIGHTS];
 };

@@ -106,13 +106,14 @@ float refractionWidening(float cosI, float cosT) { return clamp(cosT / max(cosI,
 
 // ---------------------------------------------------------------------------------------------
 // Light records (caustica_shared.h): VIEW_RECORD_VEC4S vec4s each, taken from a pool of
-// frame.counts.w per pixel on average; each pixel keeps its records as a list.
+// frame.counts.w (VIEW_RECORDS_PER_PIXEL per pixel, as far as one buffer holds them); each pixel
+// keeps its records as a list.
 
 layout(std430, set = 0, binding = BINDING_VIEW_RECORDS) buffer ViewRecordBuffer { vec4 viewRecords[]; };
 layout(std430, set = 0, binding = BINDING_RECORD_INDEX) buffer RecordIndexBuffer { uint recordIndex[]; };
 
 uint pixelCount() { return frame.image.x * frame.image.y; }
-uint recordCapacity() { return frame.counts.w * pixelCount(); }
+uint recordCapacity() { return frame.counts.w; }
 // The record index (caustica_shared.h, RECORD_INDEX_*): the header, per plane its count, first
 // sorted slot and fill counter, per pixel its first record + 1 (0: none), per record the next
 // record of its pixel + 1, then the record ids sorted by plane.

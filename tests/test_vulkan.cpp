@@ -369,12 +369,12 @@ TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
     EXPECT_EQ(m.buffers, scene + flux + 2ull * 16 * 2 * 320 * 200 * 3 + queues + queueDispatch + noRecords);
     EXPECT_EQ(m.readback, 640ull * 480 * 16);
     EXPECT_EQ(m.totalBytes(), m.viewImages + m.lightImages + m.buffers + m.readback);
-    // The view rays' light records: 64 bytes each, 4 per pixel on average; the index has per
-    // plane three words, per pixel a list head, per record a link and a sorted slot.
+    // The view rays' light records: 64 bytes each, a pool of them; the index has per plane three
+    // words, per pixel a list head, per record a link and a sorted slot.
     SweepSize r = s;
-    r.viewRecords = 4;
-    r.planes = 100;
     const std::uint64_t pixels = 640ull * 480;
+    r.viewRecords = std::uint32_t(4 * pixels);
+    r.planes = 100;
     EXPECT_EQ(estimateMemory(r).viewRecords, 64 * 4 * pixels + 4 * (4 + 3 * 100 + pixels + 2 * 4 * pixels) + 12 * 100);
     // The backward transport keeps no rays and no queues (token buffers are bound).
     s.lightRays = false;

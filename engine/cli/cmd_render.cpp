@@ -16,8 +16,6 @@
 
 #include <fmt/format.h>
 
-#include <caustica_shared.h>
-
 #include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
@@ -129,10 +127,9 @@ int runRender(const RenderCliOptions& options) {
             fmt::print("note: the receivers look the light up on the plane before them: their deposits do not fit ({})\n",
                        result.depositsLeftOut);
         if (result.viewRecordsDropped > 0)
-            fmt::print("warning: {} of the view rays' {} light queries were left out (their pool of {} per pixel was "
-                       "full): some highlights are missing\n",
-                       result.viewRecordsDropped, result.viewRecords + result.viewRecordsDropped,
-                       gpu::VIEW_RECORDS_PER_PIXEL);
+            fmt::print("warning: {} of the view rays' {} light queries were left out (their pool was full): some "
+                       "highlights are missing\n",
+                       result.viewRecordsDropped, result.viewRecords + result.viewRecordsDropped);
         printLedger(result);
         fmt::print("wrote {}\n", output);
     }

@@ -99,17 +99,15 @@ static VkDeviceSize lightRayBytes(const SweepSize& s) {
            std::max<std::uint32_t>(1, s.lights);
 }
 
-// The view rays' light records: VIEW_RECORD_VEC4S vec4s per record, `viewRecords` per pixel
-// on average.
+// The view rays' light records: VIEW_RECORD_VEC4S vec4s per record, a pool of `viewRecords`.
 static VkDeviceSize viewRecordBytes(const SweepSize& s) {
-    return std::max<VkDeviceSize>(kMinBuffer, VkDeviceSize(gpu::VIEW_RECORD_VEC4S) * sizeof(gpu::vec4) * s.width *
-                                                  s.height * s.viewRecords);
+    return std::max<VkDeviceSize>(kMinBuffer, VkDeviceSize(gpu::VIEW_RECORD_VEC4S) * sizeof(gpu::vec4) * s.viewRecords);
 }
 // Their index: the header, three words per plane, a list head per pixel, a link and a sorted
 // slot per record.
 static VkDeviceSize recordIndexBytes(const SweepSize& s) {
     const std::uint64_t pixels = s.viewRecords > 0 ? std::uint64_t(s.width) * s.height : 0;
-    return sizeof(std::uint32_t) * (gpu::RECORD_INDEX_HEADER + 3ull * s.planes + pixels + 2 * pixels * s.viewRecords);
+    return sizeof(std::uint32_t) * (gpu::RECORD_INDEX_HEADER + 3ull * s.planes + pixels + 2ull * s.viewRecords);
 }
 // The light queues (light_classify.comp): a count per light, plane and queue, and per light and
 // queue a ray id per texel of the grid (the forward transport only); and their indirect dispatches.
@@ -140,13 +138,18 @@ static bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScen
     return false;
 }
 
-// Light records per pixel (on average): where the view rays look some light up (a highlight on a
-// transparent object, a receiver that looks the light up), VIEW_RECORDS_PER_PIXEL.
-static std::uint32_t viewRecordsPerPixel(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s) {
+// The pool of light records: where the view rays look some light up (a highlight on a
+// transparent object, a receiver that looks the light up), VIEW_RECORDS_PER_PIXEL per pixel, as
+// many as one storage buffer holds on the device (`maxRange`); none otherwise.
+static std::uint32_t viewRecordPool(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s,
+                                    VkDeviceSize maxRange) {
     if (s.lights == 0) return 0;
     const bool glass = std::any_of(packed.objects.begin(), packed.objects.end(),
                                    [&](const gpu::GpuObject& o) { return isTransparentObject(packed, o); });
-    return glass || receiversLookLightUp(frame, packed, s) ? gpu::VIEW_RECORDS_PER_PIXEL : 0;
+    if (!glass && !receiversLookLightUp(frame, packed, s)) return 0;
+    const std::uint64_t wanted = std::uint64_t(gpu::VIEW_RECORDS_PER_PIXEL) * s.width * s.height;
+    const std::uint64_t fits = maxRange / (gpu::VIEW_RECORD_VEC4S * sizeof(gpu::vec4));
+    return std::uint32_t(std::min<std::uint64_t>({wanted, fits, 0xFFFFFFFFull / 4}));
 }
 
 MemoryEstimate estimateMemory(const SweepSize& s) {
@@ -297,6 +300,16 @@ struct Renderer::Impl {
         }
     }
 
+    // (Re)creates the device-local storage buffer of `binding` where its size is not `bytes`, and
+    // binds it.
+    void ensureBuffer(std::optional<vk::Buffer>& buffer, std::uint32_t binding, VkDeviceSize bytes,
+                      VkBufferUsageFlags extraUsage, const char* name) {
+        if (buffer && buffer->size() == bytes) return;
+        buffer.reset();
+        buffer.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | extraUsage, vk::MemoryUse::DeviceLocal, name);
+        layout.bind(binding, *buffer);
+    }
+
     void ensureResources(const SweepSize& s) {
         const std::uint32_t layers = 2 * std::max<std::uint32_t>(1, s.lights);
         if (!lightIntensity || lightIntensity->width() != s.lightWidth || lightIntensity->height() != s.lightHeight ||
@@ -308,14 +321,9 @@ struct Renderer::Impl {
             layout.bind(gpu::BINDING_LIGHT_INTENSITY, *lightIntensity);
             layout.bind(gpu::BINDING_LIGHT_DIRECTION, *lightDirection);
         }
-        if (!lightFlux || lightFlux->size() != lightFluxBytes(s)) {
-            lightFlux.reset();
-            lightFlux.emplace(context, lightFluxBytes(s),
-                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
-                                  VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-                              vk::MemoryUse::DeviceLocal, "light flux");
-            layout.bind(gpu::BINDING_LIGHT_FLUX, *lightFlux);
-        }
+        constexpr VkBufferUsageFlags copied = VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+        constexpr VkBufferUsageFlags indirect = VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT;
+        ensureBuffer(lightFlux, gpu::BINDING_LIGHT_FLUX, lightFluxBytes(s), copied, "light flux");
         if (!ledgerReadback)
             ledgerReadback.emplace(context, gpu::LIGHT_FLUX_HEADER * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    vk::MemoryUse::Readback, "light ledger readback");
@@ -329,41 +337,12 @@ struct Renderer::Impl {
             layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRaysEven);
             layout.bind(gpu::BINDING_LIGHT_RAYS_ODD, *lightRaysOdd);
         }
-        if (!viewRecords || viewRecords->size() != viewRecordBytes(s)) {
-            viewRecords.reset();
-            viewRecords.emplace(context, viewRecordBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
-                                "view light records");
-            layout.bind(gpu::BINDING_VIEW_RECORDS, *viewRecords);
-        }
-        if (!recordIndex || recordIndex->size() != recordIndexBytes(s)) {
-            recordIndex.reset();
-            recordIndex.emplace(context, recordIndexBytes(s),
-                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
-                                    VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-                                vk::MemoryUse::DeviceLocal, "view record index");
-            layout.bind(gpu::BINDING_RECORD_INDEX, *recordIndex);
-        }
-        if (!recordDispatch || recordDispatch->size() != recordDispatchBytes(s)) {
-            recordDispatch.reset();
-            recordDispatch.emplace(context, recordDispatchBytes(s),
-                                   VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT,
-                                   vk::MemoryUse::DeviceLocal, "view record dispatches");
-            layout.bind(gpu::BINDING_RECORD_DISPATCH, *recordDispatch);
-        }
-        if (!lightQueue || lightQueue->size() != lightQueueBytes(s)) {
-            lightQueue.reset();
-            lightQueue.emplace(context, lightQueueBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-                               vk::MemoryUse::DeviceLocal, "light queues");
-            layout.bind(gpu::BINDING_LIGHT_QUEUE, *lightQueue);
-        }
-        if (!lightQueueDispatch || lightQueueDispatch->size() != lightQueueDispatchBytes(s)) {
-            lightQueueDispatch.reset();
-            lightQueueDispatch.emplace(context, lightQueueDispatchBytes(s),
-                                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
-                                           VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                       vk::MemoryUse::DeviceLocal, "light queue dispatches");
-            layout.bind(gpu::BINDING_LIGHT_QUEUE_DISPATCH, *lightQueueDispatch);
-        }
+        ensureBuffer(viewRecords, gpu::BINDING_VIEW_RECORDS, viewRecordBytes(s), 0, "view light records");
+        ensureBuffer(recordIndex, gpu::BINDING_RECORD_INDEX, recordIndexBytes(s), copied, "view record index");
+        ensureBuffer(recordDispatch, gpu::BINDING_RECORD_DISPATCH, recordDispatchBytes(s), indirect, "view record dispatches");
+        ensureBuffer(lightQueue, gpu::BINDING_LIGHT_QUEUE, lightQueueBytes(s), copied, "light queues");
+        ensureBuffer(lightQueueDispatch, gpu::BINDING_LIGHT_QUEUE_DISPATCH, lightQueueDispatchBytes(s),
+                     indirect | VK_BUFFER_USAGE_TRANSFER_DST_BIT, "light queue dispatches");
         if (!recordReadback)
             recordReadback.emplace(context, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    vk::MemoryUse::Readback, "view record header readback");
@@ -560,7 +539,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     frame.counts.z = size.receiverSlots;
     // The view rays leave records where they need the light (not with the per-plane oracle,
     // which looks it up on its plane).
-    size.viewRecords = options.perPlaneView ? 0u : viewRecordsPerPixel(frame, packed, size);
+    size.viewRecords = options.perPlaneView ? 0u : viewRecordPool(frame, packed, size, ctx.limits().maxStorageBufferRange);
     frame.counts.w = size.viewRecords;
     checkResources(ctx, size);  // before anything is allocated
 

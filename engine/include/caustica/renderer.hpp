@@ -42,7 +42,7 @@ struct SweepSize {
     std::uint32_t planes = 0;
     bool lightRays = true;              // the forward light transport, which keeps a ray per light texel
     std::uint32_t receiverSlots = 0;    // receivers the forward transport deposits light on (PackedScene)
-    std::uint32_t viewRecords = 0;      // light records per pixel the view rays may leave (0: they need no light)
+    std::uint32_t viewRecords = 0;      // the pool of light records the view rays may leave (0: they need no light)
     std::uint64_t bufferBytes[6] = {};  // bindings 0-5 as uploaded (each at least 16 bytes)
 };
 
@@ -137,7 +137,7 @@ struct RenderResult {
     std::vector<LightLedger> lightLedger;  // per light, with the forward transport; empty with the gather
     std::uint32_t receiverSlots = 0;       // receivers lit by deposits (0: every receiver looked the light up)
     std::uint64_t viewRecords = 0;         // light records the view rays left (highlights, receivers looking the light up)
-    std::uint64_t viewRecordsDropped = 0;  // ... and those beyond the records a pixel has (their light is missing)
+    std::uint64_t viewRecordsDropped = 0;  // ... and those the full pool left out (their light is missing)
     std::string depositsLeftOut;           // why the scene's receivers could have had deposits but had none ("" = they had, or could not)
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
 };
