@@ -265,6 +265,75 @@ std::string fitReceiverDeposits(const vk::Context& context, SweepSize& size) {
 
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+
+// What one render records: its sizes, plan, pipelines and which passes it has.
+struct Sweep {
+    gpu::FrameParams frame;
+    SweepSize size;
+    SweepPlan plan;
+    bool splat = true;         // the forward transport (light rays), or the gather
+    bool records = false;      // the view rays leave light records
+    bool perPlaneView = false; // the per-plane view pass (the oracle) instead of the trace
+    VkPipeline lightInit = VK_NULL_HANDLE, lightStep = VK_NULL_HANDLE, lightClassify = VK_NULL_HANDLE,
+               lightResolve = VK_NULL_HANDLE, lightStraight = VK_NULL_HANDLE;
+    std::array<VkPipeline, gpu::LIGHT_QUEUES> lightSplat{};  // one per queue
+    VkPipeline viewInit = VK_NULL_HANDLE, viewStep = VK_NULL_HANDLE, viewTrace = VK_NULL_HANDLE,
+               recordsSort = VK_NULL_HANDLE, recordsScatter = VK_NULL_HANDLE, viewAnswer = VK_NULL_HANDLE,
+               viewFinish = VK_NULL_HANDLE;
+};
+
+// One submission's commands: the dispatches of the sweep's passes, and the per-pass timestamps
+// (marks[i] is the pass, 0 light or 1 view, that ran between timestamps i and i + 1).
+class PassRecorder {
+public:
+    PassRecorder(vk::Recorder& rec, VkPipelineLayout layout, VkQueryPool passQueries)
+        : rec_(rec), layout_(layout), passQueries_(passQueries) {}
+
+    vk::Recorder& rec() { return rec_; }
+    const std::vector<int>& marks() const { return marks_; }
+
+    void mark(int pass) {
+        if (!passQueries_) return;
+        marks_.push_back(pass);
+        vkCmdWriteTimestamp2(rec_.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, passQueries_, std::uint32_t(marks_.size()));
+    }
+    // A pass over `texels` of plane `plane` (the light passes' rectangles in the push constants).
+    void texels(VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
+                const TexelRect& swept, const TexelRect& sources, const TexelRect& resolved) {
+        if (texels.empty()) return;
+        push(pipeline, {plane, light, 0, 0, texels.corners(), swept.corners(), sources.corners(), resolved.corners()});
+        rec_.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+    }
+    // A pass over all of a w x h grid (the view passes, light_init over the light grid), with
+    // `planes` (first, last) in push.resolved.
+    void grid(VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w, std::uint32_t h,
+              gpu::uvec4 planes = gpu::uvec4(0u)) {
+        const TexelRect all{0, 0, w, h};
+        gpu::SweepPush p{plane, light, 0, 0, all.corners(), all.corners(), all.corners(), all.corners()};
+        if (planes != gpu::uvec4(0u)) p.resolved = planes;
+        push(pipeline, p);
+        rec_.dispatchCovering(w, h, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
+    }
+    // An indirect pass whose workgroup counts lie at `offset` of `args`.
+    void indirect(VkPipeline pipeline, const gpu::SweepPush& p, VkBuffer args, VkDeviceSize offset) {
+        push(pipeline, p);
+        rec_.dispatchIndirect(args, offset);
+    }
+
+private:
+    void push(VkPipeline pipeline, const gpu::SweepPush& p) {
+        rec_.bindPipeline(pipeline);
+        rec_.push(layout_, &p, sizeof p);
+    }
+    vk::Recorder& rec_;
+    VkPipelineLayout layout_;
+    VkQueryPool passQueries_;
+    std::vector<int> marks_;
+};
+
+}  // namespace
+
 struct Renderer::Impl {
     vk::Context& context;
     vk::SweepLayout layout;
@@ -396,6 +465,28 @@ struct Renderer::Impl {
         vk::upload(stream, *lightPlan, stepped.data(), bytes);
     }
 
+    // The sweep's commands, stage by stage (defined after Renderer::Impl).
+    void recordStart(PassRecorder& pass, const Sweep& s);
+    void recordPlane(PassRecorder& pass, const Sweep& s, std::size_t j);
+    void recordFinish(PassRecorder& pass, const Sweep& s);
+    void recordCopiesToHost(vk::Recorder& rec, const Sweep& s);
+    void readResults(const Sweep& s, RenderResult& result);
+
+    // Adds the GPU time between the per-pass timestamps to the light's or the view's total.
+    void addPassTimes(const std::vector<int>& marks, double& lightNs, double& viewNs) const {
+        if (marks.empty()) return;
+        std::vector<std::uint64_t> ticks(marks.size() + 1);
+        VK_CHECK(vkGetQueryPoolResults(context.device(), passQueries.get(), 0, std::uint32_t(ticks.size()),
+                                       ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
+                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+        const std::uint64_t mask =
+            context.timestampValidBits() >= 64 ? ~0ull : ((1ull << context.timestampValidBits()) - 1);
+        for (std::size_t i = 0; i < marks.size(); ++i) {
+            const std::uint64_t delta = ((ticks[i + 1] & mask) - (ticks[i] & mask)) & mask;
+            (marks[i] == 0 ? lightNs : viewNs) += double(delta) * context.timestampPeriodNs();
+        }
+    }
+
     void ensurePassQueries() {
         if (passQueries) return;
         auto info = vk::make<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
@@ -521,6 +612,192 @@ ProbeResult Renderer::probe(const Scene& scene) {
     return result;
 }
 
+
+// The pipelines of a sweep, specialized by `constants`.
+static void choosePipelines(vk::PipelineCache& pipelines, const vk::SpecConstants& constants, Sweep& s) {
+    auto get = [&](bool wanted, const vk::ShaderCode& code) { return wanted ? pipelines.get(code, constants) : VK_NULL_HANDLE; };
+    s.lightInit = get(true, CAUSTICA_SHADER(light_init));
+    s.lightStep = get(!s.splat, CAUSTICA_SHADER(light_step));
+    s.lightClassify = get(s.splat, CAUSTICA_SHADER(light_classify));
+    s.lightResolve = get(s.splat, CAUSTICA_SHADER(light_resolve));
+    s.lightStraight = get(s.splat && s.plan.straightLight, CAUSTICA_SHADER(light_straight));
+    for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES && s.splat; ++q) {  // each with only its queue's code
+        vk::SpecConstants queue = constants;
+        if (q != gpu::LIGHT_QUEUE_MEDIA) queue.set(gpu::SPEC_LIGHT_QUEUE, q);
+        s.lightSplat[q] = pipelines.get(CAUSTICA_SHADER(light_splat), queue);
+    }
+    s.viewInit = get(s.perPlaneView, CAUSTICA_SHADER(view_init));
+    s.viewStep = get(s.perPlaneView, CAUSTICA_SHADER(view_step));
+    s.viewTrace = get(!s.perPlaneView, CAUSTICA_SHADER(view_trace));
+    s.recordsSort = get(s.records, CAUSTICA_SHADER(view_records_sort));
+    s.recordsScatter = get(s.records, CAUSTICA_SHADER(view_records_scatter));
+    s.viewAnswer = get(s.records, CAUSTICA_SHADER(view_answer));
+    s.viewFinish = get(true, CAUSTICA_SHADER(view_finish));
+}
+
+// Before the first plane: the images and counters made ready, the light initialised (and the
+// straight light carried to its receivers), every view ray traced and its records bucketed.
+void Renderer::Impl::recordStart(PassRecorder& pass, const Sweep& s) {
+    vk::Recorder& rec = pass.rec();
+    const std::array<VkImage, 6> images{lightIntensity->get(), lightDirection->get(), viewPosition->get(),
+                                        viewDirection->get(),  viewRadiance->get(),   viewThroughput->get()};
+    rec.imagesToGeneral(images);
+    if (s.splat) rec.zeroForCompute(lightFlux->get());      // light_resolve empties it again after each plane
+    if (s.records) rec.zeroForCompute(recordIndex->get());  // no record counted yet
+    if (s.splat) rec.zeroForCompute(lightQueue->get());     // no ray queued yet
+    const auto first = std::uint32_t(s.plan.firstPlane), last = std::uint32_t(s.plan.lastPlane);
+    // The light starts on the plane before the first one stepped: in front of it nothing has met
+    // the light yet. The view rays start on plane 0.
+    for (std::uint32_t l = 0; l < s.size.lights; ++l)
+        pass.grid(s.lightInit, first - 1, l, s.size.lightWidth, s.size.lightHeight);
+    if (s.plan.straightLight) {  // in one step per ray, up to where the light passes take it over
+        rec.computeToCompute();
+        for (std::uint32_t l = 0; l < s.size.lights; ++l)
+            pass.grid(s.lightStraight, 0, l, s.size.lightWidth, s.size.lightHeight, gpu::uvec4(first, last, 0, 0));
+    }
+    pass.mark(0);
+    if (s.perPlaneView) {
+        pass.grid(s.viewInit, 0, 0, s.size.width, s.size.height);
+    } else {
+        // Every view ray through every plane, leaving its records; then the records are bucketed
+        // by plane and each plane's answer dispatch is sized.
+        pass.grid(s.viewTrace, 0, 0, s.size.width, s.size.height, gpu::uvec4(first, last, 0, 0));
+        if (s.records) {
+            rec.computeToCompute();
+            pass.grid(s.recordsSort, 0, 0, 1, 1);
+            rec.computeToCompute();
+            pass.grid(s.recordsScatter, 0, 0, s.size.width, s.size.height);
+        }
+    }
+    if (s.records) rec.computeToIndirectAndCompute();
+    else rec.computeToCompute();
+    pass.mark(1);
+}
+
+// Plane j: the light passes of every light, then the view's records of the plane (or the
+// per-plane view pass).
+void Renderer::Impl::recordPlane(PassRecorder& pass, const Sweep& s, std::size_t j) {
+    vk::Recorder& rec = pass.rec();
+    const auto plane = std::uint32_t(j);
+    if (s.splat) {
+        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
+            const LightPlan& lp = s.plan.lights[l];
+            pass.texels(s.lightClassify, plane, l, lp.stepped[j], lp.swept[j], lp.sources[j], lp.resolved[j]);
+        }
+        rec.computeToIndirectAndCompute();  // the queues of plane j -> their steps
+        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
+            const LightPlan& lp = s.plan.lights[l];
+            const gpu::SweepPush push{plane, l, 0, 0, lp.stepped[j].corners(), lp.swept[j].corners(),
+                                      lp.sources[j].corners(), lp.resolved[j].corners()};
+            for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES; ++q) {
+                const std::uint64_t slot = (std::uint64_t(l) * s.size.planes + j) * gpu::LIGHT_QUEUES + q;
+                pass.indirect(s.lightSplat[q], push, lightQueueDispatch->get(), slot * 3 * sizeof(std::uint32_t));
+            }
+        }
+        rec.computeToCompute();  // flux splatted onto plane j -> its resolve
+        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
+            const TexelRect& resolved = s.plan.lights[l].resolved[j];
+            pass.texels(s.lightResolve, plane, l, resolved, resolved, resolved, resolved);
+        }
+    } else {
+        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
+            const TexelRect& swept = s.plan.lights[l].swept[j];
+            pass.texels(s.lightStep, plane, l, swept, swept, swept, swept);
+        }
+    }
+    pass.mark(0);
+    if (s.perPlaneView || s.records) rec.computeToCompute();  // light of plane j -> view pass of plane j
+    if (s.perPlaneView) {
+        pass.grid(s.viewStep, plane, 0, s.size.width, s.size.height);
+    } else if (s.records) {  // the records of plane j, answered from the light of plane j-1
+        gpu::SweepPush push{};
+        push.plane = plane;
+        pass.indirect(s.viewAnswer, push, recordDispatch->get(), VkDeviceSize(plane) * 3 * sizeof(std::uint32_t));
+    }
+    rec.computeToCompute();  // view and light of plane j -> plane j + 1
+    if (s.perPlaneView || s.records) pass.mark(1);
+}
+
+// After the last plane: view_finish, then the radiance, the ledger and the records' header
+// copied for the host.
+void Renderer::Impl::recordFinish(PassRecorder& pass, const Sweep& s) {
+    pass.grid(s.viewFinish, s.size.planes - 1, 0, s.size.width, s.size.height);
+    pass.mark(1);
+}
+
+void Renderer::Impl::recordCopiesToHost(vk::Recorder& rec, const Sweep& s) {
+    // The next render discards it again (imagesToGeneral from UNDEFINED).
+    rec.computeToCopySource(viewRadiance->get());
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {s.size.width, s.size.height, 1};
+    vkCmdCopyImageToBuffer(rec.commands(), viewRadiance->get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback->get(), 1,
+                           &region);
+    if (s.splat || s.records) rec.computeToTransfer();
+    if (s.splat) {
+        const VkBufferCopy ledger{0, 0, gpu::LIGHT_FLUX_HEADER * sizeof(float)};
+        vkCmdCopyBuffer(rec.commands(), lightFlux->get(), ledgerReadback->get(), 1, &ledger);
+    }
+    if (s.records) {
+        const VkBufferCopy header{0, 0, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t)};
+        vkCmdCopyBuffer(rec.commands(), recordIndex->get(), recordReadback->get(), 1, &header);
+    }
+    rec.transferToHost();
+}
+
+// The image, the records' counts and the ledger, read after the last submission.
+void Renderer::Impl::readResults(const Sweep& s, RenderResult& result) {
+    result.image = ImageRGBA(int(s.size.width), int(s.size.height));
+    readback->read(result.image.pixels.data(), result.image.pixels.size() * sizeof(float));
+    if (s.records) {
+        std::array<std::uint32_t, gpu::RECORD_INDEX_HEADER> header{};
+        recordReadback->read(header.data(), sizeof header);
+        result.viewRecordsDropped = header[gpu::RECORD_INDEX_DROPPED];
+        result.viewRecords = header[gpu::RECORD_INDEX_TOTAL] - result.viewRecordsDropped;
+    }
+    if (!s.splat) return;
+    std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
+    ledgerReadback->read(ledger.data(), sizeof ledger);
+    const double texelArea = double(s.frame.lightGrid.z) * double(s.frame.lightGrid.w);
+    const glm::dvec3 extent = glm::dvec3(s.frame.boundsMax) - glm::dvec3(s.frame.boundsMin);
+    for (std::uint32_t l = 0; l < s.size.lights; ++l) {
+        const glm::dvec3 d = glm::abs(glm::dvec3(s.frame.lights[l].direction)), e(s.frame.lights[l].irradiance);
+        const double area = d.x * extent.y * extent.z + d.y * extent.x * extent.z + d.z * extent.x * extent.y;
+        result.lightLedger.push_back({ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_REFLECTED] * texelArea,
+                                      ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_TURNED_BACK] * texelArea,
+                                      (e.x + e.y + e.z) / 3.0 * area});
+    }
+}
+
+// The sweep's size, plan and flags for `scene` on this device (nothing allocated yet).
+static Sweep planRender(const vk::Context& ctx, const Scene& scene, const PackedScene& packed, const RenderOptions& options,
+                        std::string& depositsLeftOut) {
+    Sweep s;
+    s.frame = makeFrameParams(scene);
+    // Without float atomic adds the splat transport cannot run: the paper's gather takes over.
+    if (s.frame.shading.w == float(gpu::LIGHT_SPLAT) && !ctx.atomicFloatAddSupported())
+        s.frame.shading.w = float(gpu::LIGHT_GATHER);
+    s.splat = s.frame.shading.w == float(gpu::LIGHT_SPLAT);
+    s.size = sweepSize(s.frame, packed);
+    // Receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) are lit by the flux the light
+    // rays deposit on them where the deposits fit; otherwise they look the light up.
+    depositsLeftOut = fitReceiverDeposits(ctx, s.size);
+    s.frame.counts.z = s.size.receiverSlots;
+    // The view rays leave records where they need the light (not with the per-plane oracle,
+    // which looks it up on its plane).
+    s.perPlaneView = options.perPlaneView;
+    s.size.viewRecords = s.perPlaneView ? 0u : viewRecordPool(s.frame, packed, s.size, ctx.limits().maxStorageBufferRange);
+    s.frame.counts.w = s.size.viewRecords;
+    s.records = s.size.viewRecords > 0;
+    SweepSkips skips;
+    skips.emptyPlanes = options.skipEmptyPlanes;
+    skips.lightOutsideBounds = options.skipLightOutsideBounds;
+    skips.invisibleLight = options.skipInvisibleLight;
+    skips.straightLight = options.skipStraightLight;
+    s.plan = planSweep(s.frame, packed, skips, s.splat, !receiversLookLightUp(s.frame, packed, s.size));
+    return s;
+}
+
 RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) {
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
@@ -528,29 +805,23 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     vk::Context& ctx = *context_;
 
     const PackedScene packed = packScene(scene);
-    gpu::FrameParams frame = makeFrameParams(scene);
-    // Without float atomic adds the splat transport cannot run: the paper's gather takes over.
-    if (frame.shading.w == float(gpu::LIGHT_SPLAT) && !ctx.atomicFloatAddSupported())
-        frame.shading.w = float(gpu::LIGHT_GATHER);
-    SweepSize size = sweepSize(frame, packed);
-    // Receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) are lit by the flux the light
-    // rays deposit on them where the deposits fit; otherwise they look the light up.
-    const std::string depositsLeftOut = fitReceiverDeposits(ctx, size);
-    frame.counts.z = size.receiverSlots;
-    // The view rays leave records where they need the light (not with the per-plane oracle,
-    // which looks it up on its plane).
-    size.viewRecords = options.perPlaneView ? 0u : viewRecordPool(frame, packed, size, ctx.limits().maxStorageBufferRange);
-    frame.counts.w = size.viewRecords;
-    checkResources(ctx, size);  // before anything is allocated
-
     RenderResult result;
-    result.receiverSlots = size.receiverSlots;
-    result.depositsLeftOut = depositsLeftOut;
-    result.memory = estimateMemory(size);
-    result.planes = int(size.planes);
+    Sweep s = planRender(ctx, scene, packed, options, result.depositsLeftOut);
+    checkResources(ctx, s.size);  // before anything is allocated
+    result.receiverSlots = s.size.receiverSlots;
+    result.memory = estimateMemory(s.size);
+    result.planes = int(s.size.planes);
+    result.firstPlane = s.plan.firstPlane;
+    result.lastPlane = s.plan.lastPlane;
 
-    r.ensureResources(size);
-    r.uploadScene(frame, packed);
+    r.ensureResources(s.size);
+    r.uploadScene(s.frame, packed);
+    r.uploadLightPlan(s.plan);
+    if (s.splat) {  // every queue's dispatch starts with no workgroup (x = 0, y = z = 1)
+        std::vector<std::uint32_t> args(lightQueueDispatchBytes(s.size) / sizeof(std::uint32_t), 1u);
+        for (std::size_t i = 0; i < args.size(); i += 3) args[i] = 0;
+        vk::upload(r.stream, *r.lightQueueDispatch, args.data(), args.size() * sizeof(std::uint32_t));
+    }
 
     // Specialization: the scene's features as constants (unset ones keep the general defaults).
     vk::SpecConstants constants;
@@ -560,258 +831,64 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     }
     if (options.skipEmptyPixels) constants.set(gpu::SPEC_SKIP_EMPTY_PIXELS, true);
     result.specialization = constants.key();
+    choosePipelines(r.pipelines, constants, s);
 
-    const VkPipeline lightInit = r.pipelines.get(CAUSTICA_SHADER(light_init), constants);
-    const bool splat = frame.shading.w == float(gpu::LIGHT_SPLAT);
-    const VkPipeline lightStep = splat ? VK_NULL_HANDLE : r.pipelines.get(CAUSTICA_SHADER(light_step), constants);
-    const VkPipeline lightClassify = splat ? r.pipelines.get(CAUSTICA_SHADER(light_classify), constants) : VK_NULL_HANDLE;
-    // One light_splat pipeline per queue, each with only the code its rays need.
-    std::array<VkPipeline, gpu::LIGHT_QUEUES> lightSplat{};
-    for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES && splat; ++q) {
-        vk::SpecConstants queue = constants;
-        if (q != gpu::LIGHT_QUEUE_MEDIA) queue.set(gpu::SPEC_LIGHT_QUEUE, q);
-        lightSplat[q] = r.pipelines.get(CAUSTICA_SHADER(light_splat), queue);
-    }
-    const VkPipeline lightResolve = splat ? r.pipelines.get(CAUSTICA_SHADER(light_resolve), constants) : VK_NULL_HANDLE;
-    const VkPipeline lightStraight = splat ? r.pipelines.get(CAUSTICA_SHADER(light_straight), constants) : VK_NULL_HANDLE;
-    const bool perPlaneView = options.perPlaneView;
-    const bool records = size.viewRecords > 0;
-    const VkPipeline viewInit = perPlaneView ? r.pipelines.get(CAUSTICA_SHADER(view_init), constants) : VK_NULL_HANDLE;
-    const VkPipeline viewStep = perPlaneView ? r.pipelines.get(CAUSTICA_SHADER(view_step), constants) : VK_NULL_HANDLE;
-    const VkPipeline viewTrace = perPlaneView ? VK_NULL_HANDLE : r.pipelines.get(CAUSTICA_SHADER(view_trace), constants);
-    const VkPipeline recordsSort = records ? r.pipelines.get(CAUSTICA_SHADER(view_records_sort), constants) : VK_NULL_HANDLE;
-    const VkPipeline recordsScatter =
-        records ? r.pipelines.get(CAUSTICA_SHADER(view_records_scatter), constants) : VK_NULL_HANDLE;
-    const VkPipeline viewAnswer = records ? r.pipelines.get(CAUSTICA_SHADER(view_answer), constants) : VK_NULL_HANDLE;
-    const VkPipeline viewFinish = r.pipelines.get(CAUSTICA_SHADER(view_finish), constants);
-    const VkPipelineLayout pipelineLayout = r.layout.pipelineLayout();
-
-    const int planes = int(size.planes);
-    SweepSkips skips;
-    skips.emptyPlanes = options.skipEmptyPlanes;
-    skips.lightOutsideBounds = options.skipLightOutsideBounds;
-    skips.invisibleLight = options.skipInvisibleLight;
-    skips.straightLight = options.skipStraightLight;
-    const SweepPlan plan = planSweep(frame, packed, skips, splat, !receiversLookLightUp(frame, packed, size));
-    const int firstPlane = plan.firstPlane, lastPlane = plan.lastPlane;
-    result.firstPlane = firstPlane;
-    result.lastPlane = lastPlane;
-    r.uploadLightPlan(plan);
-    if (splat) {  // every queue's dispatch starts with no workgroup (x = 0, y = z = 1)
-        std::vector<std::uint32_t> args(lightQueueDispatchBytes(size) / sizeof(std::uint32_t), 1u);
-        for (std::size_t i = 0; i < args.size(); i += 3) args[i] = 0;
-        vk::upload(r.stream, *r.lightQueueDispatch, args.data(), args.size() * sizeof(std::uint32_t));
-    }
     const bool timed = bool(r.queries);
     const bool passTimed = timed && options.passTimings;
     if (passTimed) r.ensurePassQueries();
-    double lightNs = 0.0, viewNs = 0.0;
-    const std::uint64_t timestampMask =
-        ctx.timestampValidBits() >= 64 ? ~0ull : ((1ull << ctx.timestampValidBits()) - 1);
-    double gpuNs = 0.0;
+    double lightNs = 0.0, viewNs = 0.0, gpuNs = 0.0;
+    const int planes = int(s.size.planes), lastPlane = s.plan.lastPlane;
     int planesPerSubmission = std::clamp(options.firstSubmissionPlanes, 1, kMaxPlanesPerSubmission);
-    int next = firstPlane;  // the next plane to record
-    bool initialised = false;
+    int next = s.plan.firstPlane;  // the next plane to record
+    bool started = false;
 
     while (true) {
+        // Planes [first, last) in this submission; the start counts as one of the first's planes.
         const int first = next;
-        // The initialisation counts as one of the first submission's planes (it was plane 0).
-        const int budget = initialised ? planesPerSubmission : planesPerSubmission - 1;
-        const int last = std::max(first, std::min(lastPlane + 1, first + budget));  // exclusive
+        const int budget = started ? planesPerSubmission : planesPerSubmission - 1;
+        const int last = std::max(first, std::min(lastPlane + 1, first + budget));
+        const bool finished = last > lastPlane;
         vk::Recorder rec(r.stream.begin());
         if (timed) {
             vkCmdResetQueryPool(rec.commands(), r.queries.get(), 0, 2);
             vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, r.queries.get(), 0);
         }
-        // Per-pass timestamps: marks[i] is the pass (0 light, 1 view) that ran between
-        // timestamps i and i + 1.
-        std::vector<int> marks;
         if (passTimed) {
             vkCmdResetQueryPool(rec.commands(), r.passQueries.get(), 0, kPassQueries);
             vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, r.passQueries.get(), 0);
         }
-        auto mark = [&](int pass) {
-            if (!passTimed) return;
-            marks.push_back(pass);
-            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, r.passQueries.get(),
-                                 std::uint32_t(marks.size()));
-        };
-        rec.bindDescriptorSet(pipelineLayout, r.layout.set());
-        // A light pass over `texels` of plane `plane`, whose swept texels are `swept` (and whose
-        // unrefracted light comes from `sources` of the plane before).
-        auto dispatchLight = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
-                                 const TexelRect& swept, const TexelRect& sources, const TexelRect& resolved) {
-            if (texels.empty()) return;
-            rec.bindPipeline(pipeline);
-            const gpu::SweepPush push{plane,           light,          0, 0, texels.corners(), swept.corners(),
-                                      sources.corners(), resolved.corners()};
-            rec.push(pipelineLayout, &push, sizeof push);
-            rec.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
-        };
-        // A pass over all of a w x h grid (the view passes, and light_init over the light grid).
-        auto dispatch = [&](VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w,
-                            std::uint32_t h) {
-            const TexelRect all{0, 0, w, h};
-            dispatchLight(pipeline, plane, light, all, all, all, all);
-        };
-
-        int plane = first;
-        if (!initialised) {
-            const std::array<VkImage, 6> images{r.lightIntensity->get(), r.lightDirection->get(),
-                                                r.viewPosition->get(),   r.viewDirection->get(),
-                                                r.viewRadiance->get(),   r.viewThroughput->get()};
-            rec.imagesToGeneral(images);
-            // The splat targets start empty; light_resolve empties them again after each plane.
-            if (splat) rec.zeroForCompute(r.lightFlux->get());
-            if (records) rec.zeroForCompute(r.recordIndex->get());  // no record counted yet
-            if (splat) rec.zeroForCompute(r.lightQueue->get());      // no ray queued yet
-            // The light starts on the plane before the first one stepped: in front of it nothing
-            // has met the light yet. The view rays start on plane 0.
-            for (std::uint32_t l = 0; l < size.lights; ++l)
-                dispatch(lightInit, std::uint32_t(firstPlane - 1), l, size.lightWidth, size.lightHeight);
-            if (plan.straightLight) {  // the straight light, in one step per ray, up to where it is stepped
-                rec.computeToCompute();
-                for (std::uint32_t l = 0; l < size.lights; ++l) {
-                    rec.bindPipeline(lightStraight);
-                    gpu::SweepPush push{};
-                    push.light = l;
-                    push.resolved = gpu::uvec4(std::uint32_t(firstPlane), std::uint32_t(lastPlane), 0, 0);
-                    rec.push(pipelineLayout, &push, sizeof push);
-                    rec.dispatchCovering(size.lightWidth, size.lightHeight, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
-                }
-            }
-            mark(0);
-            if (perPlaneView) {
-                dispatch(viewInit, 0, 0, size.width, size.height);
-            } else {
-                // Every view ray through every plane, leaving its records; then the records are
-                // bucketed by plane and each plane's answer dispatch is sized.
-                rec.bindPipeline(viewTrace);
-                gpu::SweepPush push{};
-                push.resolved = gpu::uvec4(std::uint32_t(firstPlane), std::uint32_t(lastPlane), 0, 0);
-                rec.push(pipelineLayout, &push, sizeof push);
-                rec.dispatchCovering(size.width, size.height, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
-                if (records) {
-                    rec.computeToCompute();
-                    dispatch(recordsSort, 0, 0, 1, 1);
-                    rec.computeToCompute();
-                    dispatch(recordsScatter, 0, 0, size.width, size.height);
-                }
-            }
-            if (records) rec.computeToIndirectAndCompute();
-            else rec.computeToCompute();
-            mark(1);
-            initialised = true;
+        PassRecorder pass(rec, r.layout.pipelineLayout(), passTimed ? r.passQueries.get() : VK_NULL_HANDLE);
+        rec.bindDescriptorSet(r.layout.pipelineLayout(), r.layout.set());
+        if (!started) r.recordStart(pass, s);
+        started = true;
+        for (int plane = first; plane < last; ++plane) {
+            r.recordPlane(pass, s, std::size_t(plane));
+            for (const LightPlan& lp : s.plan.lights)
+                result.lightTexelsSwept += (s.plan.straightLight ? lp.stepped : lp.swept)[std::size_t(plane)].area();
+            result.lightTexelsInGrid += std::uint64_t(s.size.lights) * s.size.lightWidth * s.size.lightHeight;
         }
-        for (; plane < last; ++plane) {
-            const std::size_t j = std::size_t(plane);
-            if (splat) {
-                for (std::uint32_t l = 0; l < size.lights; ++l) {
-                    const LightPlan& lp = plan.lights[l];
-                    dispatchLight(lightClassify, std::uint32_t(plane), l, lp.stepped[j], lp.swept[j], lp.sources[j],
-                                  lp.resolved[j]);
-                }
-                rec.computeToIndirectAndCompute();  // the queues of plane j -> their steps
-                for (std::uint32_t l = 0; l < size.lights; ++l) {
-                    const LightPlan& lp = plan.lights[l];
-                    for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES; ++q) {
-                        rec.bindPipeline(lightSplat[q]);
-                        const gpu::SweepPush push{std::uint32_t(plane), l, 0, 0, lp.stepped[j].corners(),
-                                                  lp.swept[j].corners(), lp.sources[j].corners(), lp.resolved[j].corners()};
-                        rec.push(pipelineLayout, &push, sizeof push);
-                        const std::uint64_t slot = (std::uint64_t(l) * size.planes + j) * gpu::LIGHT_QUEUES + q;
-                        rec.dispatchIndirect(r.lightQueueDispatch->get(), slot * 3 * sizeof(std::uint32_t));
-                    }
-                }
-                rec.computeToCompute();  // flux splatted onto plane j -> its resolve
-                for (std::uint32_t l = 0; l < size.lights; ++l) {
-                    const TexelRect& resolved = plan.lights[l].resolved[j];
-                    dispatchLight(lightResolve, std::uint32_t(plane), l, resolved, resolved, resolved, resolved);
-                }
-            } else {
-                for (std::uint32_t l = 0; l < size.lights; ++l) {
-                    const TexelRect& swept = plan.lights[l].swept[j];
-                    dispatchLight(lightStep, std::uint32_t(plane), l, swept, swept, swept, swept);
-                }
-            }
-            for (std::uint32_t l = 0; l < size.lights; ++l)
-                result.lightTexelsSwept += (plan.straightLight ? plan.lights[l].stepped[j] : plan.lights[l].swept[j]).area();
-            result.lightTexelsInGrid += std::uint64_t(size.lights) * size.lightWidth * size.lightHeight;
-            mark(0);
-            if (perPlaneView || records) rec.computeToCompute();  // light of plane j -> view pass of plane j
-            if (perPlaneView) {
-                dispatch(viewStep, std::uint32_t(plane), 0, size.width, size.height);
-            } else if (records) {  // the records of plane j, answered from the light of plane j-1
-                rec.bindPipeline(viewAnswer);
-                gpu::SweepPush push{};
-                push.plane = std::uint32_t(plane);
-                rec.push(pipelineLayout, &push, sizeof push);
-                rec.dispatchIndirect(r.recordDispatch->get(), VkDeviceSize(plane) * 3 * sizeof(std::uint32_t));
-            }
-            rec.computeToCompute();  // view and light of plane j -> plane j + 1
-            if (perPlaneView || records) mark(1);
-        }
-        const bool finished = last > lastPlane;
-        if (finished) {
-            dispatch(viewFinish, std::uint32_t(planes - 1), 0, size.width, size.height);
-            mark(1);
-        }
+        if (finished) r.recordFinish(pass, s);
         if (timed) vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, r.queries.get(), 1);
-        if (finished) {
-            // The next render discards it again (imagesToGeneral from UNDEFINED).
-            rec.computeToCopySource(r.viewRadiance->get());
-            VkBufferImageCopy region{};
-            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-            region.imageExtent = {size.width, size.height, 1};
-            vkCmdCopyImageToBuffer(rec.commands(), r.viewRadiance->get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                                   r.readback->get(), 1, &region);
-            if (splat || records) rec.computeToTransfer();
-            if (splat) {
-                const VkBufferCopy ledger{0, 0, gpu::LIGHT_FLUX_HEADER * sizeof(float)};
-                vkCmdCopyBuffer(rec.commands(), r.lightFlux->get(), r.ledgerReadback->get(), 1, &ledger);
-            }
-            if (records) {
-                const VkBufferCopy header{0, 0, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t)};
-                vkCmdCopyBuffer(rec.commands(), r.recordIndex->get(), r.recordReadback->get(), 1, &header);
-            }
-            rec.transferToHost();
-        }
+        if (finished) r.recordCopiesToHost(rec, s);
 
         const auto submitted = Clock::now();
         r.stream.submit();
-        const double wallChunkMs = std::chrono::duration<double, std::milli>(Clock::now() - submitted).count();
+        double chunkMs = std::chrono::duration<double, std::milli>(Clock::now() - submitted).count();
         result.dispatches += rec.dispatches();
         result.barriers += rec.barriers();
         result.submissions++;
-
-        double chunkMs = wallChunkMs;
         if (timed) {
-            std::array<std::uint64_t, 2> ticks{};
-            VK_CHECK(vkGetQueryPoolResults(ctx.device(), r.queries.get(), 0, 2, sizeof ticks, ticks.data(),
-                                           sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-            const std::uint64_t delta = ((ticks[1] & timestampMask) - (ticks[0] & timestampMask)) & timestampMask;
-            const double ns = double(delta) * ctx.timestampPeriodNs();
+            const double ns = r.elapsedNs();
             gpuNs += ns;
             chunkMs = ns * 1e-6;
         }
-        if (passTimed && !marks.empty()) {
-            std::vector<std::uint64_t> ticks(marks.size() + 1);
-            VK_CHECK(vkGetQueryPoolResults(ctx.device(), r.passQueries.get(), 0, std::uint32_t(ticks.size()),
-                                           ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
-                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-            for (std::size_t i = 0; i < marks.size(); ++i) {
-                const std::uint64_t delta = ((ticks[i + 1] & timestampMask) - (ticks[i] & timestampMask)) & timestampMask;
-                (marks[i] == 0 ? lightNs : viewNs) += double(delta) * ctx.timestampPeriodNs();
-            }
-        }
+        if (passTimed) r.addPassTimes(pass.marks(), lightNs, viewNs);
         next = last;
         if (options.progress) options.progress(finished ? planes : next, planes);
         if (finished) break;
-
         // Planes per submission from the measured cost per plane, so that one submission stays
         // near the target (well below the watchdogs' seconds).
-        const int done = std::max(1, last - first);
-        const double perPlaneMs = std::max(1e-3, chunkMs / double(done));
+        const double perPlaneMs = std::max(1e-3, chunkMs / double(std::max(1, last - first)));
         planesPerSubmission = std::clamp(int(options.submissionTargetMs / perPlaneMs), 1, kMaxPlanesPerSubmission);
     }
 
@@ -820,27 +897,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
         result.lightMs = lightNs * 1e-6;
         result.viewMs = viewNs * 1e-6;
     }
-    result.image = ImageRGBA(int(size.width), int(size.height));
-    r.readback->read(result.image.pixels.data(), result.image.pixels.size() * sizeof(float));
-    if (records) {
-        std::array<std::uint32_t, gpu::RECORD_INDEX_HEADER> header{};
-        r.recordReadback->read(header.data(), sizeof header);
-        result.viewRecordsDropped = header[gpu::RECORD_INDEX_DROPPED];
-        result.viewRecords = header[gpu::RECORD_INDEX_TOTAL] - result.viewRecordsDropped;
-    }
-    if (splat) {
-        std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
-        r.ledgerReadback->read(ledger.data(), sizeof ledger);
-        const double texelArea = double(frame.lightGrid.z) * double(frame.lightGrid.w);
-        const glm::dvec3 extent = glm::dvec3(frame.boundsMax) - glm::dvec3(frame.boundsMin);
-        for (std::uint32_t l = 0; l < size.lights; ++l) {
-            const glm::dvec3 d = glm::abs(glm::dvec3(frame.lights[l].direction)), e(frame.lights[l].irradiance);
-            const double area = d.x * extent.y * extent.z + d.y * extent.x * extent.z + d.z * extent.x * extent.y;
-            result.lightLedger.push_back({ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_REFLECTED] * texelArea,
-                                          ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_TURNED_BACK] * texelArea,
-                                          (e.x + e.y + e.z) / 3.0 * area});
-        }
-    }
+    r.readResults(s, result);
     result.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     return result;
 }
