@@ -476,23 +476,26 @@ int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) 
 float nextCandidate(vec3 x, vec3 d, float after, float hi) {
     float best = 3.0e38;
     for (uint o = 0u; o < frame.counts.x; ++o) {
+        vec3 lo = objectBoxMin(o).xyz, hiB = objectBoxMax(o).xyz;
+        // Solved from the ray's point nearest the box's centre: far from the object the terms
+        // of the quadratic grow and a grazing chord is lost to rounding.
+        float s0 = max(0.0, dot(0.5 * (lo + hiB) - x, d));
         mat4 q = shapeQ(o);
-        vec4 h = vec4(x, 1.0), e = vec4(d, 0.0);
+        vec4 h = vec4(x + d * s0, 1.0), e = vec4(d, 0.0);
         vec4 qe = q * e;
         float A = dot(e, qe), B = 2.0 * dot(h, qe), C = dot(h, q * h);
         if (abs(A) > 1e-12 * (abs(B) + abs(C)) ) {
             float disc = B * B - 4.0 * A * C;
             if (disc >= 0.0) {
                 float r = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
-                float s1 = r / A, s2 = r != 0.0 ? C / r : s1;
+                float s1 = s0 + r / A, s2 = s0 + (r != 0.0 ? C / r : r / A);
                 if (s1 > after) best = min(best, s1);
                 if (s2 > after) best = min(best, s2);
             }
         } else if (B != 0.0) {
-            float s1 = -C / B;
+            float s1 = s0 - C / B;
             if (s1 > after) best = min(best, s1);
         }
-        vec3 lo = objectBoxMin(o).xyz, hiB = objectBoxMax(o).xyz;
         for (int k = 0; k < 3; ++k) {
             if (abs(d[k]) < 1e-12) continue;
             float ta = (lo[k] - x[k]) / d[k], tb = (hiB[k] - x[k]) / d[k];

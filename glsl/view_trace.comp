@@ -71,6 +71,26 @@ void main() {
                 offSweep = true;
                 break;
             }
+            // Crossings solved exactly (plain quadrics): the next one is found on the whole rest of
+            // the ray at once, and its plane is the one it lies in front of.
+            if (exactCrossings()) {
+                float tEnd = (planeDepth(lastPlane) - depthOf(x)) / df;
+                if (tEnd <= 0.0) {
+                    j = lastPlane + 1u;
+                    break;
+                }
+                objectY = exactOwner(x, d, tEnd, medium, a, b);
+                if (objectY == medium) {
+                    throughput *= exp(-absorptionOf(medium) * tEnd);
+                    x += d * tEnd;
+                    j = lastPlane + 1u;
+                    break;
+                }
+                float plane = ceil((depthOf(0.5 * (a + b)) - frame.sweep.x) / frame.sweep.y);
+                j = uint(clamp(plane, float(j), float(lastPlane)));
+                found = true;
+                break;
+            }
             // Empty-space skipping: outside every object no surface lies before the next box, so
             // the ray goes straight to the last plane in front of it (or, meeting none, sees the
             // environment, as view_finish.comp would give it after the last plane).
