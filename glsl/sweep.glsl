@@ -39,16 +39,28 @@ bool clipToBox(vec3 x, vec3 d, vec3 lo, vec3 hi, inout float t0, inout float t1)
     return t0 <= t1;
 }
 
-// Whether the ray x + t d (t >= 0) meets the box of any object, grown by a small margin: a view
-// ray outside every object that meets no box crosses no surface and ends in the environment.
-bool rayMeetsObjects(vec3 x, vec3 d) {
+// The first t >= 0 where the ray x + t d enters an object's box grown by a small margin (0 where
+// it is in one); false where it meets none.
+bool nextBoxEntry(vec3 x, vec3 d, out float tEnter) {
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
+    tEnter = 3.0e38;
+    bool any = false;
     for (uint o = 0u; o < frame.counts.x; ++o) {
         if (!all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
         float t0 = 0.0, t1 = 3.0e38;
-        if (clipToBox(x, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, t0, t1)) return true;
+        if (clipToBox(x, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, t0, t1)) {
+            tEnter = min(tEnter, t0);
+            any = true;
+        }
     }
-    return false;
+    return any;
+}
+
+// Whether the ray x + t d (t >= 0) meets the box of any object, grown by a small margin: a view
+// ray outside every object that meets no box crosses no surface and ends in the environment.
+bool rayMeetsObjects(vec3 x, vec3 d) {
+    float tEnter;
+    return nextBoxEntry(x, d, tEnter);
 }
 
 // Whether object o's box meets the box lo..hi.

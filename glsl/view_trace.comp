@@ -13,23 +13,6 @@
 // back through the path's throughput.
 #include "view.glsl"
 
-// The first t >= 0 where the ray x + t d enters an object's box grown by a small margin (0 where
-// it is in one); false where it meets none.
-bool nextBoxEntry(vec3 x, vec3 d, out float tEnter) {
-    float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
-    tEnter = 3.0e38;
-    bool any = false;
-    for (uint o = 0u; o < frame.counts.x; ++o) {
-        if (!all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
-        float t0 = 0.0, t1 = 3.0e38;
-        if (clipToBox(x, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, t0, t1)) {
-            tEnter = min(tEnter, t0);
-            any = true;
-        }
-    }
-    return any;
-}
-
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;

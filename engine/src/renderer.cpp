@@ -334,6 +334,13 @@ private:
 
 }  // namespace
 
+// Whether the scene fits its uniform buffers (SPEC_SCENE_IN_UBO).
+static bool fitsSceneUniforms(const PackedScene& packed) {
+    return packed.shapes.size() <= gpu::SCENE_UBO_SHAPES && packed.perturbations.size() <= gpu::SCENE_UBO_PERTURBATIONS &&
+           packed.nodes.size() <= gpu::SCENE_UBO_NODES && packed.objects.size() <= gpu::SCENE_UBO_OBJECTS &&
+           packed.materials.size() <= gpu::SCENE_UBO_MATERIALS;
+}
+
 struct Renderer::Impl {
     vk::Context& context;
     vk::SweepLayout layout;
@@ -504,13 +511,6 @@ struct Renderer::Impl {
         gpu::SCENE_UBO_NODES * sizeof(gpu::GpuNode), gpu::SCENE_UBO_OBJECTS * sizeof(gpu::GpuObject),
         gpu::SCENE_UBO_MATERIALS * sizeof(gpu::GpuMaterial)};
 
-    // Whether the scene fits its uniform buffers (SPEC_SCENE_IN_UBO).
-    static bool fitsSceneUniforms(const PackedScene& packed) {
-        return packed.shapes.size() <= gpu::SCENE_UBO_SHAPES && packed.perturbations.size() <= gpu::SCENE_UBO_PERTURBATIONS &&
-               packed.nodes.size() <= gpu::SCENE_UBO_NODES && packed.objects.size() <= gpu::SCENE_UBO_OBJECTS &&
-               packed.materials.size() <= gpu::SCENE_UBO_MATERIALS;
-    }
-
     template <class T>
     void uploadUniforms(std::size_t index, const std::vector<T>& data) {
         if (!sceneUniforms[index]) {
@@ -569,6 +569,14 @@ Renderer::~Renderer() {
     if (context_ && context_->device()) vkDeviceWaitIdle(context_->device());
 }
 
+// The specialization of a scene: its features, and its arrays read from the uniform copies
+// where they fit them.
+static vk::SpecConstants sceneConstants(const Scene& scene, const PackedScene& packed) {
+    vk::SpecConstants constants = specializationConstants(deriveFeatures(scene));
+    if (fitsSceneUniforms(packed)) constants.set(gpu::SPEC_SCENE_IN_UBO, true);
+    return constants;
+}
+
 ProbeResult Renderer::probe(const Scene& scene) {
     Impl& r = *impl_;
     const PackedScene packed = packScene(scene);
@@ -578,8 +586,7 @@ ProbeResult Renderer::probe(const Scene& scene) {
     checkResources(*context_, size);
     r.ensureResources(size);
     r.uploadScene(frame, packed);
-    vk::SpecConstants constants = specializationConstants(deriveFeatures(scene));
-    if (Impl::fitsSceneUniforms(packed)) constants.set(gpu::SPEC_SCENE_IN_UBO, true);
+    const vk::SpecConstants constants = sceneConstants(scene, packed);
     const VkPipeline pipeline = r.pipelines.get(CAUSTICA_SHADER(bench_probe), constants);
     const SweepPlan plan = planSweep(frame, packed, SweepSkips{}, false, false);
     ProbeResult result;
@@ -825,10 +832,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
 
     // Specialization: the scene's features as constants (unset ones keep the general defaults).
     vk::SpecConstants constants;
-    if (options.specialize) {
-        constants = specializationConstants(deriveFeatures(scene));
-        if (Impl::fitsSceneUniforms(packed)) constants.set(gpu::SPEC_SCENE_IN_UBO, true);
-    }
+    if (options.specialize) constants = sceneConstants(scene, packed);
     if (options.skipEmptyPixels) constants.set(gpu::SPEC_SKIP_EMPTY_PIXELS, true);
     result.specialization = constants.key();
     choosePipelines(r.pipelines, constants, s);
