@@ -7,6 +7,8 @@
 
 #include "scene.glsl"
 #include "reference_shared.h"
+#define CROSSING_PERTURBATIONS REF_MAX_PERTURBATIONS
+#include "crossing.glsl"
 
 layout(local_size_x = REF_WORKGROUP) in;
 
@@ -17,8 +19,6 @@ layout(std430, set = 0, binding = BINDING_REF_VISIBLE) buffer VisiblePoints { Vi
 layout(std430, set = 0, binding = BINDING_REF_GRID) buffer VisibleGrid { uint grid[]; };
 
 layout(push_constant) uniform ReferencePushConstants { ReferencePush push; };
-
-const float INF = 1e30;
 
 // ---------------------------------------------------------------------------------------------
 // Random numbers: a PCG32 stream per work item, keyed by (seed, pass, item, stream), so that a
@@ -78,154 +78,6 @@ vec3 boundsFaceNormal(vec3 p) {
     if (lo.z < best) { best = lo.z; n = vec3(0.0, 0.0, -1.0); }
     if (hi.z < best) { best = hi.z; n = vec3(0.0, 0.0, 1.0); }
     return n;
-}
-
-// ---------------------------------------------------------------------------------------------
-// One shape along a ray x + t d: the base quadric and every perturbation are quadratics in t
-// (coefficients A t^2 + B t + C, exact), so F'(t) = F(t) + sum f_i max(Q_i(t), 0)^3 is piecewise
-// polynomial of degree <= 6 and its range over an interval is bounded by interval arithmetic.
-
-vec3 shapeBase;
-vec4 shapePert[REF_MAX_PERTURBATIONS];  // xyz quadratic, w = form factor
-int shapePertCount;
-
-vec3 rayQuadric(mat4 q, vec3 o, vec3 d) {
-    vec4 h = vec4(o, 1.0), e = vec4(d, 0.0);
-    vec4 qh = q * h, qe = q * e;
-    return vec3(dot(e, qe), 2.0 * dot(e, qh), dot(h, qh));
-}
-
-void loadShape(uint s, vec3 o, vec3 d) {
-    shapeBase = rayQuadric(shapeQ(s), o, d);
-    uvec4 info = shapeInfo(s);
-    shapePertCount = min(int(info.y), int(REF_MAX_PERTURBATIONS));
-    for (int i = 0; i < shapePertCount; ++i) {
-        uint k = info.x + uint(i);
-        shapePert[i] = vec4(rayQuadric(perturbationQ(k), o, d), perturbationFactor(k).x);
-    }
-}
-
-float quadAt(vec3 c, float t) { return (c.x * t + c.y) * t + c.z; }
-
-// Exact range of a quadratic over [lo, hi].
-vec2 quadRange(vec3 c, float lo, float hi) {
-    float a = quadAt(c, lo), b = quadAt(c, hi);
-    vec2 r = vec2(min(a, b), max(a, b));
-    if (c.x != 0.0) {
-        float tv = -c.y / (2.0 * c.x);
-        if (tv > lo && tv < hi) {
-            float v = quadAt(c, tv);
-            r = vec2(min(r.x, v), max(r.y, v));
-        }
-    }
-    return r;
-}
-
-float shapeAt(float t) {
-    float f = quadAt(shapeBase, t);
-    for (int i = 0; i < shapePertCount; ++i) {
-        float q = quadAt(shapePert[i].xyz, t);
-        if (q > 0.0) f += shapePert[i].w * q * q * q;
-    }
-    return f;
-}
-
-// A bound on F' over [lo, hi] (each term's exact range, summed: conservative).
-vec2 shapeRange(float lo, float hi) {
-    vec2 r = quadRange(shapeBase, lo, hi);
-    for (int i = 0; i < shapePertCount; ++i) {
-        vec2 q = max(quadRange(shapePert[i].xyz, lo, hi), vec2(0.0));
-        vec2 cube = q * q * q;
-        float f = shapePert[i].w;
-        r += f >= 0.0 ? f * cube : f * cube.yx;
-    }
-    // Widen by the rounding of float arithmetic, so that no interval is dropped by a rounding.
-    float slack = 1e-6 * (abs(r.x) + abs(r.y));
-    return vec2(r.x - slack, r.y + slack);
-}
-
-const int kSearchStack = 26;
-
-// First sign change of F' on (a, b]: depth-first, left-first subdivision that drops every
-// interval whose bound excludes zero, down to intervals of width `leaf`, then bisection. A crossing
-// pair closer than `leaf` (a feature thinner than that) can be missed; nothing wider can.
-// Refines a sign change of F' on [lo, hi] by bisection.
-void bisectCrossing(float lo, float hi, bool inLo, out float tBefore, out float tAfter) {
-    for (int k = 0; k < 40; ++k) {
-        float mid = 0.5 * (lo + hi);
-        if (mid <= lo || mid >= hi) break;
-        if ((shapeAt(mid) > 0.0) == inLo) lo = mid;
-        else hi = mid;
-    }
-    tBefore = lo;
-    tAfter = hi;
-}
-
-// A shape without perturbations is a quadratic in t: its crossings are its simple roots, found in
-// closed form (the numerically stable pair q / A, C / q), each confirmed by the signs of F' on
-// either side and refined by bisection.
-bool quadricCrossing(float a, float b, float leaf, out float tBefore, out float tAfter) {
-    float A = shapeBase.x, B = shapeBase.y, C = shapeBase.z;
-    float r0 = INF, r1 = INF;
-    if (abs(A) <= 1e-12 * (abs(B) + abs(C))) {
-        if (B != 0.0) r0 = -C / B;
-    } else {
-        float disc = B * B - 4.0 * A * C;
-        if (disc < 0.0) return false;
-        float q = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
-        if (q != 0.0) {
-            r0 = q / A;
-            r1 = C / q;
-        } else {
-            r0 = 0.0;  // B = C = 0: a double root at 0, no crossing
-        }
-        if (r1 < r0) { float s = r0; r0 = r1; r1 = s; }
-    }
-    for (int k = 0; k < 2; ++k) {
-        float r = k == 0 ? r0 : r1;
-        if (!(r > a - leaf) || !(r <= b + leaf)) continue;
-        float lo = max(a, r - leaf), hi = min(b, r + leaf);
-        if (!(hi > lo)) continue;
-        bool inLo = shapeAt(lo) > 0.0, inHi = shapeAt(hi) > 0.0;
-        if (inLo == inHi) continue;  // a touch (double root), or not past a yet
-        bisectCrossing(lo, hi, inLo, tBefore, tAfter);
-        return true;
-    }
-    return false;
-}
-
-bool firstCrossing(float a, float b, float leaf, out float tBefore, out float tAfter) {
-    tBefore = INF;
-    tAfter = INF;
-    if (!(b > a)) return false;
-    if (shapePertCount == 0) return quadricCrossing(a, b, leaf, tBefore, tAfter);
-    leaf = max(leaf, (b - a) * (1.0 / 4194304.0));  // 2^22: the stack is deep enough for this
-    float stackLo[kSearchStack], stackHi[kSearchStack];
-    int sp = 0;
-    stackLo[0] = a;
-    stackHi[0] = b;
-    sp = 1;
-    while (sp > 0) {
-        --sp;
-        float lo = stackLo[sp], hi = stackHi[sp];
-        vec2 r = shapeRange(lo, hi);
-        if (r.x > 0.0 || r.y < 0.0) continue;
-        if (hi - lo <= leaf || sp + 2 > kSearchStack) {
-            float flo = shapeAt(lo), fhi = shapeAt(hi);
-            bool inLo = flo > 0.0, inHi = fhi > 0.0;
-            if (inLo == inHi) continue;  // a touch, or a feature thinner than the leaf
-            bisectCrossing(lo, hi, inLo, tBefore, tAfter);
-            return true;
-        }
-        float mid = 0.5 * (lo + hi);
-        stackLo[sp] = mid;
-        stackHi[sp] = hi;
-        ++sp;
-        stackLo[sp] = lo;
-        stackHi[sp] = mid;
-        ++sp;
-    }
-    return false;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -297,7 +149,7 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
                     if (code.x != NODE_SHAPE) continue;
                     loadShape(code.y, x, d);
                     float tb, ta;
-                    if (firstCrossing(lo, hi, leaf, tb, ta)) {
+                    if (firstCrossing(lo, hi, leaf, 0.0, tb, ta)) {
                         best = ta;
                         bestBefore = tb;
                         hi = ta;

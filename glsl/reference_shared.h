@@ -18,7 +18,7 @@ CAUSTICA_CONST BINDING_REF_VISIBLE = 15; // VisiblePoint x ReferenceParams.grid.
 CAUSTICA_CONST BINDING_REF_GRID = 16;    // uint: hash-grid heads (ReferenceParams.grid.x + 1 of them), then one link per visible point
 
 CAUSTICA_CONST REF_WORKGROUP = 64;        // 1D workgroups: one camera path or one light path each
-CAUSTICA_CONST REF_MAX_PERTURBATIONS = 16; // per shape, held in registers by the root search
+CAUSTICA_CONST REF_MAX_PERTURBATIONS = 16; // per shape, held in registers by the root search (crossing.glsl)
 
 // Photon density estimation (docs/reference.md, class (c)): each camera path leaves up to
 // ReferenceParams.grid.y visible points (at most REF_MAX_VISIBLE_SLOTS, at least 2): slot 0 its
