@@ -135,8 +135,13 @@ CAUSTICA_CONST VIEW_ALIVE = 0;
 CAUSTICA_CONST VIEW_DONE = 1;
 CAUSTICA_CONST VIEW_RECEIVER = 2;  // ended on a receiver with deposits: view_finish.comp shades it
 
+// The sweep solves for the crossings (crossing.glsl, which holds a shape's perturbations in
+// registers) where no shape has more perturbations than this; otherwise it probes.
+CAUSTICA_CONST SWEEP_SOLVED_PERTURBATIONS = 4;
+
 // A base quadric F = x^T q x (x homogeneous, q symmetric, world space) and its perturbations
 // perturbations[first .. first + count).
+
 struct GpuShape {
     mat4 q;
     uvec4 info;  // x = first perturbation, y = count, z = shape kind, w = 0
@@ -186,7 +191,7 @@ struct FrameParams {
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
     uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = the pool of view records (0: none)
-    uvec4 shapes;      // x = 1 where every object is one quadric without perturbations (crossings solved exactly), yzw = 0
+    uvec4 shapes;      // x = 1 where the sweep solves for the crossings (every shape's perturbations fit its search), y = the most candidates on a ray, zw = 0
     GpuLight lights[MAX_LIGHTS];
 };
 

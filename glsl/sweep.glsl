@@ -6,6 +6,8 @@
 
 #define CAUSTICA_SCENE_UBO  // the sweep binds the scene's uniform buffers too
 #include "scene.glsl"
+#define CROSSING_PERTURBATIONS SWEEP_SOLVED_PERTURBATIONS
+#include "crossing.glsl"
 
 layout(local_size_x = WORKGROUP_X, local_size_y = WORKGROUP_Y) in;
 
@@ -458,15 +460,26 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
 
 // Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
 // returns the new owner, with a, b narrowed around the crossing.
-// Scenes whose objects are all single quadrics (no perturbations, no trees) have their crossings
-// found exactly: the owner can only change where the ray meets a quadric, an object's box or the
-// bounds, so probeOwner solves for those places instead of sampling the piece, and nothing is
-// left to bisect. (Perturbed shapes are probed and bisected.)
-// (FrameParams.shapes.x says so for the general pipelines; object o's shape is then shape o.)
-bool exactCrossings() { return (MAX_PERTURBATIONS == 0u && !HAS_CSG) || frame.shapes.x != 0u; }
+// Where every shape's perturbations fit the crossing search (crossing.glsl; FrameParams.shapes.x
+// says so for the general pipelines) the crossings are solved for instead: the owner can only
+// change where the ray meets a shape's surface (a quadric's roots in closed form, a perturbed
+// shape's sign changes of F' by interval bounds and bisection, as in the reference), an object's
+// box or the bounds, so probeOwner finds those places instead of sampling the piece, and nothing
+// is left to bisect. (Shapes with more perturbations are probed and bisected.)
+bool solvedCrossings() { return MAX_PERTURBATIONS <= SWEEP_SOLVED_PERTURBATIONS || frame.shapes.x != 0u; }
+
+// The tolerance of solved crossings (metres): a surface within it past a piece's end is crossed on
+// that piece, and one within it of a piece's start was crossed before. A light ray restarts on
+// every plane from its stored position, which rounding may put on either side of a surface that
+// the plane passes through (a flat face parallel to the planes); so a piece ending on a surface
+// crosses it, and the next piece takes its medium from just past its start.
+float crossingEps() { return 1e-6 * max(1.0, length(frame.boundsMax.xyz - frame.boundsMin.xyz)); }
+// The narrowest interval the search for a perturbed shape's surface splits (1e-5 of the bounds'
+// diagonal, the reference's own): a shell thinner than it may be stepped over.
+float crossingLeaf() { return 1e-5 * length(frame.boundsMax.xyz - frame.boundsMin.xyz); }
 
 int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
-    if (exactCrossings()) return objectB;  // probeOwner found the crossing itself
+    if (solvedCrossings()) return objectB;  // probeOwner found the crossing itself
     for (int k = 0; k < steps; ++k) {
         vec3 m = 0.5 * (a + b);
         int om = classify(m);
@@ -483,56 +496,67 @@ int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) 
 // thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
 // bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
 // a plane step (a floor) is found where the rays leave through it.
-// Where on (lo, hi] the ray x + s d may change owner, the first place above `after`: the roots of
-// each object's quadric (F = A s^2 + B s + C along the ray) and its box's faces, and the bounds.
+// Where on (after, hi] the ray x + s d may change owner, the first place, or -1: the surfaces of
+// every shape of every object whose box the ray meets there, where it enters or leaves that box,
+// and where it enters or leaves the bounds. Each shape is solved from the ray's point nearest its
+// object's box centre: far from the object the terms of the quadratics grow and a grazing chord is
+// lost to rounding.
 float nextCandidate(vec3 x, vec3 d, float after, float hi) {
-    float best = 3.0e38;
+    float best = hi;
+    bool found = false;
+    float leaf = crossingLeaf(), eps = crossingEps();
     for (uint o = 0u; o < frame.counts.x; ++o) {
         vec3 lo = objectBoxMin(o).xyz, hiB = objectBoxMax(o).xyz;
-        // Solved from the ray's point nearest the box's centre: far from the object the terms
-        // of the quadratic grow and a grazing chord is lost to rounding.
+        float margin = 1e-4 * length(hiB - lo) + 1e-6;
+        float b0 = 0.0, b1 = 3.0e38;
+        if (!clipToBox(x, d, lo - margin, hiB + margin, b0, b1) || !(min(best, b1) > max(after, b0))) continue;
+        float e0 = 0.0, e1 = 3.0e38;  // the box itself: classify tests it
+        if (clipToBox(x, d, lo, hiB, e0, e1)) {
+            if (e0 > after && e0 <= best) { best = e0; found = true; }
+            if (e1 > after && e1 <= best) { best = e1; found = true; }
+        }
         float s0 = max(0.0, dot(0.5 * (lo + hiB) - x, d));
-        mat4 q = shapeQ(o);
-        vec4 h = vec4(x + d * s0, 1.0), e = vec4(d, 0.0);
-        vec4 qe = q * e;
-        float A = dot(e, qe), B = 2.0 * dot(h, qe), C = dot(h, q * h);
-        if (abs(A) > 1e-12 * (abs(B) + abs(C)) ) {
-            float disc = B * B - 4.0 * A * C;
-            if (disc >= 0.0) {
-                float r = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
-                float s1 = s0 + r / A, s2 = s0 + (r != 0.0 ? C / r : r / A);
-                if (s1 > after) best = min(best, s1);
-                if (s2 > after) best = min(best, s2);
+        vec3 origin = x + d * s0;
+        uint first = objectInfo(o).x, count = HAS_CSG ? objectInfo(o).y : 1u;
+        for (uint n = first; n < first + count; ++n) {
+            uvec4 code = nodeCode(n);
+            if (code.x != NODE_SHAPE) continue;
+            float from = max(after, b0), to = min(best, b1);
+            if (!(to > from)) break;
+            if (MAX_PERTURBATIONS == 0u || shapeInfo(code.y).y == 0u) {  // a quadric: its roots
+                vec2 r = s0 + quadraticRoots(rayQuadric(shapeQ(code.y), origin, d));
+                float root = r.x > from ? r.x : r.y;
+                if (root > from && root <= to) {
+                    best = root;
+                    found = true;
+                }
+                continue;
             }
-        } else if (B != 0.0) {
-            float s1 = s0 - C / B;
-            if (s1 > after) best = min(best, s1);
-        }
-        for (int k = 0; k < 3; ++k) {
-            if (abs(d[k]) < 1e-12) continue;
-            float ta = (lo[k] - x[k]) / d[k], tb = (hiB[k] - x[k]) / d[k];
-            if (ta > after) best = min(best, ta);
-            if (tb > after) best = min(best, tb);
+            loadShape(code.y, origin, d);
+            float tBefore, tAfter;
+            if (firstCrossing(from - s0, to - s0, leaf, eps, tBefore, tAfter)) {
+                best = s0 + tAfter;
+                found = true;
+            }
         }
     }
-    for (int k = 0; k < 3; ++k) {
-        if (abs(d[k]) < 1e-12) continue;
-        float ta = (frame.boundsMin[k] - x[k]) / d[k], tb = (frame.boundsMax[k] - x[k]) / d[k];
-        if (ta > after) best = min(best, ta);
-        if (tb > after) best = min(best, tb);
+    float e0 = 0.0, e1 = 3.0e38;
+    if (clipToBox(x, d, frame.boundsMin.xyz, frame.boundsMax.xyz, e0, e1)) {
+        if (e0 > after && e0 <= best) { best = e0; found = true; }
+        if (e1 > after && e1 <= best) { best = e1; found = true; }
     }
-    return best <= hi ? best : -1.0;
+    return found ? best : -1.0;
 }
 
-// probeOwner with exactCrossings(): the first candidate place on the piece past which the owner is
-// another, with a, b just either side of it.
-int exactOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
-    float eps = max(1e-6, 1e-6 * t);
-    float after = 0.0;
-    for (uint k = 0u; k < 8u * frame.counts.x + 6u; ++k) {  // at most every candidate
-        float s = nextCandidate(x, d, after, t);
+// probeOwner with solvedCrossings(): the first candidate place on the piece past which the owner
+// is another, with a, b just either side of it.
+int solvedOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
+    float eps = crossingEps();
+    float after = eps;
+    for (uint k = 0u; k < frame.shapes.y; ++k) {  // at most every candidate
+        float s = nextCandidate(x, d, after, t + eps);
         if (s < 0.0) break;
-        float past = min(s + eps, t);
+        float past = s + eps;
         int o = classify(x + d * past);
         if (o != medium) {
             a = x + d * max(s - eps, 0.0);
@@ -547,7 +571,7 @@ int exactOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
 }
 
 int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, out vec3 a, out vec3 b) {
-    if (exactCrossings()) return exactOwner(x, d, t, medium, a, b);
+    if (solvedCrossings()) return solvedOwner(x, d, t, medium, a, b);
     float t0 = 0.0, t1 = t;
     a = x;
     b = x + d * t;
@@ -594,7 +618,7 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
     propagationReflected = vec3(0.0);
     tracedReceiverHit = vec4(0.0, 0.0, 0.0, -1.0);
     vec3 fwd = frame.forward.xyz;
-    int medium = classify(x);
+    int medium = solvedCrossings() ? classify(x + d * crossingEps()) : classify(x);
     int bisections = int(frame.shading.z);
     for (int crossing = 0; crossing <= kLightCrossings; ++crossing) {
         float df = dot(d, fwd);

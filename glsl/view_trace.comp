@@ -54,15 +54,15 @@ void main() {
                 offSweep = true;
                 break;
             }
-            // Crossings solved exactly (plain quadrics): the next one is found on the whole rest of
-            // the ray at once, and its plane is the one it lies in front of.
-            if (exactCrossings()) {
+            // Crossings solved for: the next one is found on the whole rest of the ray at once,
+            // and its plane is the one it lies in front of.
+            if (solvedCrossings()) {
                 float tEnd = (planeDepth(lastPlane) - depthOf(x)) / df;
                 if (tEnd <= 0.0) {
                     j = lastPlane + 1u;
                     break;
                 }
-                objectY = exactOwner(x, d, tEnd, medium, a, b);
+                objectY = solvedOwner(x, d, tEnd, medium, a, b);
                 if (objectY == medium) {
                     throughput *= exp(-absorptionOf(medium) * tEnd);
                     x += d * tEnd;

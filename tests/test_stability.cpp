@@ -17,6 +17,7 @@
 #include <caustica/pack.hpp>
 #include <caustica/reference.hpp>
 #include <caustica/renderer.hpp>
+#include <caustica_shared.h>
 
 #include "optics_test.hpp"
 #include "sweep_test.hpp"
@@ -401,7 +402,7 @@ namespace {
 // Seen straight down through an absorbing slab of thickness 0.3 onto a white floor lit straight
 // down: radiance exp(-2 sigma d)/pi per channel. The planes are delta = 1.0/15 apart, and so is
 // the light's step through the slab.
-std::string absorbingSlab(glm::dvec3 sigma, double top, double bottom, int slices = 16) {
+std::string absorbingSlab(glm::dvec3 sigma, double top, double bottom, int slices = 16, const std::string& perturb = "") {
     return fmt::format(R"(
 render {{ width 16 height 16 slices {} }}
 camera {{ eye 0 3 0.001  target 0 0 0  up 0 0 -1  fov 10 }}
@@ -409,10 +410,10 @@ light {{ direction 0 -1 0  irradiance 1 1 1 }}
 bounds {{ min -0.8 -0.2 -0.8  max 0.8 0.8 0.8 }}
 material tinted {{ ior 1  absorption {} {} {} }}
 material white {{ albedo 1 1 1  schlick 1 }}
-object slab {{ material tinted  intersect {{ plane {{ point 0 {} 0  normal 0 1 0 }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
+object slab {{ material tinted  intersect {{ plane {{ point 0 {} 0  normal 0 1 0 {} }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
 object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 )",
-                       slices, sigma.x, sigma.y, sigma.z, top, bottom);
+                       slices, sigma.x, sigma.y, sigma.z, top, perturb, bottom);
 }
 
 constexpr double kSlabDelta = 1.0 / 15;
@@ -442,24 +443,35 @@ TEST_F(Stability, StiffAbsorptionFollowsBeerLambert) {
 // two), and so is one 0.3 delta thick over a probe off the planes; one 0.1 delta thick between two
 // probes is stepped over by the view rays and the light (docs/method.md, "Thin features"): a
 // documented limit, asserted here as it is.
-TEST_F(Stability, ThinShellFoundBetweenPlanesUnlessThinnerThanTheProbes) {
+TEST_F(Stability, ThinShellFoundBetweenPlanesAndBetweenProbes) {
     const double sigma = 0.5 / (0.2 * kSlabDelta);
     auto expected = [&](double thickness) { return std::exp(-2.0 * sigma * thickness) / kPi; };
-    // Plane j lies at y = 0.8 - j delta; the light's probes at quarters of delta between the
+    // Plane j lies at y = 0.8 - j delta; where the sweep probes (shapes with more perturbations
+    // than its crossing search holds) the light's probes lie at quarters of delta between the
     // planes, the view rays' at halves.
-    auto centre = [&](double j, double thickness) {
+    auto centre = [&](double j, double thickness, const std::string& perturb = "") {
         const double mid = 0.8 - j * kSlabDelta, half = 0.5 * thickness * kSlabDelta;
-        const ImageRGBA img = render(absorbingSlab(glm::dvec3(sigma), mid + half, mid - half));
+        const ImageRGBA img = render(absorbingSlab(glm::dvec3(sigma), mid + half, mid - half, 16, perturb));
         return double(img.at(img.width / 2, img.height / 2)[1]);
     };
+    // Perturbations that change nothing (their spheres lie above the bounds), one more than the
+    // search holds: the slab's top is probed.
+    std::string probed;
+    for (int k = 0; k <= gpu::SWEEP_SOLVED_PERTURBATIONS; ++k)
+        probed += fmt::format(" perturb 0.1 sphere {{ center {} 3 0  radius 0.1 }}", 0.3 * k);
     const double straddle = centre(7.0, 0.2), between = centre(7.5, 0.2), thicker = centre(7.4, 0.3), sliver = centre(7.375, 0.1);
+    const double probedThicker = centre(7.4, 0.3, probed), probedSliver = centre(7.375, 0.1, probed);
     std::printf("[stability] thin shell: 0.2 delta straddling a plane %.5f, between planes %.5f (exp(-2 sigma t)/pi = %.5f); "
-                "0.3 delta off the planes %.5f (%.5f); 0.1 delta between probes %.5f (open %.5f)\n",
-                straddle, between, expected(0.2 * kSlabDelta), thicker, expected(0.3 * kSlabDelta), sliver, 1.0 / kPi);
+                "0.3 delta off the planes %.5f (%.5f); 0.1 delta between probes %.5f (%.5f); probed: 0.3 delta %.5f, "
+                "0.1 delta %.5f (open %.5f)\n",
+                straddle, between, expected(0.2 * kSlabDelta), thicker, expected(0.3 * kSlabDelta), sliver,
+                expected(0.1 * kSlabDelta), probedThicker, probedSliver, 1.0 / kPi);
     EXPECT_NEAR(straddle, expected(0.2 * kSlabDelta), 0.05 * expected(0.2 * kSlabDelta));
     EXPECT_NEAR(between, expected(0.2 * kSlabDelta), 0.05 * expected(0.2 * kSlabDelta));
     EXPECT_NEAR(thicker, expected(0.3 * kSlabDelta), 0.05 * expected(0.3 * kSlabDelta));
-    EXPECT_NEAR(sliver, 1.0 / kPi, 0.02 / kPi) << "a shell between two probes is now found: update docs/stability.md";
+    EXPECT_NEAR(sliver, expected(0.1 * kSlabDelta), 0.05 * expected(0.1 * kSlabDelta)) << "solved crossings find any shell";
+    EXPECT_NEAR(probedThicker, expected(0.3 * kSlabDelta), 0.05 * expected(0.3 * kSlabDelta));
+    EXPECT_NEAR(probedSliver, 1.0 / kPi, 0.02 / kPi) << "a probed shell between two probes is now found: update docs/stability.md";
 }
 
 // An opaque ball of a third of a texel over the floor, and a glass shell thinner than a plane:

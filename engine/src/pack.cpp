@@ -190,6 +190,24 @@ int lightGridSize(int imageSize, double lightScale) {
     return std::max(kMinLightGridSize, int(std::lround(double(imageSize) * lightScale)));
 }
 
+namespace {
+
+// The most surfaces one shape can put on a ray (sign changes of F'), and whether the sweep's search
+// (crossing.glsl) holds all of its perturbations, over the shapes of a tree.
+void countCrossings(const Node& node, std::uint32_t& crossings, bool& solvable) {
+    if (node.op == NodeOp::Shape) {
+        const std::size_t n = node.shape.perturbations.size();
+        // A quadric has two roots; with n perturbations F' is a polynomial of degree <= 6 on each
+        // of the <= 2n + 1 pieces between the perturbations' own roots.
+        crossings += n == 0 ? 2u : std::uint32_t(6 * (2 * n + 1));
+        solvable = solvable && n <= std::size_t(gpu::SWEEP_SOLVED_PERTURBATIONS);
+        return;
+    }
+    for (const Node& child : node.children) countCrossings(child, crossings, solvable);
+}
+
+}  // namespace
+
 gpu::FrameParams makeFrameParams(const Scene& scene) {
     gpu::FrameParams f{};
     const Camera& cam = scene.camera;
@@ -278,11 +296,13 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f,
                           float(scene.render.gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT));
     f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
-    // Every object one quadric without perturbations: the sweep solves for its crossings.
-    const bool quadricsOnly = std::all_of(scene.objects.begin(), scene.objects.end(), [](const Object& o) {
-        return o.root.op == NodeOp::Shape && o.root.shape.perturbations.empty();
-    });
-    f.shapes = gpu::uvec4(quadricsOnly ? 1u : 0u, 0u, 0u, 0u);
+    // The sweep solves for the crossings (sweep.glsl, solvedCrossings) where its search holds every
+    // shape's perturbations; the candidates along a ray are at most every shape's surfaces and
+    // each object's box and the bounds, entered and left.
+    std::uint32_t candidates = 2u * std::uint32_t(scene.objects.size()) + 2u;
+    bool solvable = true;
+    for (const Object& o : scene.objects) countCrossings(o.root, candidates, solvable);
+    f.shapes = gpu::uvec4(solvable ? 1u : 0u, candidates, 0u, 0u);
     // The lights deposit on the receivers unless the scene says not to, or the grid is too coarse
     // for the bounds (kMinDepositTexels).
     const bool deposits = scene.render.deposits && widestSection >= kMinDepositTexels * texel;
