@@ -191,7 +191,7 @@ struct FrameParams {
     vec4 boundsMax;
     uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
     uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = the pool of view records (0: none)
-    uvec4 shapes;      // x = 1 where the sweep solves for the crossings (every shape's perturbations fit its search), y = the most candidates on a ray, zw = 0
+    uvec4 shapes;      // x = 1 where the view solves for the crossings (every shape's perturbations fit the search), y = the most candidates on a ray, z = 1 where the light does too (no perturbations), w = 0
     GpuLight lights[MAX_LIGHTS];
 };
 

@@ -75,7 +75,7 @@ void main() {
         // Straight through empty space: the first receiver on the way, if any (outside every
         // transparent object, the ray is outside every object).
         vec3 pa, pb;
-        int o = probeOwner(a, d, step, -1, kLightProbes, pa, pb);
+        int o = probeOwner(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
         if (o >= 0) {
             o = bisectOwner(pa, pb, -1, o, int(frame.shading.z));
             receiverHit = vec4(0.5 * (pa + pb), float(o));

@@ -65,7 +65,7 @@ void main() {
         vec3 b = a + d * step;
         if (!nearReceiver(a, b, 1e-4 * frame.sweep.y)) continue;
         vec3 pa, pb;
-        int o = probeOwner(a, d, step, -1, kLightProbes, pa, pb);
+        int o = probeOwner(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
         bool ends = false;
         if (o >= 0) {
             o = bisectOwner(pa, pb, -1, o, int(frame.shading.z));

@@ -467,6 +467,10 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
 // box or the bounds, so probeOwner finds those places instead of sampling the piece, and nothing
 // is left to bisect. (Shapes with more perturbations are probed and bisected.)
 bool solvedCrossings() { return MAX_PERTURBATIONS <= SWEEP_SOLVED_PERTURBATIONS || frame.shapes.x != 0u; }
+// The light rays solve for their crossings only where every shape is a plain quadric: they look
+// one plane step ahead at a time, and over so short a piece four probes of a perturbed shape cost
+// less than its interval search (FrameParams.shapes.z says so for the general pipelines).
+bool lightSolvesCrossings() { return MAX_PERTURBATIONS == 0u || frame.shapes.z != 0u; }
 
 // The tolerance of solved crossings (metres): a surface within it past a piece's end is crossed on
 // that piece, and one within it of a piece's start was crossed before. A light ray restarts on
@@ -479,7 +483,7 @@ float crossingEps() { return 1e-6 * max(1.0, length(frame.boundsMax.xyz - frame.
 float crossingLeaf() { return 1e-5 * length(frame.boundsMax.xyz - frame.boundsMin.xyz); }
 
 int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
-    if (solvedCrossings()) return objectB;  // probeOwner found the crossing itself
+    if (distance(a, b) <= 2.5 * crossingEps()) return objectB;  // solved for: located already
     for (int k = 0; k < steps; ++k) {
         vec3 m = 0.5 * (a + b);
         int om = classify(m);
@@ -570,8 +574,8 @@ int solvedOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
     return medium;
 }
 
-int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, out vec3 a, out vec3 b) {
-    if (solvedCrossings()) return solvedOwner(x, d, t, medium, a, b);
+int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, bool solve, out vec3 a, out vec3 b) {
+    if (solve) return solvedOwner(x, d, t, medium, a, b);
     float t0 = 0.0, t1 = t;
     a = x;
     b = x + d * t;
@@ -618,7 +622,7 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
     propagationReflected = vec3(0.0);
     tracedReceiverHit = vec4(0.0, 0.0, 0.0, -1.0);
     vec3 fwd = frame.forward.xyz;
-    int medium = solvedCrossings() ? classify(x + d * crossingEps()) : classify(x);
+    int medium = lightSolvesCrossings() ? classify(x + d * crossingEps()) : classify(x);
     int bisections = int(frame.shading.z);
     for (int crossing = 0; crossing <= kLightCrossings; ++crossing) {
         float df = dot(d, fwd);
@@ -626,7 +630,7 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         float t = (zj - depthOf(x)) / df;
         if (t <= 0.0) return transmittance;
         vec3 a, b;
-        int objectB = probeOwner(x, d, t, medium, kLightProbes, a, b);
+        int objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
         if (objectB == medium || crossing == kLightCrossings) {
             transmittance *= exp(-absorptionOf(medium) * t);
             x += d * t;

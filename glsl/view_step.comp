@@ -37,7 +37,7 @@ void main() {
         float t = (zj - depthOf(x)) / df;
         if (t <= 0.0) break;
         vec3 a, b;
-        int objectY = probeOwner(x, d, t, medium, kViewProbes, a, b);
+        int objectY = probeOwner(x, d, t, medium, kViewProbes, solvedCrossings(), a, b);
         if (objectY == medium || crossing == kMaxCrossings) {
             throughput *= exp(-absorptionOf(medium) * t);
             x += d * t;

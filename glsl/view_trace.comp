@@ -94,7 +94,7 @@ void main() {
             }
             float t = (planeDepth(j) - depthOf(x)) / df;
             if (t > 0.0) {
-                objectY = crossed == kMaxCrossings ? medium : probeOwner(x, d, t, medium, kViewProbes, a, b);
+                objectY = crossed == kMaxCrossings ? medium : probeOwner(x, d, t, medium, kViewProbes, false, a, b);
                 if (objectY != medium) {
                     found = true;
                     break;

@@ -192,18 +192,20 @@ int lightGridSize(int imageSize, double lightScale) {
 
 namespace {
 
-// The most surfaces one shape can put on a ray (sign changes of F'), and whether the sweep's search
-// (crossing.glsl) holds all of its perturbations, over the shapes of a tree.
-void countCrossings(const Node& node, std::uint32_t& crossings, bool& solvable) {
+// The most surfaces one shape can put on a ray (sign changes of F'), whether the sweep's search
+// (crossing.glsl) holds all of its perturbations, and whether it has none, over the shapes of a
+// tree.
+void countCrossings(const Node& node, std::uint32_t& crossings, bool& solvable, bool& plain) {
     if (node.op == NodeOp::Shape) {
         const std::size_t n = node.shape.perturbations.size();
         // A quadric has two roots; with n perturbations F' is a polynomial of degree <= 6 on each
         // of the <= 2n + 1 pieces between the perturbations' own roots.
         crossings += n == 0 ? 2u : std::uint32_t(6 * (2 * n + 1));
         solvable = solvable && n <= std::size_t(gpu::SWEEP_SOLVED_PERTURBATIONS);
+        plain = plain && n == 0;
         return;
     }
-    for (const Node& child : node.children) countCrossings(child, crossings, solvable);
+    for (const Node& child : node.children) countCrossings(child, crossings, solvable, plain);
 }
 
 }  // namespace
@@ -300,9 +302,9 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     // shape's perturbations; the candidates along a ray are at most every shape's surfaces and
     // each object's box and the bounds, entered and left.
     std::uint32_t candidates = 2u * std::uint32_t(scene.objects.size()) + 2u;
-    bool solvable = true;
-    for (const Object& o : scene.objects) countCrossings(o.root, candidates, solvable);
-    f.shapes = gpu::uvec4(solvable ? 1u : 0u, candidates, 0u, 0u);
+    bool solvable = true, plain = true;
+    for (const Object& o : scene.objects) countCrossings(o.root, candidates, solvable, plain);
+    f.shapes = gpu::uvec4(solvable ? 1u : 0u, candidates, plain ? 1u : 0u, 0u);
     // The lights deposit on the receivers unless the scene says not to, or the grid is too coarse
     // for the bounds (kMinDepositTexels).
     const bool deposits = scene.render.deposits && widestSection >= kMinDepositTexels * texel;
