@@ -439,10 +439,11 @@ TEST_F(Stability, StiffAbsorptionFollowsBeerLambert) {
 // --- thin shells and sub-texel features -------------------------------------------------------
 
 // An absorbing shell 0.2 delta thick is found and absorbs as exp(-2 sigma t), straddling a plane
-// or between two planes (light rays look for surfaces at four points per plane step, view rays at
-// two), and so is one 0.3 delta thick over a probe off the planes; one 0.1 delta thick between two
-// probes is stepped over by the view rays and the light (docs/method.md, "Thin features"): a
-// documented limit, asserted here as it is.
+// or between two planes, and so is one 0.3 delta thick over a probe off the planes and, where the
+// crossings are solved for, one 0.1 delta thick between two probes. Where the slab is probed (light
+// rays look for surfaces at four points per plane step, view rays at two) that one is stepped over
+// by the view rays and the light (docs/method.md, "Thin features"): a documented limit, asserted
+// here as it is.
 TEST_F(Stability, ThinShellFoundBetweenPlanesAndBetweenProbes) {
     const double sigma = 0.5 / (0.2 * kSlabDelta);
     auto expected = [&](double thickness) { return std::exp(-2.0 * sigma * thickness) / kPi; };
