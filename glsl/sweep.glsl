@@ -458,10 +458,8 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     return transmittance;
 }
 
-// Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
-// returns the new owner, with a, b narrowed around the crossing.
 // Where every shape's perturbations fit the crossing search (crossing.glsl; FrameParams.shapes.x
-// says so for the general pipelines) the crossings are solved for instead: the owner can only
+// says so for the general pipelines) the crossings are solved for, not probed: the owner can only
 // change where the ray meets a shape's surface (a quadric's roots in closed form, a perturbed
 // shape's sign changes of F' by interval bounds and bisection, as in the reference), an object's
 // box or the bounds, so probeOwner finds those places instead of sampling the piece, and nothing
@@ -482,6 +480,9 @@ float crossingEps() { return 1e-6 * max(1.0, length(frame.boundsMax.xyz - frame.
 // diagonal, the reference's own): a shell thinner than it may be stepped over.
 float crossingLeaf() { return 1e-5 * length(frame.boundsMax.xyz - frame.boundsMin.xyz); }
 
+// Locates the first change of owner on [a, b] (from `medium` to something else) by bisection;
+// returns the new owner, with a, b narrowed around the crossing (a solved
+// crossing's bracket is narrow already).
 int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) {
     if (distance(a, b) <= 2.5 * crossingEps()) return objectB;  // solved for: located already
     for (int k = 0; k < steps; ++k) {
@@ -493,13 +494,6 @@ int bisectOwner(inout vec3 a, inout vec3 b, int medium, int objectB, int steps) 
     return objectB;
 }
 
-// Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
-// first of `probes` evenly spaced points over the part of the piece inside the bounds (outside
-// them nothing is inside any object) that lies in another medium, with a, b the probes either
-// side of it; `medium` where the whole piece stays in it. A feature thinner than the piece but
-// thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
-// bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
-// a plane step (a floor) is found where the rays leave through it.
 // Where on (after, hi] the ray x + s d may change owner, the first place, or -1: the surfaces of
 // every shape of every object whose box the ray meets there, where it enters or leaves that box,
 // and where it enters or leaves the bounds. Each shape is solved from the ray's point nearest its
@@ -574,6 +568,14 @@ int solvedOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
     return medium;
 }
 
+// Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
+// first of `probes` evenly spaced points over the part of the piece inside the bounds (outside
+// them nothing is inside any object) that lies in another medium, with a, b the probes either
+// side of it; `medium` where the whole piece stays in it. A feature thinner than the piece but
+// thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
+// bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
+// a plane step (a floor) is found where the rays leave through it. With `solve` the crossing is
+// solved for instead (solvedOwner).
 int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, bool solve, out vec3 a, out vec3 b) {
     if (solve) return solvedOwner(x, d, t, medium, a, b);
     float t0 = 0.0, t1 = t;
