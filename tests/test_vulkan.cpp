@@ -14,6 +14,7 @@
 
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
+#include <caustica/bindings.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica/vk/commands.hpp>
 #include <caustica/vk/pipeline.hpp>
@@ -119,7 +120,7 @@ TEST_F(VulkanTest, UnknownDeviceNameListsTheDevices) {
 struct FillRig {
     static constexpr std::uint32_t W = 13, H = 7, Layers = 4;  // not multiples of the workgroup
     vk::Context& ctx;
-    vk::SweepLayout layout;
+    SweepLayout layout;
     vk::PipelineCache cache;
     vk::CommandStream stream;
     vk::Image target, layers;
@@ -194,7 +195,7 @@ TEST_F(VulkanTest, SpecializationConstantsChangeTheOutput) {
 }
 
 TEST_F(VulkanTest, PipelineCacheReturnsTheSamePipelineForTheSameConstants) {
-    vk::SweepLayout layout(context());
+    SweepLayout layout(context());
     vk::PipelineCache cache(context(), layout.pipelineLayout());
     const auto shader = CAUSTICA_SHADER(selftest_fill);
     VkPipeline plain = cache.get(shader);
@@ -214,6 +215,30 @@ TEST_F(VulkanTest, PipelineCacheReturnsTheSamePipelineForTheSameConstants) {
     EXPECT_NE(pc, plain);
     EXPECT_EQ(cache.created(), 3u);
     EXPECT_EQ(cache.size(), 3u);
+}
+
+TEST_F(VulkanTest, ALayoutBindsOnlyWhatItsTableRowHolds) {
+    SweepLayout sweep(context());
+    vk::Image flat(context(), 4, 4, 1, false, "flat image");
+    vk::Image layered(context(), 4, 4, 2, true, "layered image");
+    vk::Buffer buffer(context(), 64, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                      vk::MemoryUse::DeviceLocal, "buffer");
+    EXPECT_NO_THROW(sweep.bind(gpu::BINDING_SHAPES, buffer));
+    EXPECT_NO_THROW(sweep.bind(gpu::BINDING_FRAME, buffer));
+    EXPECT_NO_THROW(sweep.bind(gpu::BINDING_LIGHT_INTENSITY, layered));
+    EXPECT_NO_THROW(sweep.bind(gpu::BINDING_VIEW_RADIANCE, flat));
+    EXPECT_THROW(sweep.bind(gpu::BINDING_VIEW_RADIANCE, buffer), std::invalid_argument);  // an image binding
+    EXPECT_THROW(sweep.bind(gpu::BINDING_SHAPES, flat), std::invalid_argument);           // a buffer binding
+    EXPECT_THROW(sweep.bind(gpu::BINDING_LIGHT_INTENSITY, flat), std::invalid_argument);  // needs a 2D array
+    EXPECT_THROW(sweep.bind(gpu::BINDING_COUNT, buffer), std::invalid_argument);          // not in the table
+    EXPECT_EQ(std::string(sweep.spec(gpu::BINDING_LIGHT_FLUX).setting), "light_scale");
+
+    // The reference's table has its own buffers at 12-16 and no images.
+    ReferenceLayout reference(context());
+    EXPECT_NO_THROW(reference.bind(gpu::BINDING_REF_CAMERA, buffer));
+    EXPECT_THROW(reference.bind(gpu::BINDING_VIEW_RADIANCE, flat), std::invalid_argument);
+    EXPECT_EQ(reference.spec(gpu::BINDING_FRAME).kind, vk::BindingKind::StorageBuffer);
+    EXPECT_EQ(sweep.spec(gpu::BINDING_FRAME).kind, vk::BindingKind::UniformBuffer);
 }
 
 TEST(SpecConstants, InfoLaysOutFourByteEntriesSortedById) {

@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include <caustica/bindings.hpp>
 #include <caustica/features.hpp>
 #include <caustica/sweep/plan.hpp>
 #include <caustica/vk/commands.hpp>
@@ -189,10 +190,9 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
     if (layers > limits.maxImageArrayLayers)
         throw ResourceError("lights", fmt::format("{} lights need {} image layers, {} allows {}; use fewer lights",
                                                   s.lights, layers, device, limits.maxImageArrayLayers));
-    static const char* bufferSetting[6] = {"scene", "objects", "perturbations", "objects", "objects", "materials"};
-    for (int b = 0; b < 6; ++b)
+    for (std::uint32_t b = 0; b < 6; ++b)
         if (s.bufferBytes[b] > limits.maxStorageBufferRange)
-            throw ResourceError(bufferSetting[b],
+            throw ResourceError(sweepBinding(b).setting,
                                 fmt::format("storage buffer {} needs {} bytes, {} allows {} (maxStorageBufferRange); "
                                             "simplify the scene",
                                             b, s.bufferBytes[b], device, limits.maxStorageBufferRange));
@@ -343,7 +343,7 @@ static bool fitsSceneUniforms(const PackedScene& packed) {
 
 struct Renderer::Impl {
     vk::Context& context;
-    vk::SweepLayout layout;
+    SweepLayout layout;
     vk::PipelineCache pipelines;
     vk::CommandStream stream;
     vk::UniqueQueryPool queries;
@@ -379,11 +379,20 @@ struct Renderer::Impl {
     // (Re)creates the device-local storage buffer of `binding` where its size is not `bytes`, and
     // binds it.
     void ensureBuffer(std::optional<vk::Buffer>& buffer, std::uint32_t binding, VkDeviceSize bytes,
-                      VkBufferUsageFlags extraUsage, const char* name) {
+                      VkBufferUsageFlags extraUsage) {
         if (buffer && buffer->size() == bytes) return;
         buffer.reset();
-        buffer.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | extraUsage, vk::MemoryUse::DeviceLocal, name);
+        buffer.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | extraUsage, vk::MemoryUse::DeviceLocal,
+                       sweepBinding(binding).name);
         layout.bind(binding, *buffer);
+    }
+
+    // Creates the storage image of `binding` (a 2D array where the table says so) and binds it.
+    void makeImage(std::optional<vk::Image>& image, std::uint32_t binding, std::uint32_t width, std::uint32_t height,
+                   std::uint32_t layers) {
+        const vk::BindingSpec& row = sweepBinding(binding);
+        image.emplace(context, width, height, layers, row.kind == vk::BindingKind::StorageImageArray, row.name);
+        layout.bind(binding, *image);
     }
 
     void ensureResources(const SweepSize& s) {
@@ -392,14 +401,12 @@ struct Renderer::Impl {
             lightIntensity->layers() != layers) {
             lightIntensity.reset();
             lightDirection.reset();
-            lightIntensity.emplace(context, s.lightWidth, s.lightHeight, layers, true, "light intensity");
-            lightDirection.emplace(context, s.lightWidth, s.lightHeight, layers, true, "light direction");
-            layout.bind(gpu::BINDING_LIGHT_INTENSITY, *lightIntensity);
-            layout.bind(gpu::BINDING_LIGHT_DIRECTION, *lightDirection);
+            makeImage(lightIntensity, gpu::BINDING_LIGHT_INTENSITY, s.lightWidth, s.lightHeight, layers);
+            makeImage(lightDirection, gpu::BINDING_LIGHT_DIRECTION, s.lightWidth, s.lightHeight, layers);
         }
         constexpr VkBufferUsageFlags copied = VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
         constexpr VkBufferUsageFlags indirect = VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT;
-        ensureBuffer(lightFlux, gpu::BINDING_LIGHT_FLUX, lightFluxBytes(s), copied, "light flux");
+        ensureBuffer(lightFlux, gpu::BINDING_LIGHT_FLUX, lightFluxBytes(s), copied);
         if (!ledgerReadback)
             ledgerReadback.emplace(context, gpu::LIGHT_FLUX_HEADER * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    vk::MemoryUse::Readback, "light ledger readback");
@@ -407,18 +414,18 @@ struct Renderer::Impl {
             lightRaysEven.reset();
             lightRaysOdd.reset();
             lightRaysEven.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
-                                  "light rays, even planes");
+                                  sweepBinding(gpu::BINDING_LIGHT_RAYS).name);
             lightRaysOdd.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
-                                 "light rays, odd planes");
+                                 sweepBinding(gpu::BINDING_LIGHT_RAYS_ODD).name);
             layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRaysEven);
             layout.bind(gpu::BINDING_LIGHT_RAYS_ODD, *lightRaysOdd);
         }
-        ensureBuffer(viewRecords, gpu::BINDING_VIEW_RECORDS, viewRecordBytes(s), 0, "view light records");
-        ensureBuffer(recordIndex, gpu::BINDING_RECORD_INDEX, recordIndexBytes(s), copied, "view record index");
-        ensureBuffer(recordDispatch, gpu::BINDING_RECORD_DISPATCH, recordDispatchBytes(s), indirect, "view record dispatches");
-        ensureBuffer(lightQueue, gpu::BINDING_LIGHT_QUEUE, lightQueueBytes(s), copied, "light queues");
+        ensureBuffer(viewRecords, gpu::BINDING_VIEW_RECORDS, viewRecordBytes(s), 0);
+        ensureBuffer(recordIndex, gpu::BINDING_RECORD_INDEX, recordIndexBytes(s), copied);
+        ensureBuffer(recordDispatch, gpu::BINDING_RECORD_DISPATCH, recordDispatchBytes(s), indirect);
+        ensureBuffer(lightQueue, gpu::BINDING_LIGHT_QUEUE, lightQueueBytes(s), copied);
         ensureBuffer(lightQueueDispatch, gpu::BINDING_LIGHT_QUEUE_DISPATCH, lightQueueDispatchBytes(s),
-                     indirect | VK_BUFFER_USAGE_TRANSFER_DST_BIT, "light queue dispatches");
+                     indirect | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
         if (!recordReadback)
             recordReadback.emplace(context, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    vk::MemoryUse::Readback, "view record header readback");
@@ -428,19 +435,14 @@ struct Renderer::Impl {
             viewRadiance.reset();
             viewThroughput.reset();
             readback.reset();
-            viewPosition.emplace(context, s.width, s.height, 1, false, "view position");
-            viewDirection.emplace(context, s.width, s.height, 1, false, "view direction");
-            viewRadiance.emplace(context, s.width, s.height, 1, false, "view radiance");
-            viewThroughput.emplace(context, s.width, s.height, 1, false, "view throughput");
+            makeImage(viewPosition, gpu::BINDING_VIEW_POSITION, s.width, s.height, 1);
+            makeImage(viewDirection, gpu::BINDING_VIEW_DIRECTION, s.width, s.height, 1);
+            makeImage(viewRadiance, gpu::BINDING_VIEW_RADIANCE, s.width, s.height, 1);
+            makeImage(viewThroughput, gpu::BINDING_VIEW_THROUGHPUT, s.width, s.height, 1);
             readback.emplace(context, VkDeviceSize(s.width) * s.height * kTexel, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                              vk::MemoryUse::Readback, "radiance readback");
-            layout.bind(gpu::BINDING_VIEW_POSITION, *viewPosition);
-            layout.bind(gpu::BINDING_VIEW_DIRECTION, *viewDirection);
-            layout.bind(gpu::BINDING_VIEW_RADIANCE, *viewRadiance);
-            layout.bind(gpu::BINDING_VIEW_THROUGHPUT, *viewThroughput);
         }
-        static const char* names[6] = {"frame params", "shapes", "perturbations", "nodes", "objects", "materials"};
-        for (int b = 0; b < 6; ++b) {
+        for (std::uint32_t b = 0; b < 6; ++b) {
             if (buffers[b] && buffers[b]->size() >= s.bufferBytes[b]) continue;
             buffers[b].reset();
             // Grow with headroom so that editing a scene rarely reallocates.
@@ -450,8 +452,8 @@ struct Renderer::Impl {
                 b == 0 ? s.bufferBytes[b] : std::max<VkDeviceSize>(s.bufferBytes[b], std::min(limit, 2 * s.bufferBytes[b]));
             const VkBufferUsageFlags usage = b == gpu::BINDING_FRAME ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
             buffers[b].emplace(context, size, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                               vk::MemoryUse::DeviceLocal, names[b]);
-            layout.bind(std::uint32_t(b), *buffers[b]);
+                               vk::MemoryUse::DeviceLocal, sweepBinding(b).name);
+            layout.bind(b, *buffers[b]);
         }
     }
 
@@ -466,7 +468,7 @@ struct Renderer::Impl {
         if (!lightPlan || lightPlan->size() < bytes) {
             lightPlan.reset();
             lightPlan.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                              vk::MemoryUse::DeviceLocal, "light plan");
+                              vk::MemoryUse::DeviceLocal, sweepBinding(gpu::BINDING_LIGHT_PLAN).name);
             layout.bind(gpu::BINDING_LIGHT_PLAN, *lightPlan);
         }
         vk::upload(stream, *lightPlan, stepped.data(), bytes);
@@ -514,12 +516,11 @@ struct Renderer::Impl {
     template <class T>
     void uploadUniforms(std::size_t index, const std::vector<T>& data) {
         if (!sceneUniforms[index]) {
-            static const char* names[5] = {"shape uniforms", "perturbation uniforms", "node uniforms", "object uniforms",
-                                           "material uniforms"};
+            const std::uint32_t binding = gpu::BINDING_SHAPES_UBO + std::uint32_t(index);
             sceneUniforms[index].emplace(context, kSceneUniformBytes[index],
                                          VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                         vk::MemoryUse::DeviceLocal, names[index]);
-            layout.bind(gpu::BINDING_SHAPES_UBO + std::uint32_t(index), *sceneUniforms[index]);
+                                         vk::MemoryUse::DeviceLocal, sweepBinding(binding).name);
+            layout.bind(binding, *sceneUniforms[index]);
         }
         if (!data.empty()) vk::upload(stream, *sceneUniforms[index], data.data(), data.size() * sizeof(T));
     }

@@ -1,13 +1,12 @@
-// The shared sweep layout, specialization constants and the pipeline cache.
+// Descriptor layouts from binding tables, specialization constants and the pipeline cache.
 #include <caustica/vk/pipeline.hpp>
 #include "vk_struct.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 
 #include <fmt/format.h>
-
-#include <caustica_shared.h>
 
 namespace caustica::vk {
 
@@ -43,95 +42,97 @@ std::string SpecConstants::key() const {
 
 // ---------------------------------------------------------------------------------------------
 
-std::uint32_t SweepLayout::pushBytes() { return sizeof(gpu::SweepPush); }
-
 namespace {
-// The kind of each binding of the sweep's set (caustica_shared.h numbers them): the light and view
-// images, the frame's and the scene's uniform buffers, and storage buffers for the rest.
-VkDescriptorType descriptorType(std::uint32_t binding) {
-    if (binding >= gpu::BINDING_LIGHT_INTENSITY && binding <= gpu::BINDING_VIEW_THROUGHPUT)
-        return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
-    if (binding == gpu::BINDING_FRAME || (binding >= gpu::BINDING_SHAPES_UBO && binding <= gpu::BINDING_MATERIALS_UBO))
-        return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+VkDescriptorType descriptorType(BindingKind kind) {
+    switch (kind) {
+        case BindingKind::UniformBuffer: return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+        case BindingKind::StorageBuffer: return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        case BindingKind::StorageImage:
+        case BindingKind::StorageImageArray: return VK_DESCRIPTOR_TYPE_STORAGE_IMAGE;
+    }
     return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
-bool isImageBinding(std::uint32_t binding) { return descriptorType(binding) == VK_DESCRIPTOR_TYPE_STORAGE_IMAGE; }
-constexpr std::uint32_t kBindingCount = gpu::BINDING_COUNT;
-static_assert(kBindingCount == 26);
-static_assert(gpu::BINDING_LIGHT_INTENSITY == 6 && gpu::BINDING_VIEW_POSITION == 8);
+bool isImage(BindingKind kind) { return kind == BindingKind::StorageImage || kind == BindingKind::StorageImageArray; }
 }  // namespace
 
-SweepLayout::SweepLayout(Context& context) : context_(&context) {
+DescriptorLayout::DescriptorLayout(Context& context, std::span<const BindingSpec> table, std::uint32_t pushBytes,
+                                   const std::string& name)
+    : context_(&context), table_(table.begin(), table.end()), pushBytes_(pushBytes) {
+    VkDevice device = context.device();
     std::vector<VkDescriptorSetLayoutBinding> bindings;
-    for (std::uint32_t b = 0; b < kBindingCount; ++b) {
+    std::vector<VkDescriptorPoolSize> sizes;
+    for (const BindingSpec& row : table_) {
         VkDescriptorSetLayoutBinding binding{};
-        binding.binding = b;
-        binding.descriptorType = descriptorType(b);
+        binding.binding = row.binding;
+        binding.descriptorType = descriptorType(row.kind);
         binding.descriptorCount = 1;
         binding.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
         bindings.push_back(binding);
+        auto size = std::find_if(sizes.begin(), sizes.end(),
+                                 [&](const VkDescriptorPoolSize& p) { return p.type == binding.descriptorType; });
+        if (size == sizes.end()) sizes.push_back({binding.descriptorType, 1});
+        else size->descriptorCount++;
     }
     auto setInfo = make<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-    setInfo.bindingCount = kBindingCount;
+    setInfo.bindingCount = std::uint32_t(bindings.size());
     setInfo.pBindings = bindings.data();
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateDescriptorSetLayout(context.device(), &setInfo, nullptr, &setLayout));
-    setLayout_ = UniqueDescriptorSetLayout(context.device(), setLayout);
-    context.name(setLayout, VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, "sweep set layout");
+    VK_CHECK(vkCreateDescriptorSetLayout(device, &setInfo, nullptr, &setLayout));
+    setLayout_ = UniqueDescriptorSetLayout(device, setLayout);
+    context.name(setLayout, VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, name + " set layout");
 
-    VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes()};
+    VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes};
     auto layoutInfo = make<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
     layoutInfo.setLayoutCount = 1;
     layoutInfo.pSetLayouts = &setLayout;
     layoutInfo.pushConstantRangeCount = 1;
     layoutInfo.pPushConstantRanges = &range;
     VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
-    VK_CHECK(vkCreatePipelineLayout(context.device(), &layoutInfo, nullptr, &pipelineLayout));
-    pipelineLayout_ = UniquePipelineLayout(context.device(), pipelineLayout);
-    context.name(pipelineLayout, VK_OBJECT_TYPE_PIPELINE_LAYOUT, "sweep pipeline layout");
+    VK_CHECK(vkCreatePipelineLayout(device, &layoutInfo, nullptr, &pipelineLayout));
+    pipelineLayout_ = UniquePipelineLayout(device, pipelineLayout);
+    context.name(pipelineLayout, VK_OBJECT_TYPE_PIPELINE_LAYOUT, name + " pipeline layout");
 
-    VkDescriptorPoolSize sizes[] = {
-        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 0},
-        {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 0},
-        {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 0},
-    };
-    for (std::uint32_t b = 0; b < kBindingCount; ++b)
-        for (auto& size : sizes)
-            if (size.type == descriptorType(b)) size.descriptorCount++;
     auto poolInfo = make<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
     poolInfo.maxSets = 1;
-    poolInfo.poolSizeCount = 3;
-    poolInfo.pPoolSizes = sizes;
+    poolInfo.poolSizeCount = std::uint32_t(sizes.size());
+    poolInfo.pPoolSizes = sizes.data();
     VkDescriptorPool pool = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateDescriptorPool(context.device(), &poolInfo, nullptr, &pool));
-    pool_ = UniqueDescriptorPool(context.device(), pool);
-    context.name(pool, VK_OBJECT_TYPE_DESCRIPTOR_POOL, "sweep descriptor pool");
+    VK_CHECK(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool));
+    pool_ = UniqueDescriptorPool(device, pool);
+    context.name(pool, VK_OBJECT_TYPE_DESCRIPTOR_POOL, name + " descriptor pool");
 
     auto alloc = make<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
     alloc.descriptorPool = pool;
     alloc.descriptorSetCount = 1;
     alloc.pSetLayouts = &setLayout;
-    VK_CHECK(vkAllocateDescriptorSets(context.device(), &alloc, &set_));
-    context.name(set_, VK_OBJECT_TYPE_DESCRIPTOR_SET, "sweep descriptor set");
+    VK_CHECK(vkAllocateDescriptorSets(device, &alloc, &set_));
+    context.name(set_, VK_OBJECT_TYPE_DESCRIPTOR_SET, name + " descriptor set");
 }
 
-void SweepLayout::bind(std::uint32_t binding, const Buffer& buffer) {
-    if (binding >= kBindingCount || isImageBinding(binding))
-        throw std::invalid_argument(fmt::format("binding {} is not a buffer binding", binding));
+const BindingSpec& DescriptorLayout::spec(std::uint32_t binding) const {
+    for (const BindingSpec& row : table_)
+        if (row.binding == binding) return row;
+    throw std::invalid_argument(fmt::format("the layout has no binding {}", binding));
+}
+
+void DescriptorLayout::bind(std::uint32_t binding, const Buffer& buffer) {
+    const BindingSpec& row = spec(binding);
+    if (isImage(row.kind)) throw std::invalid_argument(fmt::format("binding {} ({}) is not a buffer binding", binding, row.name));
     VkDescriptorBufferInfo info{buffer.get(), 0, VK_WHOLE_SIZE};
     auto write = make<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
     write.dstSet = set_;
     write.dstBinding = binding;
     write.descriptorCount = 1;
-    write.descriptorType = descriptorType(binding);
+    write.descriptorType = descriptorType(row.kind);
     write.pBufferInfo = &info;
     vkUpdateDescriptorSets(context_->device(), 1, &write, 0, nullptr);
 }
 
-void SweepLayout::bind(std::uint32_t binding, const Image& image) {
-    if (binding >= kBindingCount || !isImageBinding(binding))
-        throw std::invalid_argument(fmt::format("binding {} is not a storage image binding", binding));
-    const bool wantArray = binding <= gpu::BINDING_LIGHT_DIRECTION;  // image2DArray in the shaders
+void DescriptorLayout::bind(std::uint32_t binding, const Image& image) {
+    const BindingSpec& row = spec(binding);
+    if (!isImage(row.kind))
+        throw std::invalid_argument(fmt::format("binding {} ({}) is not a storage image binding", binding, row.name));
+    const bool wantArray = row.kind == BindingKind::StorageImageArray;  // image2DArray in the shaders
     if (image.arrayView() != wantArray)
         throw std::invalid_argument(fmt::format("binding {} needs a {} image, '{}' is not one", binding,
                                                 wantArray ? "2D array" : "2D", image.name()));

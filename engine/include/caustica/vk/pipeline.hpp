@@ -1,5 +1,5 @@
-// Compute pipelines from embedded SPIR-V: the one descriptor set layout and push-constant range
-// all shaders share (glsl/caustica_shared.h), specialization constants, and a pipeline cache.
+// Compute pipelines from embedded SPIR-V: descriptor set layouts built from binding tables,
+// specialization constants, and a pipeline cache.
 #pragma once
 
 #include <cstdint>
@@ -46,26 +46,43 @@ private:
     mutable VkSpecializationInfo info_{};
 };
 
-// Descriptor set layout with the bindings of caustica_shared.h (6-7 storage image 2D arrays, 8-11
-// storage images 2D, the scene's uniform buffers BINDING_SHAPES_UBO..BINDING_MATERIALS_UBO, storage
-// buffers for the rest), a pipeline layout with one push-constant range of sizeof(gpu::SweepPush)
-// bytes, and one descriptor set to fill.
-class SweepLayout {
+// What one binding of a descriptor set holds (as the shaders declare it).
+enum class BindingKind : std::uint8_t { UniformBuffer, StorageBuffer, StorageImage, StorageImageArray };
+
+// One row of a layout's binding table: its number (glsl/caustica_shared.h, glsl/reference_shared.h),
+// what it holds, the debug name of what is bound there, and the scene setting to change where it
+// does not fit the device (ResourceError::setting).
+struct BindingSpec {
+    std::uint32_t binding;
+    BindingKind kind;
+    const char* name;
+    const char* setting;
+};
+
+// A descriptor set layout, its pool and its one set, built from a binding table, with a pipeline
+// layout of one push-constant range of `pushBytes`.
+class DescriptorLayout {
 public:
-    explicit SweepLayout(Context& context);
+    DescriptorLayout(Context& context, std::span<const BindingSpec> table, std::uint32_t pushBytes,
+                     const std::string& name);
 
     VkDescriptorSetLayout setLayout() const noexcept { return setLayout_.get(); }
     VkPipelineLayout pipelineLayout() const noexcept { return pipelineLayout_.get(); }
     VkDescriptorSet set() const noexcept { return set_; }
-    static std::uint32_t pushBytes();
+    std::uint32_t pushBytes() const noexcept { return pushBytes_; }
+    // The table's row of `binding`; std::invalid_argument if the table has none.
+    const BindingSpec& spec(std::uint32_t binding) const;
 
     // Points `binding` at the whole of `buffer` (a buffer binding) or at `image` in GENERAL layout
-    // (bindings 6-11). Only call while no submitted work uses the set.
+    // (an image binding, a 2D array for StorageImageArray). Only call while no submitted work
+    // uses the set.
     void bind(std::uint32_t binding, const Buffer& buffer);
     void bind(std::uint32_t binding, const Image& image);
 
 private:
     Context* context_;
+    std::vector<BindingSpec> table_;
+    std::uint32_t pushBytes_;
     UniqueDescriptorSetLayout setLayout_;
     UniquePipelineLayout pipelineLayout_;
     UniqueDescriptorPool pool_;
