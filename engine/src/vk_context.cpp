@@ -345,8 +345,24 @@ std::vector<DeviceInfo> listDevices() {
 Context::Context(const ContextOptions& options) {
     initVolk();
     validation_ = options.validate || envFlag("CAUSTICA_VALIDATE");
+    createInstance(options);
+    try {
+        choosePhysicalDevice(options);
+        chooseQueueFamily(options);
+        createDevice(options);
+        allocator_ = makeDedicatedAllocator(*this);
+    } catch (...) {
+        allocator_.reset();
+        if (device_) vkDestroyDevice(device_, nullptr);
+        messenger_.reset();
+        destroyInstance(instance_);
+        throw;
+    }
+}
 
-    // Instance --------------------------------------------------------------------------------
+// The instance with the validation layer (and synchronization validation) where asked for, debug
+// utils where offered, and the caller's extensions.
+void Context::createInstance(const ContextOptions& options) {
     std::vector<const char*> layers, extensions;
     auto available = instanceExtensions(nullptr);
     if (validation_) {
@@ -412,113 +428,111 @@ Context::Context(const ContextOptions& options) {
     }
     instanceInfo.pNext = chain;
     VK_CHECK(vkCreateInstance(&instanceInfo, nullptr, &instance_));
+}
 
-    try {
-        // Physical device: chosen through entry points fetched for this instance alone, so that
-        // a failed choice leaves the globals volk loaded for another context untouched.
-        auto candidates = enumerateDevices(instance_);
-        const Candidate& chosen = chooseDevice(candidates, options.device);
-        physical_ = chosen.physical;
-        info_ = chosen.info;
+void Context::choosePhysicalDevice(const ContextOptions& options) {
+    // Physical device: chosen through entry points fetched for this instance alone, so that
+    // a failed choice leaves the globals volk loaded for another context untouched.
+    auto candidates = enumerateDevices(instance_);
+    const Candidate& chosen = chooseDevice(candidates, options.device);
+    physical_ = chosen.physical;
+    info_ = chosen.info;
 
-        // Device-level functions go through the loader's dispatch (volkLoadInstance rather than
-        // volkLoadDevice), which stays correct with several contexts in one process.
-        volkLoadInstance(instance_);
-        if (validation_ && debugUtils_) {
-            VkDebugUtilsMessengerCreateInfoEXT info = messengerInfo(this);
-            VkDebugUtilsMessengerEXT handle = VK_NULL_HANDLE;
-            VK_CHECK(vkCreateDebugUtilsMessengerEXT(instance_, &info, nullptr, &handle));
-            messenger_ = UniqueMessenger(instance_, handle);
-        }
-
-        auto m3 = make<VkPhysicalDeviceMaintenance3Properties>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES);
-        auto props2 = make<VkPhysicalDeviceProperties2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3);
-        vkGetPhysicalDeviceProperties2(physical_, &props2);
-        properties_ = props2.properties;
-        maxAllocation_ = m3.maxMemoryAllocationSize;
-        vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
-
-        std::uint32_t familyCount = 0;
-        vkGetPhysicalDeviceQueueFamilyProperties(physical_, &familyCount, nullptr);
-        std::vector<VkQueueFamilyProperties> families(familyCount);
-        vkGetPhysicalDeviceQueueFamilyProperties(physical_, &familyCount, families.data());
-        int pick = -1;
-        for (std::uint32_t f = 0; f < familyCount; ++f) {
-            if (!(families[f].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
-            if (options.acceptQueueFamily && !options.acceptQueueFamily(instance_, physical_, f, families[f])) continue;
-            if (pick < 0 || (families[f].timestampValidBits > 0 && families[pick].timestampValidBits == 0)) pick = int(f);
-        }
-        if (pick < 0)
-            throw DeviceSelectionError(fmt::format("device '{}' has no queue family that is suitable here", info_.name));
-        queueFamily_ = std::uint32_t(pick);
-        timestampValidBits_ = families[queueFamily_].timestampValidBits;
-        if (properties_.limits.timestampPeriod <= 0.0f) timestampValidBits_ = 0;
-
-        // Logical device --------------------------------------------------------------------
-        std::uint32_t n = 0;
-        VK_CHECK(vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, nullptr));
-        std::vector<VkExtensionProperties> deviceExtensions(n);
-        VK_CHECK(vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, deviceExtensions.data()));
-        deviceExtensions.resize(n);
-        std::vector<const char*> enabled;
-        memoryBudget_ = hasExtension(deviceExtensions, VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
-        if (memoryBudget_) enabled.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
-        for (const std::string& name : options.deviceExtensions) {
-            if (!hasExtension(deviceExtensions, name.c_str()))
-                throw VulkanError(VK_ERROR_EXTENSION_NOT_PRESENT, "vkCreateDevice", __FILE__, __LINE__,
-                                  "the device extension " + name + " is not available on " + info_.name);
-            enabled.push_back(name.c_str());
-        }
-        // Required wherever it is offered (MoltenVK and other layered drivers).
-        if (hasExtension(deviceExtensions, "VK_KHR_portability_subset")) enabled.push_back("VK_KHR_portability_subset");
-
-        // Float atomic adds on storage buffers carry the forward (splat) light transport.
-        const bool atomicFloatExtension = hasExtension(deviceExtensions, VK_EXT_SHADER_ATOMIC_FLOAT_EXTENSION_NAME);
-        auto supportedAtomics =
-            make<VkPhysicalDeviceShaderAtomicFloatFeaturesEXT>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_FLOAT_FEATURES_EXT);
-        auto supported13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES,
-                                                                  atomicFloatExtension ? &supportedAtomics : nullptr);
-        auto supported = make<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &supported13);
-        vkGetPhysicalDeviceFeatures2(physical_, &supported);
-        atomicFloatAdd_ = atomicFloatExtension && supportedAtomics.shaderBufferFloat32AtomicAdd;
-        auto wantAtomics =
-            make<VkPhysicalDeviceShaderAtomicFloatFeaturesEXT>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_FLOAT_FEATURES_EXT);
-        wantAtomics.shaderBufferFloat32AtomicAdd = VK_TRUE;
-        if (atomicFloatAdd_) enabled.push_back(VK_EXT_SHADER_ATOMIC_FLOAT_EXTENSION_NAME);
-
-        auto want13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES,
-                                                             atomicFloatAdd_ ? &wantAtomics : nullptr);
-        want13.maintenance4 = VK_TRUE;      // LocalSizeId, which glslang emits for vulkan1.3
-        want13.synchronization2 = VK_TRUE;  // vkCmdPipelineBarrier2, vkQueueSubmit2
-        auto want = make<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &want13);
-        // Lets shaders read storage images declared without a format qualifier, where available.
-        want.features.shaderStorageImageReadWithoutFormat = supported.features.shaderStorageImageReadWithoutFormat;
-        want.features.shaderStorageImageWriteWithoutFormat = supported.features.shaderStorageImageWriteWithoutFormat;
-
-        const float priority = 1.0f;
-        auto queueInfo = make<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);
-        queueInfo.queueFamilyIndex = queueFamily_;
-        queueInfo.queueCount = 1;
-        queueInfo.pQueuePriorities = &priority;
-
-        auto deviceInfo = make<VkDeviceCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO, &want);
-        deviceInfo.queueCreateInfoCount = 1;
-        deviceInfo.pQueueCreateInfos = &queueInfo;
-        deviceInfo.enabledExtensionCount = std::uint32_t(enabled.size());
-        deviceInfo.ppEnabledExtensionNames = enabled.data();
-        VK_CHECK(vkCreateDevice(physical_, &deviceInfo, nullptr, &device_));
-        vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
-        name(device_, VK_OBJECT_TYPE_DEVICE, "caustica device");
-        name(queue_, VK_OBJECT_TYPE_QUEUE, "caustica compute queue");
-
-        allocator_ = makeDedicatedAllocator(*this);
-    } catch (...) {
-        allocator_.reset();
-        if (device_) vkDestroyDevice(device_, nullptr);
-        messenger_.reset();
-        destroyInstance(instance_);
-        throw;
+    // Device-level functions go through the loader's dispatch (volkLoadInstance rather than
+    // volkLoadDevice), which stays correct with several contexts in one process.
+    volkLoadInstance(instance_);
+    if (validation_ && debugUtils_) {
+        VkDebugUtilsMessengerCreateInfoEXT info = messengerInfo(this);
+        VkDebugUtilsMessengerEXT handle = VK_NULL_HANDLE;
+        VK_CHECK(vkCreateDebugUtilsMessengerEXT(instance_, &info, nullptr, &handle));
+        messenger_ = UniqueMessenger(instance_, handle);
     }
+
+    auto m3 = make<VkPhysicalDeviceMaintenance3Properties>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES);
+    auto props2 = make<VkPhysicalDeviceProperties2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &m3);
+    vkGetPhysicalDeviceProperties2(physical_, &props2);
+    properties_ = props2.properties;
+    maxAllocation_ = m3.maxMemoryAllocationSize;
+    vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+}
+
+// A compute queue family the caller accepts, one with timestamps where there is a choice.
+void Context::chooseQueueFamily(const ContextOptions& options) {
+    std::uint32_t familyCount = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(physical_, &familyCount, nullptr);
+    std::vector<VkQueueFamilyProperties> families(familyCount);
+    vkGetPhysicalDeviceQueueFamilyProperties(physical_, &familyCount, families.data());
+    int pick = -1;
+    for (std::uint32_t f = 0; f < familyCount; ++f) {
+        if (!(families[f].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
+        if (options.acceptQueueFamily && !options.acceptQueueFamily(instance_, physical_, f, families[f])) continue;
+        if (pick < 0 || (families[f].timestampValidBits > 0 && families[pick].timestampValidBits == 0)) pick = int(f);
+    }
+    if (pick < 0)
+        throw DeviceSelectionError(fmt::format("device '{}' has no queue family that is suitable here", info_.name));
+    queueFamily_ = std::uint32_t(pick);
+    timestampValidBits_ = families[queueFamily_].timestampValidBits;
+    if (properties_.limits.timestampPeriod <= 0.0f) timestampValidBits_ = 0;
+}
+
+// The logical device: the memory budget, float atomic adds (the forward light transport),
+// synchronization2 and maintenance4, and the caller's extensions.
+void Context::createDevice(const ContextOptions& options) {
+    std::uint32_t n = 0;
+    VK_CHECK(vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, nullptr));
+    std::vector<VkExtensionProperties> deviceExtensions(n);
+    VK_CHECK(vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, deviceExtensions.data()));
+    deviceExtensions.resize(n);
+    std::vector<const char*> enabled;
+    memoryBudget_ = hasExtension(deviceExtensions, VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
+    if (memoryBudget_) enabled.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
+    for (const std::string& name : options.deviceExtensions) {
+        if (!hasExtension(deviceExtensions, name.c_str()))
+            throw VulkanError(VK_ERROR_EXTENSION_NOT_PRESENT, "vkCreateDevice", __FILE__, __LINE__,
+                              "the device extension " + name + " is not available on " + info_.name);
+        enabled.push_back(name.c_str());
+    }
+    // Required wherever it is offered (MoltenVK and other layered drivers).
+    if (hasExtension(deviceExtensions, "VK_KHR_portability_subset")) enabled.push_back("VK_KHR_portability_subset");
+
+    // Float atomic adds on storage buffers carry the forward (splat) light transport.
+    const bool atomicFloatExtension = hasExtension(deviceExtensions, VK_EXT_SHADER_ATOMIC_FLOAT_EXTENSION_NAME);
+    auto supportedAtomics =
+        make<VkPhysicalDeviceShaderAtomicFloatFeaturesEXT>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_FLOAT_FEATURES_EXT);
+    auto supported13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES,
+                                                              atomicFloatExtension ? &supportedAtomics : nullptr);
+    auto supported = make<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &supported13);
+    vkGetPhysicalDeviceFeatures2(physical_, &supported);
+    atomicFloatAdd_ = atomicFloatExtension && supportedAtomics.shaderBufferFloat32AtomicAdd;
+    auto wantAtomics =
+        make<VkPhysicalDeviceShaderAtomicFloatFeaturesEXT>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_ATOMIC_FLOAT_FEATURES_EXT);
+    wantAtomics.shaderBufferFloat32AtomicAdd = VK_TRUE;
+    if (atomicFloatAdd_) enabled.push_back(VK_EXT_SHADER_ATOMIC_FLOAT_EXTENSION_NAME);
+
+    auto want13 = make<VkPhysicalDeviceVulkan13Features>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES,
+                                                         atomicFloatAdd_ ? &wantAtomics : nullptr);
+    want13.maintenance4 = VK_TRUE;      // LocalSizeId, which glslang emits for vulkan1.3
+    want13.synchronization2 = VK_TRUE;  // vkCmdPipelineBarrier2, vkQueueSubmit2
+    auto want = make<VkPhysicalDeviceFeatures2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &want13);
+    // Lets shaders read storage images declared without a format qualifier, where available.
+    want.features.shaderStorageImageReadWithoutFormat = supported.features.shaderStorageImageReadWithoutFormat;
+    want.features.shaderStorageImageWriteWithoutFormat = supported.features.shaderStorageImageWriteWithoutFormat;
+
+    const float priority = 1.0f;
+    auto queueInfo = make<VkDeviceQueueCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO);
+    queueInfo.queueFamilyIndex = queueFamily_;
+    queueInfo.queueCount = 1;
+    queueInfo.pQueuePriorities = &priority;
+
+    auto deviceInfo = make<VkDeviceCreateInfo>(VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO, &want);
+    deviceInfo.queueCreateInfoCount = 1;
+    deviceInfo.pQueueCreateInfos = &queueInfo;
+    deviceInfo.enabledExtensionCount = std::uint32_t(enabled.size());
+    deviceInfo.ppEnabledExtensionNames = enabled.data();
+    VK_CHECK(vkCreateDevice(physical_, &deviceInfo, nullptr, &device_));
+    vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
+    name(device_, VK_OBJECT_TYPE_DEVICE, "caustica device");
+    name(queue_, VK_OBJECT_TYPE_QUEUE, "caustica compute queue");
 }
 
 Context::~Context() {

@@ -125,6 +125,12 @@ public:
     void recordMessage(ValidationMessage message);
 
 private:
+    // The constructor's steps, in order.
+    void createInstance(const ContextOptions& options);
+    void choosePhysicalDevice(const ContextOptions& options);
+    void chooseQueueFamily(const ContextOptions& options);
+    void createDevice(const ContextOptions& options);
+
     bool validation_ = false;
     bool syncValidation_ = false;
     bool debugUtils_ = false;
