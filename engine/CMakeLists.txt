@@ -2,7 +2,7 @@
 # It knows nothing of the command line; the `caustica` program lives in cli/.
 file(GLOB_RECURSE CAUSTICA_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(caustica_engine STATIC ${CAUSTICA_ENGINE_SOURCES})
-target_include_directories(caustica_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(caustica_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(caustica_engine PUBLIC caustica_dsl caustica_glsl Vulkan::Headers fmt::fmt
                       PRIVATE PkgConfig::OpenImageIO ${CMAKE_DL_LIBS})
 target_compile_definitions(caustica_engine PUBLIC VK_NO_PROTOTYPES)

@@ -402,7 +402,7 @@ TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
     r.planes = 100;
     EXPECT_EQ(estimateMemory(r).viewRecords, 64 * 4 * pixels + 4 * (4 + 3 * 100 + pixels + 2 * 4 * pixels) + 12 * 100);
     // The backward transport keeps no rays and no queues (token buffers are bound).
-    s.lightRays = false;
+    s.transport = LightTransportKind::Gather;
     EXPECT_EQ(estimateMemory(s).buffers, scene + flux + 2 * 16 + 16 + queueDispatch + noRecords);
 }
 
@@ -435,7 +435,7 @@ TEST_F(VulkanTest, SweepRecordsTheExpectedDispatchesAndBarriers) {
     EXPECT_EQ(r.image.height, 12);
     EXPECT_EQ(r.planes, int(N));
     // The light transport the renderer uses: forward splatting needs float atomic adds.
-    const bool splat = makeFrameParams(scene).shading.w == float(gpu::LIGHT_SPLAT) && context().atomicFloatAddSupported();
+    const bool splat = lightTransportOf(makeFrameParams(scene)) == LightTransportKind::Forward && context().atomicFloatAddSupported();
     // The sample has glass in view: its highlights are records the view rays leave.
     EXPECT_GT(r.viewRecords, 0u);
     EXPECT_EQ(r.viewRecordsDropped, 0u);

@@ -295,8 +295,8 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.sweep.w = float(1.5 * std::max(spacing, texel));
     f.image = gpu::uvec4(std::uint32_t(width), std::uint32_t(height), std::uint32_t(lw), std::uint32_t(lh));
 
-    f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f,
-                          float(scene.render.gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT));
+    f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f, 0.0f);
+    setLightTransport(f, scene.render.gather ? LightTransportKind::Gather : LightTransportKind::Forward);
     f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
     // The sweep solves for the crossings (sweep.glsl, solvedCrossings) where its search holds every
     // shape's perturbations; the candidates along a ray are at most every shape's surfaces and
@@ -314,6 +314,14 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
         f.lights[i].grid = gpu::vec4(float(gridLo[i].x), float(gridLo[i].y), float(shear[i].x), float(shear[i].y));
     }
     return f;
+}
+
+LightTransportKind lightTransportOf(const gpu::FrameParams& frame) {
+    return frame.shading.w == float(gpu::LIGHT_GATHER) ? LightTransportKind::Gather : LightTransportKind::Forward;
+}
+
+void setLightTransport(gpu::FrameParams& frame, LightTransportKind kind) {
+    frame.shading.w = float(kind == LightTransportKind::Gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT);
 }
 
 }  // namespace caustica

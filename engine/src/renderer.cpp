@@ -1,7 +1,12 @@
-// The plane sweep (docs: method.md section 3): per plane a light pass for every light, a
-// barrier, the view pass, a barrier; light images ping-pong between two layers per light.
+// The plane sweep (docs/method.md, docs/architecture.md): the view rays traced through every
+// plane at the start, then per plane the light passes of the light transport and the answers to
+// the view rays' records of that plane, then the finish. This file holds the renderer's resources,
+// the stages of one render and its submissions.
 #include <caustica/renderer.hpp>
 #include "vk_struct.hpp"
+#include "sweep/light_transport.hpp"
+#include "sweep/pass_recorder.hpp"
+#include "sweep/resources.hpp"
 
 #include <algorithm>
 #include <array>
@@ -26,12 +31,6 @@
 #include <caustica/vk/pipeline.hpp>
 
 #include <caustica/shaders/bench_probe.h>
-#include <caustica/shaders/light_classify.h>
-#include <caustica/shaders/light_init.h>
-#include <caustica/shaders/light_resolve.h>
-#include <caustica/shaders/light_splat.h>
-#include <caustica/shaders/light_step.h>
-#include <caustica/shaders/light_straight.h>
 #include <caustica/shaders/view_answer.h>
 #include <caustica/shaders/view_finish.h>
 #include <caustica/shaders/view_init.h>
@@ -44,292 +43,19 @@ namespace caustica {
 
 namespace {
 
-constexpr std::uint64_t kTexel = vk::Image::kTexelBytes;
-constexpr std::uint64_t kMinBuffer = 16;  // empty arrays still bind a valid buffer
-
-template <class T>
-std::uint64_t arrayBytes(const std::vector<T>& v) {
-    return std::max<std::uint64_t>(kMinBuffer, std::uint64_t(v.size()) * sizeof(T));
-}
-
-std::string gib(std::uint64_t bytes) { return fmt::format("{:.2f} GiB", double(bytes) / double(1ull << 30)); }
-
 // Most planes one submission may hold, and the timestamps per-pass timing needs for them: one at
 // the start, one after the initialisation's light and view parts, two per plane, one at the end.
 constexpr int kMaxPlanesPerSubmission = 4096;
 constexpr std::uint32_t kPassQueries = 2 * kMaxPlanesPerSubmission + 4;
 
-}  // namespace
-
-SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
-    SweepSize s;
-    s.width = frame.image.x;
-    s.height = frame.image.y;
-    s.lightWidth = frame.image.z;
-    s.lightHeight = frame.image.w;
-    s.lights = frame.counts.y;
-    s.planes = std::uint32_t(std::max(1.0f, std::round(frame.sweep.z)));
-    s.lightRays = frame.shading.w == float(gpu::LIGHT_SPLAT);
-    // Deposits with the forward transport, where the lights make them (makeFrameParams: the
-    // scene's `deposits` and a grid fine enough for the bounds).
-    bool deposits = false;
-    for (std::uint32_t l = 0; l < s.lights; ++l) deposits = deposits || frame.lights[l].direction.w > 0.5f;
-    s.receiverSlots = s.lightRays && deposits ? packed.receiverSlots : 0u;
-    s.bufferBytes[gpu::BINDING_FRAME] = sizeof(gpu::FrameParams);
-    s.bufferBytes[gpu::BINDING_SHAPES] = arrayBytes(packed.shapes);
-    s.bufferBytes[gpu::BINDING_PERTURBATIONS] = arrayBytes(packed.perturbations);
-    s.bufferBytes[gpu::BINDING_NODES] = arrayBytes(packed.nodes);
-    s.bufferBytes[gpu::BINDING_OBJECTS] = arrayBytes(packed.objects);
-    s.bufferBytes[gpu::BINDING_MATERIALS] = arrayBytes(packed.materials);
-    return s;
-}
-
-// The splat targets of the forward light transport and the receivers' deposits:
-// LIGHT_FLUX_CHANNELS floats per texel, light and (1 + receiver slots).
-static VkDeviceSize lightFluxBytes(const SweepSize& s) {
-    return gpu::LIGHT_FLUX_HEADER * sizeof(float) + VkDeviceSize(gpu::LIGHT_FLUX_CHANNELS) * sizeof(float) *
-                                                        s.lightWidth * s.lightHeight * std::max<std::uint32_t>(1, s.lights) *
-                                                        (1 + s.receiverSlots);
-}
-
-// The forward transport's light rays on one plane: one per texel and light (two such buffers, for
-// even and odd planes; the backward transport binds token buffers).
-static VkDeviceSize lightRayBytes(const SweepSize& s) {
-    if (!s.lightRays) return sizeof(gpu::vec4);
-    return VkDeviceSize(gpu::LIGHT_RAY_VEC4S) * sizeof(gpu::vec4) * s.lightWidth * s.lightHeight *
-           std::max<std::uint32_t>(1, s.lights);
-}
-
-// The view rays' light records: VIEW_RECORD_VEC4S vec4s per record, a pool of `viewRecords`.
-static VkDeviceSize viewRecordBytes(const SweepSize& s) {
-    return std::max<VkDeviceSize>(kMinBuffer, VkDeviceSize(gpu::VIEW_RECORD_VEC4S) * sizeof(gpu::vec4) * s.viewRecords);
-}
-// Their index: the header, three words per plane, a list head per pixel, a link and a sorted
-// slot per record.
-static VkDeviceSize recordIndexBytes(const SweepSize& s) {
-    const std::uint64_t pixels = s.viewRecords > 0 ? std::uint64_t(s.width) * s.height : 0;
-    return sizeof(std::uint32_t) * (gpu::RECORD_INDEX_HEADER + 3ull * s.planes + pixels + 2ull * s.viewRecords);
-}
-// The light queues (light_classify.comp): a count per light, plane and queue, and per light and
-// queue a ray id per texel of the grid (the forward transport only); and their indirect dispatches.
-static VkDeviceSize lightQueueBytes(const SweepSize& s) {
-    if (!s.lightRays) return kMinBuffer;
-    const std::uint64_t lights = std::max<std::uint32_t>(1, s.lights);
-    return sizeof(std::uint32_t) * gpu::LIGHT_QUEUES * lights *
-           (std::uint64_t(std::max(1u, s.planes)) + std::uint64_t(s.lightWidth) * s.lightHeight);
-}
-static VkDeviceSize lightQueueDispatchBytes(const SweepSize& s) {
-    return 3ull * sizeof(std::uint32_t) * gpu::LIGHT_QUEUES * std::max<std::uint32_t>(1, s.lights) * std::max(1u, s.planes);
-}
-
-// One indirect dispatch (x, y, z) per plane.
-static VkDeviceSize recordDispatchBytes(const SweepSize& s) { return 3ull * sizeof(std::uint32_t) * std::max(1u, s.planes); }
-
-static bool isTransparentObject(const PackedScene& packed, const gpu::GpuObject& o) {
-    return packed.materials[o.info.z].absorption.w > 0.0f;
-}
-
-// Whether some receiver (opaque object) looks some light up on the planes: a light without
-// deposits, or a receiver beyond the deposit slots.
-static bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s) {
-    bool every = true;  // every light deposits
-    for (std::uint32_t l = 0; l < s.lights; ++l) every = every && frame.lights[l].direction.w > 0.5f && s.receiverSlots > 0;
-    for (const gpu::GpuObject& o : packed.objects)
-        if (!isTransparentObject(packed, o) && (!every || o.info.w == 0 || o.info.w > s.receiverSlots)) return true;
-    return false;
-}
-
-// The pool of light records: where the view rays look some light up (a highlight on a
-// transparent object, a receiver that looks the light up), VIEW_RECORDS_PER_PIXEL per pixel, as
-// many as one storage buffer holds on the device (`maxRange`); none otherwise.
-static std::uint32_t viewRecordPool(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s,
-                                    VkDeviceSize maxRange) {
-    if (s.lights == 0) return 0;
-    const bool glass = std::any_of(packed.objects.begin(), packed.objects.end(),
-                                   [&](const gpu::GpuObject& o) { return isTransparentObject(packed, o); });
-    if (!glass && !receiversLookLightUp(frame, packed, s)) return 0;
-    const std::uint64_t wanted = std::uint64_t(gpu::VIEW_RECORDS_PER_PIXEL) * s.width * s.height;
-    const std::uint64_t fits = maxRange / (gpu::VIEW_RECORD_VEC4S * sizeof(gpu::vec4));
-    return std::uint32_t(std::min<std::uint64_t>({wanted, fits, 0xFFFFFFFFull / 4}));
-}
-
-MemoryEstimate estimateMemory(const SweepSize& s) {
-    MemoryEstimate m;
-    const std::uint64_t pixels = std::uint64_t(s.width) * s.height;
-    const std::uint64_t lightLayers = 2ull * std::max<std::uint32_t>(1, s.lights);
-    m.viewImages = 4 * pixels * kTexel;
-    m.lightImages = 2 * std::uint64_t(s.lightWidth) * s.lightHeight * lightLayers * kTexel;
-    for (auto b : s.bufferBytes) m.buffers += b;
-    m.readback = pixels * kTexel;
-    m.viewRecords = viewRecordBytes(s) + recordIndexBytes(s) + recordDispatchBytes(s);
-    m.buffers += lightFluxBytes(s) + 2 * lightRayBytes(s) + m.viewRecords + lightQueueBytes(s) + lightQueueDispatchBytes(s);
-    return m;
-}
-
-static std::string bigSideOf(const SweepSize& s) { return s.width >= s.height ? "width" : "height"; }
-
-void checkResources(const vk::Context& context, const SweepSize& s) {
-    const VkPhysicalDeviceLimits& limits = context.limits();
-    const std::string device = context.deviceInfo().name;
-    const std::uint32_t maxDim = limits.maxImageDimension2D;
-    const char* howTo = "(--set KEY=VALUE on the command line, or the scene's render block)";
-
-    if (s.width == 0 || s.height == 0)
-        throw ResourceError(s.width == 0 ? "width" : "height", "the image is empty: width and height must be positive");
-    if (s.width > maxDim)
-        throw ResourceError("width", fmt::format("image width {} exceeds {}'s maxImageDimension2D ({}); lower `width` {}",
-                                                 s.width, device, maxDim, howTo));
-    if (s.height > maxDim)
-        throw ResourceError("height", fmt::format("image height {} exceeds {}'s maxImageDimension2D ({}); lower `height` {}",
-                                                  s.height, device, maxDim, howTo));
-    if (s.lightWidth > maxDim || s.lightHeight > maxDim)
-        throw ResourceError("light_scale",
-                            fmt::format("light grid {}x{} exceeds {}'s maxImageDimension2D ({}); lower `light_scale` {}",
-                                        s.lightWidth, s.lightHeight, device, maxDim, howTo));
-    const std::uint32_t layers = 2 * std::max<std::uint32_t>(1, s.lights);
-    if (layers > limits.maxImageArrayLayers)
-        throw ResourceError("lights", fmt::format("{} lights need {} image layers, {} allows {}; use fewer lights",
-                                                  s.lights, layers, device, limits.maxImageArrayLayers));
-    for (std::uint32_t b = 0; b < 6; ++b)
-        if (s.bufferBytes[b] > limits.maxStorageBufferRange)
-            throw ResourceError(sweepBinding(b).setting,
-                                fmt::format("storage buffer {} needs {} bytes, {} allows {} (maxStorageBufferRange); "
-                                            "simplify the scene",
-                                            b, s.bufferBytes[b], device, limits.maxStorageBufferRange));
-    if (viewRecordBytes(s) > limits.maxStorageBufferRange || recordIndexBytes(s) > limits.maxStorageBufferRange)
-        throw ResourceError(bigSideOf(s),
-                            fmt::format("the view rays' light records of a {}x{} image need {} bytes, {} allows {} "
-                                        "(maxStorageBufferRange); lower `{}` {}",
-                                        s.width, s.height, viewRecordBytes(s), device, limits.maxStorageBufferRange,
-                                        bigSideOf(s), howTo));
-    for (const auto& [name, bytes] : {std::pair{"light flux", lightFluxBytes(s)}, std::pair{"light rays", lightRayBytes(s)}})
-        if (bytes > limits.maxStorageBufferRange)
-            throw ResourceError("light_scale",
-                                fmt::format("the {} buffer of a {}x{} light grid for {} light(s) needs {} bytes, {} allows "
-                                            "{} (maxStorageBufferRange); lower `light_scale` {}",
-                                            name, s.lightWidth, s.lightHeight, s.lights, bytes, device,
-                                            limits.maxStorageBufferRange, howTo));
-
-    const std::string bigSide = bigSideOf(s);
-    const std::uint64_t viewImage = std::uint64_t(s.width) * s.height * kTexel;
-    const std::uint64_t lightImage = std::uint64_t(s.lightWidth) * s.lightHeight * layers * kTexel;
-    const std::uint64_t maxAlloc = context.maxMemoryAllocationSize();
-    if (maxAlloc > 0 && viewImage > maxAlloc)
-        throw ResourceError(bigSide, fmt::format("one view image of {}x{} needs {}, more than {}'s largest allocation ({}); "
-                                                 "lower `{}` {}",
-                                                 s.width, s.height, gib(viewImage), device, gib(maxAlloc), bigSide, howTo));
-    if (maxAlloc > 0 && lightImage > maxAlloc)
-        throw ResourceError("light_scale",
-                            fmt::format("one light image of {}x{}x{} needs {}, more than {}'s largest allocation ({}); "
-                                        "lower `light_scale` {}",
-                                        s.lightWidth, s.lightHeight, layers, gib(lightImage), device, gib(maxAlloc), howTo));
-
-    // Memory per heap: device-local for images and buffers, the readback heap for the copy (the
-    // same heap on devices with unified memory).
-    const MemoryEstimate m = estimateMemory(s);
-    const auto& memory = context.memoryProperties();
-    const std::uint32_t deviceType = vk::Allocator::chooseMemoryType(memory, ~0u, vk::MemoryUse::DeviceLocal);
-    const std::uint32_t readbackType = vk::Allocator::chooseMemoryType(memory, ~0u, vk::MemoryUse::Readback);
-    const std::uint32_t deviceHeap = memory.memoryTypes[deviceType].heapIndex;
-    const std::uint32_t readbackHeap = memory.memoryTypes[readbackType].heapIndex;
-    std::uint64_t onDeviceHeap = m.deviceBytes() + (deviceHeap == readbackHeap ? m.readback : 0);
-    const double usable = 0.9;  // leave room for the driver and other programs
-    const auto budget = std::uint64_t(usable * double(context.heapBudget(deviceHeap)));
-    if (onDeviceHeap > budget) {
-        const std::string setting = m.viewImages >= m.lightImages ? bigSide : "light_scale";
-        throw ResourceError(setting,
-                            fmt::format("the sweep needs {} (view images {}, light images {}, buffers {}), but {} has "
-                                        "{} available in memory heap {}; lower `{}` {}",
-                                        gib(onDeviceHeap), gib(m.viewImages), gib(m.lightImages), gib(m.buffers), device,
-                                        gib(budget), deviceHeap, setting, howTo));
-    }
-    if (readbackHeap != deviceHeap) {
-        const auto readBudget = std::uint64_t(usable * double(context.heapBudget(readbackHeap)));
-        if (m.readback > readBudget)
-            throw ResourceError(bigSide, fmt::format("the readback of the image needs {}, host-visible heap {} has {}; "
-                                                     "lower `{}` {}",
-                                                     gib(m.readback), readbackHeap, gib(readBudget), bigSide, howTo));
-    }
-}
-
-std::string fitReceiverDeposits(const vk::Context& context, SweepSize& size) {
-    if (size.receiverSlots == 0) return {};
-    try {
-        checkResources(context, size);
-        return {};
-    } catch (const ResourceError& e) {
-        size.receiverSlots = 0;
-        return e.what();
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-
-namespace {
-
-// What one render records: its sizes, plan, pipelines and which passes it has.
-struct Sweep {
-    gpu::FrameParams frame;
-    SweepSize size;
-    SweepPlan plan;
-    bool splat = true;         // the forward transport (light rays), or the gather
+// What one render records: its sizes and plan, its light transport, and which view passes it has.
+struct Sweep : SweepSetup {
+    LightTransport* light = nullptr;
     bool records = false;      // the view rays leave light records
     bool perPlaneView = false; // the per-plane view pass (the oracle) instead of the trace
-    VkPipeline lightInit = VK_NULL_HANDLE, lightStep = VK_NULL_HANDLE, lightClassify = VK_NULL_HANDLE,
-               lightResolve = VK_NULL_HANDLE, lightStraight = VK_NULL_HANDLE;
-    std::array<VkPipeline, gpu::LIGHT_QUEUES> lightSplat{};  // one per queue
     VkPipeline viewInit = VK_NULL_HANDLE, viewStep = VK_NULL_HANDLE, viewTrace = VK_NULL_HANDLE,
                recordsSort = VK_NULL_HANDLE, recordsScatter = VK_NULL_HANDLE, viewAnswer = VK_NULL_HANDLE,
                viewFinish = VK_NULL_HANDLE;
-};
-
-// One submission's commands: the dispatches of the sweep's passes, and the per-pass timestamps
-// (marks[i] is the pass, 0 light or 1 view, that ran between timestamps i and i + 1).
-class PassRecorder {
-public:
-    PassRecorder(vk::Recorder& rec, VkPipelineLayout layout, VkQueryPool passQueries)
-        : rec_(rec), layout_(layout), passQueries_(passQueries) {}
-
-    vk::Recorder& rec() { return rec_; }
-    const std::vector<int>& marks() const { return marks_; }
-
-    void mark(int pass) {
-        if (!passQueries_) return;
-        marks_.push_back(pass);
-        vkCmdWriteTimestamp2(rec_.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, passQueries_, std::uint32_t(marks_.size()));
-    }
-    // A pass over `texels` of plane `plane` (the light passes' rectangles in the push constants).
-    void texels(VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, const TexelRect& texels,
-                const TexelRect& swept, const TexelRect& sources, const TexelRect& resolved) {
-        if (texels.empty()) return;
-        push(pipeline, {plane, light, 0, 0, texels.corners(), swept.corners(), sources.corners(), resolved.corners()});
-        rec_.dispatchCovering(texels.x1 - texels.x0, texels.y1 - texels.y0, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
-    }
-    // A pass over all of a w x h grid (the view passes, light_init over the light grid), with
-    // `planes` (first, last) in push.resolved.
-    void grid(VkPipeline pipeline, std::uint32_t plane, std::uint32_t light, std::uint32_t w, std::uint32_t h,
-              gpu::uvec4 planes = gpu::uvec4(0u)) {
-        const TexelRect all{0, 0, w, h};
-        gpu::SweepPush p{plane, light, 0, 0, all.corners(), all.corners(), all.corners(), all.corners()};
-        if (planes != gpu::uvec4(0u)) p.resolved = planes;
-        push(pipeline, p);
-        rec_.dispatchCovering(w, h, gpu::WORKGROUP_X, gpu::WORKGROUP_Y);
-    }
-    // An indirect pass whose workgroup counts lie at `offset` of `args`.
-    void indirect(VkPipeline pipeline, const gpu::SweepPush& p, VkBuffer args, VkDeviceSize offset) {
-        push(pipeline, p);
-        rec_.dispatchIndirect(args, offset);
-    }
-
-private:
-    void push(VkPipeline pipeline, const gpu::SweepPush& p) {
-        rec_.bindPipeline(pipeline);
-        rec_.push(layout_, &p, sizeof p);
-    }
-    vk::Recorder& rec_;
-    VkPipelineLayout layout_;
-    VkQueryPool passQueries_;
-    std::vector<int> marks_;
 };
 
 }  // namespace
@@ -353,15 +79,19 @@ struct Renderer::Impl {
     std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
     std::array<std::optional<vk::Buffer>, 6> buffers;
     std::optional<vk::Buffer> readback;
-    std::optional<vk::Buffer> lightFlux, lightRaysEven, lightRaysOdd;
-    std::optional<vk::Buffer> ledgerReadback;  // the light flux buffer's ledger, read after the sweep
     std::optional<vk::Buffer> viewRecords, recordIndex, recordDispatch;
     std::optional<vk::Buffer> recordReadback;  // the record index's header, read after the sweep
-    std::optional<vk::Buffer> lightPlan;       // the texels stepped per light and plane (light_straight.comp)
-    std::optional<vk::Buffer> lightQueue, lightQueueDispatch;
+    // The light transports, each with its own buffers, made on first use.
+    std::array<std::unique_ptr<LightTransport>, 2> transports;
     // The scene's arrays as uniform buffers of fixed capacity (BINDING_SHAPES_UBO..), made once.
     std::array<std::optional<vk::Buffer>, 5> sceneUniforms;
     vk::UniqueQueryPool passQueries;  // created on the first render with passTimings
+
+    LightTransport& transport(LightTransportKind kind) {
+        auto& t = transports[kind == LightTransportKind::Forward ? 0 : 1];
+        if (!t) t = makeLightTransport(context, kind);
+        return *t;
+    }
 
     explicit Impl(vk::Context& c)
         : context(c), layout(c), pipelines(c, layout.pipelineLayout()), stream(c, "sweep commands") {
@@ -406,26 +136,9 @@ struct Renderer::Impl {
         }
         constexpr VkBufferUsageFlags copied = VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
         constexpr VkBufferUsageFlags indirect = VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT;
-        ensureBuffer(lightFlux, gpu::BINDING_LIGHT_FLUX, lightFluxBytes(s), copied);
-        if (!ledgerReadback)
-            ledgerReadback.emplace(context, gpu::LIGHT_FLUX_HEADER * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                                   vk::MemoryUse::Readback, "light ledger readback");
-        if (!lightRaysEven || lightRaysEven->size() != lightRayBytes(s)) {
-            lightRaysEven.reset();
-            lightRaysOdd.reset();
-            lightRaysEven.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
-                                  sweepBinding(gpu::BINDING_LIGHT_RAYS).name);
-            lightRaysOdd.emplace(context, lightRayBytes(s), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal,
-                                 sweepBinding(gpu::BINDING_LIGHT_RAYS_ODD).name);
-            layout.bind(gpu::BINDING_LIGHT_RAYS, *lightRaysEven);
-            layout.bind(gpu::BINDING_LIGHT_RAYS_ODD, *lightRaysOdd);
-        }
         ensureBuffer(viewRecords, gpu::BINDING_VIEW_RECORDS, viewRecordBytes(s), 0);
         ensureBuffer(recordIndex, gpu::BINDING_RECORD_INDEX, recordIndexBytes(s), copied);
         ensureBuffer(recordDispatch, gpu::BINDING_RECORD_DISPATCH, recordDispatchBytes(s), indirect);
-        ensureBuffer(lightQueue, gpu::BINDING_LIGHT_QUEUE, lightQueueBytes(s), copied);
-        ensureBuffer(lightQueueDispatch, gpu::BINDING_LIGHT_QUEUE_DISPATCH, lightQueueDispatchBytes(s),
-                     indirect | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
         if (!recordReadback)
             recordReadback.emplace(context, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    vk::MemoryUse::Readback, "view record header readback");
@@ -457,42 +170,26 @@ struct Renderer::Impl {
         }
     }
 
-    // Uploads the stepped texels of every light and plane (a token where there are none).
-    void uploadLightPlan(const SweepPlan& plan) {
-        std::vector<gpu::uvec4> stepped;
-        if (plan.straightLight)
-            for (const LightPlan& lp : plan.lights)
-                for (const TexelRect& t : lp.stepped) stepped.push_back(t.corners());
-        if (stepped.empty()) stepped.emplace_back(0u);
-        const VkDeviceSize bytes = stepped.size() * sizeof(gpu::uvec4);
-        if (!lightPlan || lightPlan->size() < bytes) {
-            lightPlan.reset();
-            lightPlan.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                              vk::MemoryUse::DeviceLocal, sweepBinding(gpu::BINDING_LIGHT_PLAN).name);
-            layout.bind(gpu::BINDING_LIGHT_PLAN, *lightPlan);
-        }
-        vk::upload(stream, *lightPlan, stepped.data(), bytes);
-    }
-
     // The sweep's commands, stage by stage (defined after Renderer::Impl).
     void recordStart(PassRecorder& pass, const Sweep& s);
     void recordPlane(PassRecorder& pass, const Sweep& s, std::size_t j);
     void recordFinish(PassRecorder& pass, const Sweep& s);
     void recordCopiesToHost(vk::Recorder& rec, const Sweep& s);
+    void submitSweep(const Sweep& s, const RenderOptions& options, RenderResult& result);
     void readResults(const Sweep& s, RenderResult& result);
 
-    // Adds the GPU time between the per-pass timestamps to the light's or the view's total.
-    void addPassTimes(const std::vector<int>& marks, double& lightNs, double& viewNs) const {
-        if (marks.empty()) return;
-        std::vector<std::uint64_t> ticks(marks.size() + 1);
+    // Adds the GPU time between the per-pass timestamps to the totals of their sections.
+    void addPassTimes(const std::vector<SweepSection>& sections, std::array<double, kSweepSections>& ns) const {
+        if (sections.empty()) return;
+        std::vector<std::uint64_t> ticks(sections.size() + 1);
         VK_CHECK(vkGetQueryPoolResults(context.device(), passQueries.get(), 0, std::uint32_t(ticks.size()),
                                        ticks.size() * sizeof(std::uint64_t), ticks.data(), sizeof(std::uint64_t),
                                        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
         const std::uint64_t mask =
             context.timestampValidBits() >= 64 ? ~0ull : ((1ull << context.timestampValidBits()) - 1);
-        for (std::size_t i = 0; i < marks.size(); ++i) {
+        for (std::size_t i = 0; i < sections.size(); ++i) {
             const std::uint64_t delta = ((ticks[i + 1] & mask) - (ticks[i] & mask)) & mask;
-            (marks[i] == 0 ? lightNs : viewNs) += double(delta) * context.timestampPeriodNs();
+            ns[std::size_t(sections[i])] += double(delta) * context.timestampPeriodNs();
         }
     }
 
@@ -590,6 +287,7 @@ ProbeResult Renderer::probe(const Scene& scene) {
     const vk::SpecConstants constants = sceneConstants(scene, packed);
     const VkPipeline pipeline = r.pipelines.get(CAUSTICA_SHADER(bench_probe), constants);
     const SweepPlan plan = planSweep(frame, packed, SweepSkips{}, false, false);
+    r.transport(size.transport).prepare(r.layout, r.stream, {frame, size, plan});  // every binding bound
     ProbeResult result;
     result.firstPlane = plan.firstPlane;
     result.lastPlane = plan.lastPlane;
@@ -621,19 +319,10 @@ ProbeResult Renderer::probe(const Scene& scene) {
 }
 
 
-// The pipelines of a sweep, specialized by `constants`.
+// The pipelines of a sweep, specialized by `constants`: the light transport's, and the view's.
 static void choosePipelines(vk::PipelineCache& pipelines, const vk::SpecConstants& constants, Sweep& s) {
+    s.light->choosePipelines(pipelines, constants, s);
     auto get = [&](bool wanted, const vk::ShaderCode& code) { return wanted ? pipelines.get(code, constants) : VK_NULL_HANDLE; };
-    s.lightInit = get(true, CAUSTICA_SHADER(light_init));
-    s.lightStep = get(!s.splat, CAUSTICA_SHADER(light_step));
-    s.lightClassify = get(s.splat, CAUSTICA_SHADER(light_classify));
-    s.lightResolve = get(s.splat, CAUSTICA_SHADER(light_resolve));
-    s.lightStraight = get(s.splat && s.plan.straightLight, CAUSTICA_SHADER(light_straight));
-    for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES && s.splat; ++q) {  // each with only its queue's code
-        vk::SpecConstants queue = constants;
-        if (q != gpu::LIGHT_QUEUE_MEDIA) queue.set(gpu::SPEC_LIGHT_QUEUE, q);
-        s.lightSplat[q] = pipelines.get(CAUSTICA_SHADER(light_splat), queue);
-    }
     s.viewInit = get(s.perPlaneView, CAUSTICA_SHADER(view_init));
     s.viewStep = get(s.perPlaneView, CAUSTICA_SHADER(view_step));
     s.viewTrace = get(!s.perPlaneView, CAUSTICA_SHADER(view_trace));
@@ -643,27 +332,18 @@ static void choosePipelines(vk::PipelineCache& pipelines, const vk::SpecConstant
     s.viewFinish = get(true, CAUSTICA_SHADER(view_finish));
 }
 
-// Before the first plane: the images and counters made ready, the light initialised (and the
-// straight light carried to its receivers), every view ray traced and its records bucketed.
+// Before the first plane: the images and counters made ready, the light transport's start, every
+// view ray traced (from plane 0) and its records bucketed.
 void Renderer::Impl::recordStart(PassRecorder& pass, const Sweep& s) {
     vk::Recorder& rec = pass.rec();
+    pass.begin(SweepSection::LightStart);
     const std::array<VkImage, 6> images{lightIntensity->get(), lightDirection->get(), viewPosition->get(),
                                         viewDirection->get(),  viewRadiance->get(),   viewThroughput->get()};
     rec.imagesToGeneral(images);
-    if (s.splat) rec.zeroForCompute(lightFlux->get());      // light_resolve empties it again after each plane
     if (s.records) rec.zeroForCompute(recordIndex->get());  // no record counted yet
-    if (s.splat) rec.zeroForCompute(lightQueue->get());     // no ray queued yet
+    s.light->recordStart(pass, s);
     const auto first = std::uint32_t(s.plan.firstPlane), last = std::uint32_t(s.plan.lastPlane);
-    // The light starts on the plane before the first one stepped: in front of it nothing has met
-    // the light yet. The view rays start on plane 0.
-    for (std::uint32_t l = 0; l < s.size.lights; ++l)
-        pass.grid(s.lightInit, first - 1, l, s.size.lightWidth, s.size.lightHeight);
-    if (s.plan.straightLight) {  // in one step per ray, up to where the light passes take it over
-        rec.computeToCompute();
-        for (std::uint32_t l = 0; l < s.size.lights; ++l)
-            pass.grid(s.lightStraight, 0, l, s.size.lightWidth, s.size.lightHeight, gpu::uvec4(first, last, 0, 0));
-    }
-    pass.mark(0);
+    pass.begin(SweepSection::ViewTrace);
     if (s.perPlaneView) {
         pass.grid(s.viewInit, 0, 0, s.size.width, s.size.height);
     } else {
@@ -679,7 +359,6 @@ void Renderer::Impl::recordStart(PassRecorder& pass, const Sweep& s) {
     }
     if (s.records) rec.computeToIndirectAndCompute();
     else rec.computeToCompute();
-    pass.mark(1);
 }
 
 // Plane j: the light passes of every light, then the view's records of the plane (or the
@@ -687,34 +366,12 @@ void Renderer::Impl::recordStart(PassRecorder& pass, const Sweep& s) {
 void Renderer::Impl::recordPlane(PassRecorder& pass, const Sweep& s, std::size_t j) {
     vk::Recorder& rec = pass.rec();
     const auto plane = std::uint32_t(j);
-    if (s.splat) {
-        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
-            const LightPlan& lp = s.plan.lights[l];
-            pass.texels(s.lightClassify, plane, l, lp.stepped[j], lp.swept[j], lp.sources[j], lp.resolved[j]);
-        }
-        rec.computeToIndirectAndCompute();  // the queues of plane j -> their steps
-        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
-            const LightPlan& lp = s.plan.lights[l];
-            const gpu::SweepPush push{plane, l, 0, 0, lp.stepped[j].corners(), lp.swept[j].corners(),
-                                      lp.sources[j].corners(), lp.resolved[j].corners()};
-            for (std::uint32_t q = 0; q < gpu::LIGHT_QUEUES; ++q) {
-                const std::uint64_t slot = (std::uint64_t(l) * s.size.planes + j) * gpu::LIGHT_QUEUES + q;
-                pass.indirect(s.lightSplat[q], push, lightQueueDispatch->get(), slot * 3 * sizeof(std::uint32_t));
-            }
-        }
-        rec.computeToCompute();  // flux splatted onto plane j -> its resolve
-        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
-            const TexelRect& resolved = s.plan.lights[l].resolved[j];
-            pass.texels(s.lightResolve, plane, l, resolved, resolved, resolved, resolved);
-        }
-    } else {
-        for (std::uint32_t l = 0; l < s.size.lights; ++l) {
-            const TexelRect& swept = s.plan.lights[l].swept[j];
-            pass.texels(s.lightStep, plane, l, swept, swept, swept, swept);
-        }
+    pass.begin(SweepSection::LightPlane);
+    s.light->recordPlane(pass, s, j);
+    if (s.perPlaneView || s.records) {
+        pass.begin(SweepSection::ViewAnswers);
+        rec.computeToCompute();  // light of plane j -> view pass of plane j
     }
-    pass.mark(0);
-    if (s.perPlaneView || s.records) rec.computeToCompute();  // light of plane j -> view pass of plane j
     if (s.perPlaneView) {
         pass.grid(s.viewStep, plane, 0, s.size.width, s.size.height);
     } else if (s.records) {  // the records of plane j, answered from the light of plane j-1
@@ -723,14 +380,13 @@ void Renderer::Impl::recordPlane(PassRecorder& pass, const Sweep& s, std::size_t
         pass.indirect(s.viewAnswer, push, recordDispatch->get(), VkDeviceSize(plane) * 3 * sizeof(std::uint32_t));
     }
     rec.computeToCompute();  // view and light of plane j -> plane j + 1
-    if (s.perPlaneView || s.records) pass.mark(1);
 }
 
 // After the last plane: view_finish, then the radiance, the ledger and the records' header
 // copied for the host.
 void Renderer::Impl::recordFinish(PassRecorder& pass, const Sweep& s) {
+    pass.begin(SweepSection::ViewFinish);
     pass.grid(s.viewFinish, s.size.planes - 1, 0, s.size.width, s.size.height);
-    pass.mark(1);
 }
 
 void Renderer::Impl::recordCopiesToHost(vk::Recorder& rec, const Sweep& s) {
@@ -741,11 +397,8 @@ void Renderer::Impl::recordCopiesToHost(vk::Recorder& rec, const Sweep& s) {
     region.imageExtent = {s.size.width, s.size.height, 1};
     vkCmdCopyImageToBuffer(rec.commands(), viewRadiance->get(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback->get(), 1,
                            &region);
-    if (s.splat || s.records) rec.computeToTransfer();
-    if (s.splat) {
-        const VkBufferCopy ledger{0, 0, gpu::LIGHT_FLUX_HEADER * sizeof(float)};
-        vkCmdCopyBuffer(rec.commands(), lightFlux->get(), ledgerReadback->get(), 1, &ledger);
-    }
+    if (s.light->copiesToHost() || s.records) rec.computeToTransfer();
+    s.light->recordCopiesToHost(rec);
     if (s.records) {
         const VkBufferCopy header{0, 0, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t)};
         vkCmdCopyBuffer(rec.commands(), recordIndex->get(), recordReadback->get(), 1, &header);
@@ -763,18 +416,7 @@ void Renderer::Impl::readResults(const Sweep& s, RenderResult& result) {
         result.viewRecordsDropped = header[gpu::RECORD_INDEX_DROPPED];
         result.viewRecords = header[gpu::RECORD_INDEX_TOTAL] - result.viewRecordsDropped;
     }
-    if (!s.splat) return;
-    std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
-    ledgerReadback->read(ledger.data(), sizeof ledger);
-    const double texelArea = double(s.frame.lightGrid.z) * double(s.frame.lightGrid.w);
-    const glm::dvec3 extent = glm::dvec3(s.frame.boundsMax) - glm::dvec3(s.frame.boundsMin);
-    for (std::uint32_t l = 0; l < s.size.lights; ++l) {
-        const glm::dvec3 d = glm::abs(glm::dvec3(s.frame.lights[l].direction)), e(s.frame.lights[l].irradiance);
-        const double area = d.x * extent.y * extent.z + d.y * extent.x * extent.z + d.z * extent.x * extent.y;
-        result.lightLedger.push_back({ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_REFLECTED] * texelArea,
-                                      ledger[l * gpu::LIGHT_LEDGER_FLOATS + gpu::LIGHT_LEDGER_TURNED_BACK] * texelArea,
-                                      (e.x + e.y + e.z) / 3.0 * area});
-    }
+    s.light->readResults(s, result);
 }
 
 // The sweep's size, plan and flags for `scene` on this device (nothing allocated yet).
@@ -782,10 +424,9 @@ static Sweep planRender(const vk::Context& ctx, const Scene& scene, const Packed
                         std::string& depositsLeftOut) {
     Sweep s;
     s.frame = makeFrameParams(scene);
-    // Without float atomic adds the splat transport cannot run: the paper's gather takes over.
-    if (s.frame.shading.w == float(gpu::LIGHT_SPLAT) && !ctx.atomicFloatAddSupported())
-        s.frame.shading.w = float(gpu::LIGHT_GATHER);
-    s.splat = s.frame.shading.w == float(gpu::LIGHT_SPLAT);
+    // Without float atomic adds the forward transport cannot run: the paper's gather takes over.
+    if (lightTransportOf(s.frame) == LightTransportKind::Forward && !ctx.atomicFloatAddSupported())
+        setLightTransport(s.frame, LightTransportKind::Gather);
     s.size = sweepSize(s.frame, packed);
     // Receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) are lit by the flux the light
     // rays deposit on them where the deposits fit; otherwise they look the light up.
@@ -802,8 +443,85 @@ static Sweep planRender(const vk::Context& ctx, const Scene& scene, const Packed
     skips.lightOutsideBounds = options.skipLightOutsideBounds;
     skips.invisibleLight = options.skipInvisibleLight;
     skips.straightLight = options.skipStraightLight;
-    s.plan = planSweep(s.frame, packed, skips, s.splat, !receiversLookLightUp(s.frame, packed, s.size));
+    s.plan = planSweep(s.frame, packed, skips, keepsLightRays(s.size), !receiversLookLightUp(s.frame, packed, s.size));
     return s;
+}
+
+// The sweep's submissions: the start, the planes, the finish and the copies to the host, as many
+// planes to a submission as keep one near options.submissionTargetMs; their times and counts.
+void Renderer::Impl::submitSweep(const Sweep& s, const RenderOptions& options, RenderResult& result) {
+    using Clock = std::chrono::steady_clock;
+    const bool timed = bool(queries);
+    const bool passTimed = timed && options.passTimings;
+    if (passTimed) ensurePassQueries();
+    std::array<double, kSweepSections> sectionNs{};
+    std::array<std::uint64_t, kSweepSections> sectionDispatches{};
+    double gpuNs = 0.0;
+    const int planes = int(s.size.planes), lastPlane = s.plan.lastPlane;
+    int planesPerSubmission = std::clamp(options.firstSubmissionPlanes, 1, kMaxPlanesPerSubmission);
+    int next = s.plan.firstPlane;  // the next plane to record
+    bool started = false;
+
+    while (true) {
+        // Planes [first, last) in this submission; the start counts as one of the first's planes.
+        const int first = next;
+        const int budget = started ? planesPerSubmission : planesPerSubmission - 1;
+        const int last = std::max(first, std::min(lastPlane + 1, first + budget));
+        const bool finished = last > lastPlane;
+        vk::Recorder rec(stream.begin());
+        if (timed) {
+            vkCmdResetQueryPool(rec.commands(), queries.get(), 0, 2);
+            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, queries.get(), 0);
+        }
+        if (passTimed) {
+            vkCmdResetQueryPool(rec.commands(), passQueries.get(), 0, kPassQueries);
+            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, passQueries.get(), 0);
+        }
+        PassRecorder pass(rec, layout.pipelineLayout(), passTimed ? passQueries.get() : VK_NULL_HANDLE,
+                          context.debugUtilsEnabled());
+        rec.bindDescriptorSet(layout.pipelineLayout(), layout.set());
+        if (!started) recordStart(pass, s);
+        started = true;
+        for (int plane = first; plane < last; ++plane) {
+            recordPlane(pass, s, std::size_t(plane));
+            for (const LightPlan& lp : s.plan.lights)
+                result.lightTexelsSwept += (s.plan.straightLight ? lp.stepped : lp.swept)[std::size_t(plane)].area();
+            result.lightTexelsInGrid += std::uint64_t(s.size.lights) * s.size.lightWidth * s.size.lightHeight;
+        }
+        if (finished) recordFinish(pass, s);
+        pass.end();
+        if (timed) vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, queries.get(), 1);
+        if (finished) recordCopiesToHost(rec, s);
+
+        const auto submitted = Clock::now();
+        stream.submit();
+        double chunkMs = std::chrono::duration<double, std::milli>(Clock::now() - submitted).count();
+        result.dispatches += rec.dispatches();
+        result.barriers += rec.barriers();
+        result.submissions++;
+        if (timed) {
+            const double ns = elapsedNs();
+            gpuNs += ns;
+            chunkMs = ns * 1e-6;
+        }
+        if (passTimed) addPassTimes(pass.sections(), sectionNs);
+        for (std::size_t i = 0; i < kSweepSections; ++i) sectionDispatches[i] += pass.dispatches()[i];
+        next = last;
+        if (options.progress) options.progress(finished ? planes : next, planes);
+        if (finished) break;
+        // Planes per submission from the measured cost per plane, so that one submission stays
+        // near the target (well below the watchdogs' seconds).
+        const double perPlaneMs = std::max(1e-3, chunkMs / double(std::max(1, last - first)));
+        planesPerSubmission = std::clamp(int(options.submissionTargetMs / perPlaneMs), 1, kMaxPlanesPerSubmission);
+    }
+
+    result.gpuMs = timed ? gpuNs * 1e-6 : -1.0;
+    if (passTimed) result.lightMs = result.viewMs = 0.0;
+    for (std::size_t i = 0; i < kSweepSections; ++i) {
+        const double ms = passTimed ? sectionNs[i] * 1e-6 : -1.0;
+        result.sections.push_back({kSweepSectionNames[i], ms, sectionDispatches[i]});
+        if (passTimed) (isLightSection(SweepSection(i)) ? result.lightMs : result.viewMs) += ms;
+    }
 }
 
 RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) {
@@ -824,12 +542,8 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
 
     r.ensureResources(s.size);
     r.uploadScene(s.frame, packed);
-    r.uploadLightPlan(s.plan);
-    if (s.splat) {  // every queue's dispatch starts with no workgroup (x = 0, y = z = 1)
-        std::vector<std::uint32_t> args(lightQueueDispatchBytes(s.size) / sizeof(std::uint32_t), 1u);
-        for (std::size_t i = 0; i < args.size(); i += 3) args[i] = 0;
-        vk::upload(r.stream, *r.lightQueueDispatch, args.data(), args.size() * sizeof(std::uint32_t));
-    }
+    s.light = &r.transport(s.size.transport);
+    s.light->prepare(r.layout, r.stream, s);
 
     // Specialization: the scene's features as constants (unset ones keep the general defaults).
     vk::SpecConstants constants;
@@ -838,70 +552,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     result.specialization = constants.key();
     choosePipelines(r.pipelines, constants, s);
 
-    const bool timed = bool(r.queries);
-    const bool passTimed = timed && options.passTimings;
-    if (passTimed) r.ensurePassQueries();
-    double lightNs = 0.0, viewNs = 0.0, gpuNs = 0.0;
-    const int planes = int(s.size.planes), lastPlane = s.plan.lastPlane;
-    int planesPerSubmission = std::clamp(options.firstSubmissionPlanes, 1, kMaxPlanesPerSubmission);
-    int next = s.plan.firstPlane;  // the next plane to record
-    bool started = false;
-
-    while (true) {
-        // Planes [first, last) in this submission; the start counts as one of the first's planes.
-        const int first = next;
-        const int budget = started ? planesPerSubmission : planesPerSubmission - 1;
-        const int last = std::max(first, std::min(lastPlane + 1, first + budget));
-        const bool finished = last > lastPlane;
-        vk::Recorder rec(r.stream.begin());
-        if (timed) {
-            vkCmdResetQueryPool(rec.commands(), r.queries.get(), 0, 2);
-            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, r.queries.get(), 0);
-        }
-        if (passTimed) {
-            vkCmdResetQueryPool(rec.commands(), r.passQueries.get(), 0, kPassQueries);
-            vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, r.passQueries.get(), 0);
-        }
-        PassRecorder pass(rec, r.layout.pipelineLayout(), passTimed ? r.passQueries.get() : VK_NULL_HANDLE);
-        rec.bindDescriptorSet(r.layout.pipelineLayout(), r.layout.set());
-        if (!started) r.recordStart(pass, s);
-        started = true;
-        for (int plane = first; plane < last; ++plane) {
-            r.recordPlane(pass, s, std::size_t(plane));
-            for (const LightPlan& lp : s.plan.lights)
-                result.lightTexelsSwept += (s.plan.straightLight ? lp.stepped : lp.swept)[std::size_t(plane)].area();
-            result.lightTexelsInGrid += std::uint64_t(s.size.lights) * s.size.lightWidth * s.size.lightHeight;
-        }
-        if (finished) r.recordFinish(pass, s);
-        if (timed) vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, r.queries.get(), 1);
-        if (finished) r.recordCopiesToHost(rec, s);
-
-        const auto submitted = Clock::now();
-        r.stream.submit();
-        double chunkMs = std::chrono::duration<double, std::milli>(Clock::now() - submitted).count();
-        result.dispatches += rec.dispatches();
-        result.barriers += rec.barriers();
-        result.submissions++;
-        if (timed) {
-            const double ns = r.elapsedNs();
-            gpuNs += ns;
-            chunkMs = ns * 1e-6;
-        }
-        if (passTimed) r.addPassTimes(pass.marks(), lightNs, viewNs);
-        next = last;
-        if (options.progress) options.progress(finished ? planes : next, planes);
-        if (finished) break;
-        // Planes per submission from the measured cost per plane, so that one submission stays
-        // near the target (well below the watchdogs' seconds).
-        const double perPlaneMs = std::max(1e-3, chunkMs / double(std::max(1, last - first)));
-        planesPerSubmission = std::clamp(int(options.submissionTargetMs / perPlaneMs), 1, kMaxPlanesPerSubmission);
-    }
-
-    result.gpuMs = timed ? gpuNs * 1e-6 : -1.0;
-    if (passTimed) {
-        result.lightMs = lightNs * 1e-6;
-        result.viewMs = viewNs * 1e-6;
-    }
+    r.submitSweep(s, options, result);
     r.readResults(s, result);
     result.wallMs = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     return result;

@@ -36,6 +36,12 @@ PackedScene packScene(const Scene& scene);
 // world space, image sizes from scene.render.
 gpu::FrameParams makeFrameParams(const Scene& scene);
 
+// How the sweep carries light from plane to plane (FrameParams.shading.w for the shaders): the
+// forward transport's light rays, or the paper's gather. The host reads and writes it only here.
+enum class LightTransportKind : std::uint8_t { Forward, Gather };
+LightTransportKind lightTransportOf(const gpu::FrameParams& frame);
+void setLightTransport(gpu::FrameParams& frame, LightTransportKind kind);
+
 // The bounds' eight corners in camera space (x = right, y = up, z = depth along forward), from
 // the frame's eye and basis, and the box, in camera x and y, of their cross-section with the plane
 // at depth z (false when the plane misses the bounds). The planes and the light grids are laid

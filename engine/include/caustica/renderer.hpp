@@ -40,7 +40,7 @@ struct SweepSize {
     std::uint32_t lightWidth = 0, lightHeight = 0;  // light grid
     std::uint32_t lights = 0;
     std::uint32_t planes = 0;
-    bool lightRays = true;              // the forward light transport, which keeps a ray per light texel
+    LightTransportKind transport = LightTransportKind::Forward;  // the forward one keeps a ray per light texel
     std::uint32_t receiverSlots = 0;    // receivers the forward transport deposits light on (PackedScene)
     std::uint32_t viewRecords = 0;      // the pool of light records the view rays may leave (0: they need no light)
     std::uint64_t bufferBytes[6] = {};  // bindings 0-5 as uploaded (each at least 16 bytes)
@@ -119,6 +119,13 @@ struct LightLedger {
     double intoBounds = 0.0;  // the light's flux into the bounds (irradiance x their area seen along it), for scale
 };
 
+// One named section of the sweep's commands.
+struct PassTime {
+    std::string name;
+    double ms = -1.0;
+    std::uint64_t dispatches = 0;
+};
+
 struct RenderResult {
     ImageRGBA image;                // linear radiance, row 0 = top row
     double gpuMs = -1.0;            // GPU time of the sweep (sum over submissions); < 0: no timestamps
@@ -130,6 +137,9 @@ struct RenderResult {
     int firstPlane = 1, lastPlane = 0;  // the planes the light and view steps swept, inclusive
     double lightMs = -1.0;              // with RenderOptions::passTimings: GPU time of the light passes
     double viewMs = -1.0;               // ... and of the view passes (initialisation and finish included)
+    // The sweep's named sections (light start, view trace, light planes, view answers, view
+    // finish): GPU time with RenderOptions::passTimings (else -1) and dispatches, summed over planes.
+    std::vector<PassTime> sections;
     std::string specialization;         // the specialization constants used ("" = general)
     std::uint64_t lightTexelsSwept = 0;   // light texels swept, summed over the stepped planes and lights
     std::uint64_t lightTexelsInGrid = 0;  // ... and the texels of the whole grids on those planes

@@ -101,6 +101,8 @@ public:
     // VK_EXT_shader_atomic_float's shaderBufferFloat32AtomicAdd (the forward light transport).
     bool atomicFloatAddSupported() const noexcept { return atomicFloatAdd_; }
     bool validationEnabled() const noexcept { return validation_; }
+    // VK_EXT_debug_utils: object names and command labels for debuggers.
+    bool debugUtilsEnabled() const noexcept { return debugUtils_; }
     bool synchronizationValidationEnabled() const noexcept { return syncValidation_; }
     std::vector<ValidationMessage> validationMessages() const;
     std::size_t validationMessageCount() const;

@@ -1,0 +1,36 @@
+// What a sweep's buffers and images need, computed before anything is allocated: their sizes for
+// a SweepSize, and which the scene needs at all (the view rays' records, the receivers' lookups).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <caustica/pack.hpp>
+#include <caustica/renderer.hpp>
+#include <caustica/vk/memory.hpp>
+
+namespace caustica {
+
+inline constexpr std::uint64_t kTexel = vk::Image::kTexelBytes;
+inline constexpr std::uint64_t kMinBuffer = 16;  // empty arrays still bind a valid buffer
+
+inline bool keepsLightRays(const SweepSize& s) { return s.transport == LightTransportKind::Forward; }
+
+// Bytes of the buffers of the sweep's bindings (caustica_shared.h says what each holds).
+VkDeviceSize lightFluxBytes(const SweepSize& s);
+VkDeviceSize lightRayBytes(const SweepSize& s);
+VkDeviceSize viewRecordBytes(const SweepSize& s);
+VkDeviceSize recordIndexBytes(const SweepSize& s);
+VkDeviceSize lightQueueBytes(const SweepSize& s);
+VkDeviceSize lightQueueDispatchBytes(const SweepSize& s);
+VkDeviceSize recordDispatchBytes(const SweepSize& s);
+
+bool isTransparentObject(const PackedScene& packed, const gpu::GpuObject& o);
+// Whether some receiver (opaque object) looks some light up on the planes: a light without
+// deposits, or a receiver beyond the deposit slots.
+bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s);
+// The pool of view records the scene needs, as far as one buffer of `maxRange` bytes holds it.
+std::uint32_t viewRecordPool(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s,
+                             VkDeviceSize maxRange);
+
+}  // namespace caustica
