@@ -11,7 +11,7 @@
 #include <caustica/vk/commands.hpp>
 #include <caustica_shared.h>
 
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 
 namespace caustica {
 

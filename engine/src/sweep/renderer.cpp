@@ -3,7 +3,7 @@
 // the view rays' records of that plane, then the finish. This file holds the renderer's resources,
 // the stages of one render and its submissions.
 #include <caustica/renderer.hpp>
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 #include "sweep/light_transport.hpp"
 #include "sweep/pass_recorder.hpp"
 #include "sweep/resources.hpp"

@@ -1,6 +1,6 @@
 // The dedicated allocator, buffers and images.
 #include <caustica/vk/memory.hpp>
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 
 #include <caustica/vk/context.hpp>
 

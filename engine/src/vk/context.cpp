@@ -1,6 +1,6 @@
 // Instance, validation, device choice and the logical device.
 #include <caustica/vk/context.hpp>
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 #include <caustica/vk/memory.hpp>
 
 #include <algorithm>

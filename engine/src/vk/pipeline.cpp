@@ -1,6 +1,6 @@
 // Descriptor layouts from binding tables, specialization constants and the pipeline cache.
 #include <caustica/vk/pipeline.hpp>
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 
 #include <algorithm>
 #include <bit>

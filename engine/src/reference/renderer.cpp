@@ -20,7 +20,7 @@
 #include <caustica/vk/pipeline.hpp>
 #include <reference_shared.h>
 
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 
 #include <caustica/shaders/reference_camera.h>
 #include <caustica/shaders/reference_light.h>

@@ -1,6 +1,6 @@
 // Command streams, counted recording, barriers and transfers.
 #include <caustica/vk/commands.hpp>
-#include "vk_struct.hpp"
+#include "vk/struct.hpp"
 
 #include <vector>
 
