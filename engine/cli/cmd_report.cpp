@@ -253,11 +253,17 @@ std::string fmtSeconds(double s) {
     return fmt::format("{:.0f} s", s);
 }
 
-std::string summary(const std::vector<Row>& rows, const std::vector<std::string>& scenes, const Settings& settings,
-                    const std::string& device, const std::string& machine, bool plots,
-                    const std::map<std::string, double>& convergedSeconds) {
+// The last row that `matches`, or null.
+template <class Match>
+const Row* lastRow(const std::vector<Row>& rows, Match matches) {
+    const Row* found = nullptr;
+    for (const Row& r : rows)
+        if (matches(r)) found = &r;
+    return found;
+}
+
+std::string summaryIntro(const std::string& device, const std::string& machine) {
     std::string md;
-    const Size main = settings.sizes[0];
     md += "# Report: the plane sweep against the reference\n\n";
     md += "Made by `caustica report` (see the end of this page for the command and the settings). Errors are "
           "measured against the converged reference of the same size, only over the pixels the reference covers "
@@ -265,46 +271,64 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
           "glass, [docs/reference.md](../reference.md)). Times are wall times of the render calls. Data: "
           "[report.csv](report.csv).\n\n";
     md += fmt::format("Device: {}. Machine: {}.\n\n", device, machine);
+    return md;
+}
 
-    md += fmt::format("## Summary ({})\n\n", main.str());
+// When the reference reaches the error of the sweep's point `sweep`, and how much faster the
+// sweep is there ("–" for both when the reference's curve does not tell).
+struct EqualError {
+    std::string referenceTime = "–", speedup = "–";
+};
+
+EqualError atEqualError(const std::vector<report::Point>& reference, const report::Point& sweep) {
+    EqualError out;
+    const report::TimeToError t = report::timeToReach(reference, sweep.error);
+    if (t.kind == report::TimeToError::Kind::Unknown) return out;
+    out.referenceTime = fmtSeconds(t.seconds);
+    std::string mark;
+    if (t.kind == report::TimeToError::Kind::AtOrBeforeFirst) {
+        out.referenceTime = "≤ " + out.referenceTime;
+        mark = " (at most)";
+    } else if (t.kind == report::TimeToError::Kind::Extrapolated) {
+        out.referenceTime = "≈ " + out.referenceTime + " (extrapolated)";
+        mark = " (extrapolated)";
+    }
+    out.speedup = fmt::format("{:.2g}×{}", t.seconds / sweep.seconds, mark);
+    return out;
+}
+
+// One scene's line of the summary table, from its measured rows at the largest size.
+std::string summaryLine(const std::vector<Row>& rows, const std::string& scene, Size main,
+                        const std::string& convergedText) {
+    std::vector<report::Point> sweep, reference;
+    std::vector<int> sweepSlices;
+    for (const Row& r : rows) {
+        if (r.scene != scene || !r.measured || r.width != main.width || r.height != main.height) continue;
+        if (r.method == "sweep") sweep.push_back({r.wallMs / 1000.0, r.rmse}), sweepSlices.push_back(r.slices);
+        if (r.method == "reference") reference.push_back({r.wallMs / 1000.0, r.rmse});
+    }
+    const auto best = report::bestPoint(sweep);
+    if (!best) return fmt::format("| {} | – | – | – | – | {} |\n", scene, convergedText);
+    const report::Point& b = sweep[best->best];
+    const report::Point& f = sweep[best->fastest];
+    const EqualError equal = atEqualError(reference, f);
+    return fmt::format("| {} | {:.4g} ({}) | {} ({}) | {} | {} | {} |\n", scene, b.error, sweepSlices[best->best],
+                       fmtSeconds(f.seconds), sweepSlices[best->fastest], equal.referenceTime, equal.speedup,
+                       convergedText);
+}
+
+std::string summaryTable(const std::vector<Row>& rows, const std::vector<std::string>& scenes, const Settings& settings,
+                         const std::map<std::string, double>& convergedSeconds) {
+    const Size main = settings.sizes[0];
+    std::string md = fmt::format("## Summary ({})\n\n", main.str());
     md += "| scene | sweep best RMSE (slices) | sweep reaches it at (slices) | reference reaches that RMSE at | "
           "speed-up at equal error | converged reference |\n";
     md += "|---|---|---|---|---|---|\n";
-    std::vector<std::string> notes;
     for (const std::string& scene : scenes) {
-        std::vector<report::Point> sweep, reference;
-        std::vector<int> sweepSlices;
-        for (const Row& r : rows) {
-            if (r.scene != scene || !r.measured || r.width != main.width || r.height != main.height) continue;
-            if (r.method == "sweep") sweep.push_back({r.wallMs / 1000.0, r.rmse}), sweepSlices.push_back(r.slices);
-            if (r.method == "reference") reference.push_back({r.wallMs / 1000.0, r.rmse});
-        }
-        const auto best = report::bestPoint(sweep);
         const auto c = convergedSeconds.find(scene);
         const std::string convergedText = fmt::format(
             "{} spp, {}", settings.spp.back(), c != convergedSeconds.end() ? fmtSeconds(c->second) : "?");
-        if (!best) {
-            md += fmt::format("| {} | – | – | – | – | {} |\n", scene, convergedText);
-            continue;
-        }
-        const report::Point& b = sweep[best->best];
-        const report::Point& f = sweep[best->fastest];
-        const report::TimeToError t = report::timeToReach(reference, f.error);
-        std::string refText = "–", speedup = "–";
-        if (t.kind != report::TimeToError::Kind::Unknown) {
-            refText = fmtSeconds(t.seconds);
-            std::string mark;
-            if (t.kind == report::TimeToError::Kind::AtOrBeforeFirst) {
-                refText = "≤ " + refText;
-                mark = " (at most)";
-            } else if (t.kind == report::TimeToError::Kind::Extrapolated) {
-                refText = "≈ " + refText + " (extrapolated)";
-                mark = " (extrapolated)";
-            }
-            speedup = fmt::format("{:.2g}×{}", t.seconds / f.seconds, mark);
-        }
-        md += fmt::format("| {} | {:.4g} ({}) | {} ({}) | {} | {} | {} |\n", scene, b.error, sweepSlices[best->best],
-                          fmtSeconds(f.seconds), sweepSlices[best->fastest], refText, speedup, convergedText);
+        md += summaryLine(rows, scene, main, convergedText);
     }
     md += "\n\"Reaches it at\": the fastest setting whose RMSE is within 5 % of the best. The reference's time is "
           "its RMSE-against-time curve (the spp series, seeds other than the converged image's) interpolated "
@@ -312,41 +336,53 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
           "sweep's error is below every point of the series and the curve was extended with its fitted slope "
           "(or error ∝ time^-1/2 when it does not fall). The series' errors include the converged reference's "
           "own noise, so the lowest points flatten; the sweep's error includes that noise too.\n\n";
+    return md;
+}
 
-    md += "## Error with slices (RMSE; wall time below)\n\n";
+// Two lines of the slices table for one scene and size: the errors with their log-log slope, and
+// the wall times below them.
+std::string slicesLines(const std::vector<Row>& rows, const std::string& scene, Size size,
+                        const std::vector<int>& slices) {
+    std::string errors = fmt::format("| {} | {} |", scene, size.str());
+    std::string times = "| | |";
+    std::vector<double> xs, es;
+    for (int s : slices) {
+        const Row* found = lastRow(rows, [&](const Row& r) {
+            return r.scene == scene && r.method == "sweep" && r.width == size.width && r.height == size.height &&
+                   r.slices == s && r.measured;
+        });
+        if (found) {
+            errors += fmt::format(" {:.4g} |", found->rmse);
+            times += fmt::format(" {} |", fmtSeconds(found->wallMs / 1000.0));
+            xs.push_back(s), es.push_back(found->rmse);
+        } else {
+            errors += " – |";
+            times += " |";
+        }
+    }
+    const double slope = report::logLogSlope(xs, es);
+    errors += std::isfinite(slope) ? fmt::format(" {:.2f} |", slope) : std::string(" – |");
+    return errors + "\n" + times + " |\n";
+}
+
+std::string slicesTable(const std::vector<Row>& rows, const std::vector<std::string>& scenes, const Settings& settings) {
+    std::string md = "## Error with slices (RMSE; wall time below)\n\n";
     md += "| scene | size |";
     for (int s : settings.slices) md += fmt::format(" {} |", s);
     md += " log-log slope |\n|---|---|";
     for (std::size_t i = 0; i < settings.slices.size(); ++i) md += "---|";
     md += "---|\n";
     for (const std::string& scene : scenes)
-        for (const Size& size : settings.sizes) {
-            std::string errors = fmt::format("| {} | {} |", scene, size.str());
-            std::string times = "| | |";
-            std::vector<double> xs, es;
-            for (int s : settings.slices) {
-                const Row* found = nullptr;
-                for (const Row& r : rows)
-                    if (r.scene == scene && r.method == "sweep" && r.width == size.width &&
-                        r.height == size.height && r.slices == s && r.measured)
-                        found = &r;
-                if (found) {
-                    errors += fmt::format(" {:.4g} |", found->rmse);
-                    times += fmt::format(" {} |", fmtSeconds(found->wallMs / 1000.0));
-                    xs.push_back(s), es.push_back(found->rmse);
-                } else {
-                    errors += " – |";
-                    times += " |";
-                }
-            }
-            const double slope = report::logLogSlope(xs, es);
-            errors += std::isfinite(slope) ? fmt::format(" {:.2f} |", slope) : std::string(" – |");
-            md += errors + "\n" + times + " |\n";
-        }
+        for (const Size& size : settings.sizes) md += slicesLines(rows, scene, size, settings.slices);
     md += "\nThe slope is that of log(RMSE) against log(slices): 0 means more slices no longer help (the error "
           "left is the sweep's approximation, or the reference's noise).\n\n";
+    return md;
+}
 
-    md += fmt::format("## Reference series ({}, RMSE against the {}-spp image)\n\n", main.str(), settings.spp.back());
+std::string referenceSeriesTable(const std::vector<Row>& rows, const std::vector<std::string>& scenes,
+                                 const Settings& settings) {
+    std::string md = fmt::format("## Reference series ({}, RMSE against the {}-spp image)\n\n",
+                                 settings.sizes[0].str(), settings.spp.back());
     md += "| scene |";
     for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) md += fmt::format(" {} spp |", settings.spp[i]);
     md += "\n|---|";
@@ -355,15 +391,19 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
     for (const std::string& scene : scenes) {
         md += "| " + scene + " |";
         for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) {
-            const Row* found = nullptr;
-            for (const Row& r : rows)
-                if (r.scene == scene && r.method == "reference" && r.spp == settings.spp[i] && r.measured) found = &r;
+            const Row* found = lastRow(rows, [&](const Row& r) {
+                return r.scene == scene && r.method == "reference" && r.spp == settings.spp[i] && r.measured;
+            });
             md += found ? fmt::format(" {:.4g} ({}) |", found->rmse, fmtSeconds(found->wallMs / 1000.0))
                         : std::string(" – |");
         }
         md += "\n";
     }
-    md += "\n## Plots and images\n\n";
+    return md;
+}
+
+std::string plotsAndImages(const std::vector<std::string>& scenes, bool plots) {
+    std::string md = "\n## Plots and images\n\n";
     for (const std::string& scene : scenes) {
         md += "### " + scene + "\n\n";
         if (plots) md += fmt::format("![{0}: RMSE against wall time]({0}-error-time.png)\n\n", scene);
@@ -373,6 +413,15 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
               "(black where the reference does not cover the pixel).\n\n";
     }
     return md;
+}
+
+// README.md up to "How this was made".
+std::string summary(const std::vector<Row>& rows, const std::vector<std::string>& scenes, const Settings& settings,
+                    const std::string& device, const std::string& machine, bool plots,
+                    const std::map<std::string, double>& convergedSeconds) {
+    return summaryIntro(device, machine) + summaryTable(rows, scenes, settings, convergedSeconds) +
+           slicesTable(rows, scenes, settings) + referenceSeriesTable(rows, scenes, settings) +
+           plotsAndImages(scenes, plots);
 }
 
 int runReport(const ReportCliOptions& options) {
