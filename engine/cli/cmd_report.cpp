@@ -40,6 +40,7 @@
 #include <caustica/vk/context.hpp>
 
 #include "command.hpp"
+#include "command_common.hpp"
 #include "report_analysis.hpp"
 
 namespace fs = std::filesystem;
@@ -424,10 +425,11 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
            plotsAndImages(scenes, plots);
 }
 
-int runReport(const ReportCliOptions& options) {
-    // Settings.
+// Settings ----------------------------------------------------------------------------------
+
+Settings defaultSettings(bool quick) {
     Settings settings;
-    if (options.quick) {
+    if (quick) {
         settings.sizes = {{48, 36}, {24, 18}};
         settings.slices = {8, 16, 32};
         settings.spp = {4, 16, 64};
@@ -436,37 +438,41 @@ int runReport(const ReportCliOptions& options) {
         settings.slices = {32, 64, 128, 256, 512, 1024};
         settings.spp = {4, 16, 64, 256, 1024};
     }
+    return settings;
+}
+
+// --width and --height: that size, and its half (and quarter, unless --quick) while at least 8x8.
+std::optional<std::vector<Size>> sizesFromWidthHeight(const ReportCliOptions& options) {
     if (options.width.has_value() != options.height.has_value()) {
         fmt::print(stderr, "caustica report: error: --width and --height go together\n");
-        return kExitInvalid;
+        return std::nullopt;
     }
-    if (options.width) {
-        const int w = *options.width, h = *options.height;
-        if (w <= 0 || h <= 0) {
-            fmt::print(stderr, "caustica report: error: the size must be positive\n");
-            return kExitInvalid;
+    const int w = *options.width, h = *options.height;
+    if (w <= 0 || h <= 0) {
+        fmt::print(stderr, "caustica report: error: the size must be positive\n");
+        return std::nullopt;
+    }
+    std::vector<Size> sizes = {{w, h}};
+    for (int d : options.quick ? std::vector<int>{2} : std::vector<int>{2, 4})
+        if (w / d >= 8 && h / d >= 8) sizes.push_back({w / d, h / d});
+    return sizes;
+}
+
+std::optional<std::vector<Size>> parseSizes(const std::vector<std::string>& texts) {
+    std::vector<Size> sizes;
+    for (const std::string& s : texts) {
+        const auto size = parseSize(s);
+        if (!size) {
+            fmt::print(stderr, "caustica report: error: size '{}' is not WxH\n", s);
+            return std::nullopt;
         }
-        settings.sizes = {{w, h}};
-        for (int d : options.quick ? std::vector<int>{2} : std::vector<int>{2, 4})
-            if (w / d >= 8 && h / d >= 8) settings.sizes.push_back({w / d, h / d});
+        sizes.push_back(*size);
     }
-    if (!options.sizes.empty()) {
-        settings.sizes.clear();
-        for (const std::string& s : options.sizes) {
-            const auto size = parseSize(s);
-            if (!size) {
-                fmt::print(stderr, "caustica report: error: size '{}' is not WxH\n", s);
-                return kExitInvalid;
-            }
-            settings.sizes.push_back(*size);
-        }
-    }
-    if (!options.slices.empty()) settings.slices = options.slices;
-    if (!options.spp.empty()) settings.spp = options.spp;
-    for (int v : settings.slices)
-        if (v <= 0) return fmt::print(stderr, "caustica report: error: slices must be positive\n"), kExitInvalid;
-    for (int v : settings.spp)
-        if (v <= 0) return fmt::print(stderr, "caustica report: error: spp must be positive\n"), kExitInvalid;
+    return sizes;
+}
+
+// Sizes largest first; slices and spp increasing, each once.
+void orderSettings(Settings& settings) {
     std::stable_sort(settings.sizes.begin(), settings.sizes.end(), [](const Size& a, const Size& b) {
         return std::int64_t(a.width) * a.height > std::int64_t(b.width) * b.height;
     });
@@ -474,26 +480,54 @@ int runReport(const ReportCliOptions& options) {
     settings.slices.erase(std::unique(settings.slices.begin(), settings.slices.end()), settings.slices.end());
     std::sort(settings.spp.begin(), settings.spp.end());
     settings.spp.erase(std::unique(settings.spp.begin(), settings.spp.end()), settings.spp.end());
+}
 
-    // Scenes.
-    std::vector<std::string> paths = options.scenes;
-    if (paths.empty()) {
-        fs::path dir = "samples";
-        if (!fs::is_directory(dir)) dir = fs::path(CAUSTICA_SOURCE_DIR) / "samples";
-        if (fs::is_directory(dir))
-            for (const auto& entry : fs::directory_iterator(dir))
-                if (entry.path().extension() == ".scene") paths.push_back(entry.path().string());
-        std::sort(paths.begin(), paths.end());
-        if (paths.empty()) {
-            fmt::print(stderr, "caustica report: error: no scenes given and no samples/*.scene found\n");
-            return kExitInvalid;
-        }
+// The defaults with the options over them; prints why and returns nothing when an option is invalid.
+std::optional<Settings> chooseSettings(const ReportCliOptions& options) {
+    Settings settings = defaultSettings(options.quick);
+    if (options.width || options.height) {
+        auto sizes = sizesFromWidthHeight(options);
+        if (!sizes) return std::nullopt;
+        settings.sizes = std::move(*sizes);
     }
-    struct Input {
-        std::string path, name, hash;
-        Scene scene;
-    };
-    std::vector<Input> inputs;
+    if (!options.sizes.empty()) {
+        auto sizes = parseSizes(options.sizes);
+        if (!sizes) return std::nullopt;
+        settings.sizes = std::move(*sizes);
+    }
+    if (!options.slices.empty()) settings.slices = options.slices;
+    if (!options.spp.empty()) settings.spp = options.spp;
+    for (int v : settings.slices)
+        if (v <= 0) return fmt::print(stderr, "caustica report: error: slices must be positive\n"), std::nullopt;
+    for (int v : settings.spp)
+        if (v <= 0) return fmt::print(stderr, "caustica report: error: spp must be positive\n"), std::nullopt;
+    orderSettings(settings);
+    return settings;
+}
+
+// Scenes ------------------------------------------------------------------------------------
+
+struct Input {
+    std::string path, name, hash;
+    Scene scene;
+};
+
+// The scenes given, or else samples/*.scene (here or in the source tree), sorted.
+std::vector<std::string> scenePaths(const std::vector<std::string>& given) {
+    if (!given.empty()) return given;
+    std::vector<std::string> paths;
+    fs::path dir = "samples";
+    if (!fs::is_directory(dir)) dir = fs::path(CAUSTICA_SOURCE_DIR) / "samples";
+    if (fs::is_directory(dir))
+        for (const auto& entry : fs::directory_iterator(dir))
+            if (entry.path().extension() == ".scene") paths.push_back(entry.path().string());
+    std::sort(paths.begin(), paths.end());
+    return paths;
+}
+
+// Loads every scene (printing its diagnostics) with its name and content hash; returns kExitOk or
+// the code to exit with.
+int loadInputs(const std::vector<std::string>& paths, std::vector<Input>& inputs) {
     for (const std::string& path : paths) {
         LoadResult loaded = loadSceneFile(path);
         for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
@@ -510,123 +544,141 @@ int runReport(const ReportCliOptions& options) {
         }
         inputs.push_back(std::move(in));
     }
+    return kExitOk;
+}
 
-    const fs::path outDir = options.out;
-    const fs::path cacheDir = outDir / "cache";
-    try {
-        fs::create_directories(outDir);
-    } catch (const std::exception& e) {
-        fmt::print(stderr, "caustica report: error: {}\n", e.what());
-        return kExitFailure;
-    }
+// Measuring ---------------------------------------------------------------------------------
 
-    vk::ContextOptions contextOptions;
-    contextOptions.validate = options.validate;
-    contextOptions.device = options.device;
-    std::unique_ptr<vk::Context> context;
-    try {
-        context = std::make_unique<vk::Context>(contextOptions);
-    } catch (const vk::DeviceSelectionError& e) {
-        fmt::print(stderr, "caustica report: error: {}\n", e.what());
-        return options.device.empty() ? kExitFailure : kExitInvalid;
-    }
-    const vk::DeviceInfo& device = context->deviceInfo();
-    const std::string deviceText = fmt::format("{} ({})", device.name, device.driver);
-    const std::string loadBefore = loadAverage();
-    if (!options.quiet)
-        fmt::print("device: {} ({}, {}){}\n", device.name, vk::deviceTypeName(device.type), device.driver,
-                   context->validationEnabled() ? ", validation on" : "");
-    const bool plots = gnuplotAvailable();
-    if (!plots) fmt::print(stderr, "caustica report: warning: gnuplot not found, the plots are skipped\n");
+// The scene at `size`, with `slices` when given.
+Scene sized(const Scene& scene, Size size, std::optional<int> slices) {
+    Scene s = scene;
+    applyOverride(s, "width", std::to_string(size.width));
+    applyOverride(s, "height", std::to_string(size.height));
+    if (slices) applyOverride(s, "slices", std::to_string(*slices));
+    return s;
+}
 
+// What the measurements gather, scene after scene.
+struct Measurements {
     std::vector<Row> rows;
     std::vector<std::string> sceneNames;
-    std::map<std::string, double> convergedSeconds;
-    const auto started = std::chrono::steady_clock::now();
-    try {
-        Renderer sweep(*context);
-        ReferenceRenderer reference(*context);
-        for (Input& in : inputs) {
-            sceneNames.push_back(in.name);
-            auto sized = [&](Size size, std::optional<int> slices) {
-                Scene s = in.scene;
-                applyOverride(s, "width", std::to_string(size.width));
-                applyOverride(s, "height", std::to_string(size.height));
-                if (slices) applyOverride(s, "slices", std::to_string(*slices));
-                return s;
-            };
-            // Converged references, one per size.
-            std::vector<Converged> converged;
-            for (const Size& size : settings.sizes) {
-                converged.push_back(convergedReference(reference, sized(size, std::nullopt), in.hash, size,
-                                                       settings.spp.back(), cacheDir));
-                const Converged& c = converged.back();
-                if (!options.quiet)
-                    fmt::print("{} reference {} {} spp: {} ({})\n", in.name, size.str(), settings.spp.back(),
-                               fmtSeconds(c.seconds), c.cached ? "cached" : "rendered, cached");
-                Row row;
-                row.scene = in.name, row.method = "reference", row.width = size.width, row.height = size.height;
-                row.spp = settings.spp.back(), row.device = device.name, row.wallMs = c.seconds * 1000.0;
-                rows.push_back(row);
-                if (&size == &settings.sizes.front()) convergedSeconds[in.name] = c.seconds;
-                std::fflush(stdout);
-            }
-            // The reference's series at the largest size, after an untimed pass that builds its pipelines.
-            const Size main = settings.sizes.front();
-            const Scene mainScene = sized(main, std::nullopt);
-            if (settings.spp.size() > 1) {
-                ReferenceOptions warm;
-                warm.spp = 1;
-                warm.width = settings.sizes.back().width, warm.height = settings.sizes.back().height;
-                (void)reference.render(sized(settings.sizes.back(), std::nullopt), warm);
-            }
-            for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) {
-                ReferenceOptions ro;
-                ro.spp = settings.spp[i];
-                ro.seed = kConvergedSeed + 1 + i;
-                ro.width = main.width, ro.height = main.height;
-                const ImageRGBA image = reference.render(mainScene, ro);
-                Row row;
-                row.scene = in.name, row.method = "reference", row.width = main.width, row.height = main.height;
-                row.spp = settings.spp[i], row.device = device.name;
-                row.wallMs = reference.lastStats().seconds * 1000.0;
-                measure(row, image, converged.front());
-                if (!options.quiet)
-                    fmt::print("{} reference {} {} spp: {} rmse {:.4g}\n", in.name, main.str(), row.spp,
-                               fmtSeconds(row.wallMs / 1000.0), row.rmse);
-                std::fflush(stdout);
-                rows.push_back(row);
-            }
-            // The sweep over sizes x slices, after an untimed render that builds its pipelines.
-            (void)sweep.render(sized(settings.sizes.back(), settings.slices.front()));
-            ImageRGBA bestImage;
-            double bestError = std::numeric_limits<double>::infinity();
-            for (std::size_t k = 0; k < settings.sizes.size(); ++k) {
-                const Size size = settings.sizes[k];
-                for (int slices : settings.slices) {
-                    const RenderResult result = sweep.render(sized(size, slices));
-                    Row row;
-                    row.scene = in.name, row.method = "sweep", row.width = size.width, row.height = size.height;
-                    row.slices = slices, row.device = device.name;
-                    row.gpuMs = result.gpuTimeAvailable() ? result.gpuMs : -1.0;
-                    row.wallMs = result.wallMs;
-                    measure(row, result.image, converged[k]);
-                    if (!options.quiet)
-                        fmt::print("{} sweep {} {} slices: {} rmse {:.4g}\n", in.name, size.str(), slices,
-                                   fmtSeconds(row.wallMs / 1000.0), row.rmse);
-                    std::fflush(stdout);
-                    if (k == 0 && std::isfinite(row.rmse) && row.rmse < bestError) {
-                        bestError = row.rmse;
-                        bestImage = result.image;
-                    }
-                    rows.push_back(row);
-                }
-            }
-            if (bestImage.width > 0)
-                writeImage((outDir / (in.name + "-images.png")).string(), sideBySide(bestImage, converged.front()));
-            // Keep what is measured so far.
-            report::writeCsv((outDir / "report.csv").string(), rows);
+    std::map<std::string, double> convergedSeconds;  // of the largest size, by scene name
+};
+
+// Measures one scene after the other into `out`, printing each measurement unless `quiet`.
+struct Measurer {
+    const Settings& settings;
+    const std::string& device;  // the device's name, in every row
+    bool quiet;
+    const fs::path& outDir;
+    Renderer& sweep;
+    ReferenceRenderer& reference;
+    Measurements& out;
+
+    Row row(const Input& in, const char* method, Size size) const {
+        Row r;
+        r.scene = in.name, r.method = method, r.width = size.width, r.height = size.height, r.device = device;
+        return r;
+    }
+
+    void scene(const Input& in) {
+        out.sceneNames.push_back(in.name);
+        const std::vector<Converged> converged = convergedReferences(in);
+        referenceSeries(in, converged.front());
+        const ImageRGBA best = sweepGrid(in, converged);
+        if (best.width > 0)
+            writeImage((outDir / (in.name + "-images.png")).string(), sideBySide(best, converged.front()));
+        // Keep what is measured so far.
+        report::writeCsv((outDir / "report.csv").string(), out.rows);
+    }
+
+    // The converged references, one per size.
+    std::vector<Converged> convergedReferences(const Input& in) {
+        const int spp = settings.spp.back();
+        std::vector<Converged> converged;
+        for (std::size_t k = 0; k < settings.sizes.size(); ++k) {
+            const Size size = settings.sizes[k];
+            converged.push_back(
+                convergedReference(reference, sized(in.scene, size, std::nullopt), in.hash, size, spp, outDir / "cache"));
+            const Converged& c = converged.back();
+            if (!quiet)
+                fmt::print("{} reference {} {} spp: {} ({})\n", in.name, size.str(), spp, fmtSeconds(c.seconds),
+                           c.cached ? "cached" : "rendered, cached");
+            Row r = row(in, "reference", size);
+            r.spp = spp, r.wallMs = c.seconds * 1000.0;
+            out.rows.push_back(r);
+            if (k == 0) out.convergedSeconds[in.name] = c.seconds;
+            std::fflush(stdout);
         }
+        return converged;
+    }
+
+    // The reference's series at the largest size, after an untimed pass that builds its pipelines.
+    void referenceSeries(const Input& in, const Converged& converged) {
+        const Size main = settings.sizes.front();
+        const Scene mainScene = sized(in.scene, main, std::nullopt);
+        if (settings.spp.size() > 1) {
+            ReferenceOptions warm;
+            warm.spp = 1;
+            warm.width = settings.sizes.back().width, warm.height = settings.sizes.back().height;
+            (void)reference.render(sized(in.scene, settings.sizes.back(), std::nullopt), warm);
+        }
+        for (std::size_t i = 0; i + 1 < settings.spp.size(); ++i) {
+            ReferenceOptions ro;
+            ro.spp = settings.spp[i];
+            ro.seed = kConvergedSeed + 1 + i;
+            ro.width = main.width, ro.height = main.height;
+            const ImageRGBA image = reference.render(mainScene, ro);
+            Row r = row(in, "reference", main);
+            r.spp = settings.spp[i];
+            r.wallMs = reference.lastStats().seconds * 1000.0;
+            measure(r, image, converged);
+            if (!quiet)
+                fmt::print("{} reference {} {} spp: {} rmse {:.4g}\n", in.name, main.str(), r.spp,
+                           fmtSeconds(r.wallMs / 1000.0), r.rmse);
+            std::fflush(stdout);
+            out.rows.push_back(r);
+        }
+    }
+
+    // The sweep over sizes x slices, after an untimed render that builds its pipelines. Returns
+    // its image of least error at the largest size (empty when none is finite).
+    ImageRGBA sweepGrid(const Input& in, const std::vector<Converged>& converged) {
+        (void)sweep.render(sized(in.scene, settings.sizes.back(), settings.slices.front()));
+        ImageRGBA bestImage;
+        double bestError = std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < settings.sizes.size(); ++k) {
+            const Size size = settings.sizes[k];
+            for (int slices : settings.slices) {
+                const RenderResult result = sweep.render(sized(in.scene, size, slices));
+                Row r = row(in, "sweep", size);
+                r.slices = slices;
+                r.gpuMs = result.gpuTimeAvailable() ? result.gpuMs : -1.0;
+                r.wallMs = result.wallMs;
+                measure(r, result.image, converged[k]);
+                if (!quiet)
+                    fmt::print("{} sweep {} {} slices: {} rmse {:.4g}\n", in.name, size.str(), slices,
+                               fmtSeconds(r.wallMs / 1000.0), r.rmse);
+                std::fflush(stdout);
+                if (k == 0 && std::isfinite(r.rmse) && r.rmse < bestError) {
+                    bestError = r.rmse;
+                    bestImage = result.image;
+                }
+                out.rows.push_back(r);
+            }
+        }
+        return bestImage;
+    }
+};
+
+// Measures every scene; returns kExitOk, or prints why and returns the code to exit with.
+int measureAll(vk::Context& context, const Settings& settings, const std::vector<Input>& inputs,
+               const fs::path& outDir, bool quiet, Measurements& out) {
+    try {
+        Renderer sweep(context);
+        ReferenceRenderer reference(context);
+        Measurer measurer{settings, context.deviceInfo().name, quiet, outDir, sweep, reference, out};
+        for (const Input& in : inputs) measurer.scene(in);
     } catch (const std::invalid_argument& e) {
         fmt::print(stderr, "caustica report: error: {}\n", e.what());
         return kExitInvalid;
@@ -637,54 +689,114 @@ int runReport(const ReportCliOptions& options) {
         fmt::print(stderr, "caustica report: error: {}\n", e.what());
         return kExitFailure;
     }
-    const double totalSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    return kExitOk;
+}
 
-    bool plotted = plots;
-    try {
-        report::writeCsv((outDir / "report.csv").string(), rows);
-        if (plots) {
-            const fs::path work = fs::temp_directory_path() / fmt::format("caustica-report-{}", ::getpid());
-            for (const std::string& scene : sceneNames)
-                if (!writePlot(outDir / (scene + "-error-time.png"), scene, rows, settings, work / scene)) {
-                    fmt::print(stderr, "caustica report: warning: gnuplot failed for {}\n", scene);
-                    plotted = false;
-                }
-            fs::remove_all(work);
+// Writing -----------------------------------------------------------------------------------
+
+// One error-time plot per scene; false when gnuplot failed for any (each is still tried).
+bool writePlots(const fs::path& outDir, const Measurements& m, const Settings& settings) {
+    bool plotted = true;
+    const fs::path work = fs::temp_directory_path() / fmt::format("caustica-report-{}", ::getpid());
+    for (const std::string& scene : m.sceneNames)
+        if (!writePlot(outDir / (scene + "-error-time.png"), scene, m.rows, settings, work / scene)) {
+            fmt::print(stderr, "caustica report: warning: gnuplot failed for {}\n", scene);
+            plotted = false;
         }
-        std::string machine = fmt::format("{}, {} logical cores, load average {} (1/5/15 min) before and {} after",
-                                          cpuModel(), std::thread::hardware_concurrency(), loadBefore, loadAverage());
-        std::string md = summary(rows, sceneNames, settings, deviceText, machine, plotted, convergedSeconds);
-        md += "## How this was made\n\n";
-        std::string sizes, slices, spp, scenes;
-        for (const Size& s : settings.sizes) sizes += (sizes.empty() ? "" : ",") + s.str();
-        for (int s : settings.slices) slices += (slices.empty() ? "" : ",") + std::to_string(s);
-        for (int s : settings.spp) spp += (spp.empty() ? "" : ",") + std::to_string(s);
-        for (const Input& in : inputs) scenes += " " + in.path;
-        md += fmt::format("    caustica report{}{} --sizes {} --slices {} --spp {} --out {}\n\n",
-                          options.quick ? " --quick" : "", scenes, sizes, slices, spp, options.out);
-        md += fmt::format("Sizes {}, slices {}, reference spp {} (the last is the converged image, seed {}; the "
-                          "series uses seeds {}…), one light path per pixel and pass. The whole run took {}.\n",
-                          sizes, slices, spp, kConvergedSeed, kConvergedSeed + 1, fmtSeconds(totalSeconds));
-        std::ofstream readme(outDir / "README.md");
-        readme << md;
-        if (!readme) throw std::runtime_error("cannot write " + (outDir / "README.md").string());
+    fs::remove_all(work);
+    return plotted;
+}
+
+// The end of README.md: the command that makes this report again, and the settings.
+std::string howThisWasMade(const ReportCliOptions& options, const Settings& settings, const std::vector<Input>& inputs,
+                           double totalSeconds) {
+    std::string md = "## How this was made\n\n";
+    std::string sizes, slices, spp, scenes;
+    for (const Size& s : settings.sizes) sizes += (sizes.empty() ? "" : ",") + s.str();
+    for (int s : settings.slices) slices += (slices.empty() ? "" : ",") + std::to_string(s);
+    for (int s : settings.spp) spp += (spp.empty() ? "" : ",") + std::to_string(s);
+    for (const Input& in : inputs) scenes += " " + in.path;
+    md += fmt::format("    caustica report{}{} --sizes {} --slices {} --spp {} --out {}\n\n",
+                      options.quick ? " --quick" : "", scenes, sizes, slices, spp, options.out);
+    md += fmt::format("Sizes {}, slices {}, reference spp {} (the last is the converged image, seed {}; the "
+                      "series uses seeds {}…), one light path per pixel and pass. The whole run took {}.\n",
+                      sizes, slices, spp, kConvergedSeed, kConvergedSeed + 1, fmtSeconds(totalSeconds));
+    return md;
+}
+
+void writeText(const fs::path& path, const std::string& text) {
+    std::ofstream out(path);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + path.string());
+}
+
+// What a run knows besides its measurements, for README.md.
+struct RunFacts {
+    std::string device;      // name and driver
+    std::string loadBefore;  // load average before the measurements
+    bool plots = false;      // gnuplot was found
+    double totalSeconds = 0.0;
+};
+
+// report.csv, the plots and README.md; throws when a file cannot be written.
+void writeReport(const fs::path& outDir, const ReportCliOptions& options, const Settings& settings,
+                 const std::vector<Input>& inputs, const Measurements& m, const RunFacts& facts) {
+    report::writeCsv((outDir / "report.csv").string(), m.rows);
+    const bool plotted = facts.plots && writePlots(outDir, m, settings);
+    const std::string machine =
+        fmt::format("{}, {} logical cores, load average {} (1/5/15 min) before and {} after", cpuModel(),
+                    std::thread::hardware_concurrency(), facts.loadBefore, loadAverage());
+    std::string md = summary(m.rows, m.sceneNames, settings, facts.device, machine, plotted, m.convergedSeconds);
+    md += howThisWasMade(options, settings, inputs, facts.totalSeconds);
+    writeText(outDir / "README.md", md);
+}
+
+int runReport(const ReportCliOptions& options) {
+    const std::optional<Settings> settings = chooseSettings(options);
+    if (!settings) return kExitInvalid;
+    const std::vector<std::string> paths = scenePaths(options.scenes);
+    if (paths.empty()) {
+        fmt::print(stderr, "caustica report: error: no scenes given and no samples/*.scene found\n");
+        return kExitInvalid;
+    }
+    std::vector<Input> inputs;
+    if (const int code = loadInputs(paths, inputs); code != kExitOk) return code;
+
+    const fs::path outDir = options.out;
+    try {
+        fs::create_directories(outDir);
     } catch (const std::exception& e) {
         fmt::print(stderr, "caustica report: error: {}\n", e.what());
         return kExitFailure;
     }
-    if (!options.quiet) fmt::print("wrote {} ({} rows), took {}\n", (outDir / "report.csv").string(), rows.size(),
-                                   fmtSeconds(totalSeconds));
-    std::fflush(stdout);
-    if (context->validationEnabled()) {
-        const auto messages = context->validationMessages();
-        if (!messages.empty()) {
-            fmt::print(stderr, "caustica report: error: validation reported {} message(s):\n", messages.size());
-            for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
-            return kExitFailure;
-        }
+
+    int openCode = kExitOk;
+    const std::unique_ptr<vk::Context> context =
+        openContext("report", options.device, options.validate, options.quiet, openCode);
+    if (!context) return openCode;
+    RunFacts facts;
+    facts.device = fmt::format("{} ({})", context->deviceInfo().name, context->deviceInfo().driver);
+    facts.loadBefore = loadAverage();
+    facts.plots = gnuplotAvailable();
+    if (!facts.plots) fmt::print(stderr, "caustica report: warning: gnuplot not found, the plots are skipped\n");
+
+    Measurements measured;
+    const auto started = std::chrono::steady_clock::now();
+    if (const int code = measureAll(*context, *settings, inputs, outDir, options.quiet, measured); code != kExitOk)
+        return code;
+    facts.totalSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+
+    try {
+        writeReport(outDir, options, *settings, inputs, measured, facts);
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica report: error: {}\n", e.what());
+        return kExitFailure;
     }
-    return kExitOk;
+    if (!options.quiet)
+        fmt::print("wrote {} ({} rows), took {}\n", (outDir / "report.csv").string(), measured.rows.size(),
+                   fmtSeconds(facts.totalSeconds));
+    std::fflush(stdout);
+    return context->validationEnabled() ? validationExitCode("report", *context) : kExitOk;
 }
 
 const RegisterCommand registerReport(50, [](CLI::App& app) -> std::function<int()> {
