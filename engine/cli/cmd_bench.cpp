@@ -116,30 +116,25 @@ std::string ms(const Stat& s) {
     return fmt::format("{:.1f} [{:.1f}-{:.1f}]", s.median, s.min, s.max);
 }
 
-int runBench(const BenchCliOptions& options) {
-    std::vector<Size> sizes;
+// The sizes of --sizes, or of --quick, or the paper's; prints why and returns nothing when invalid.
+std::optional<std::vector<Size>> chooseSizes(const BenchCliOptions& options) {
     try {
-        sizes = parseSizes(!options.sizes.empty() ? options.sizes
-                           : options.quick       ? std::string("96x72,160x120")
-                                                 : std::string("640x480,800x600,1024x768"));
+        return parseSizes(!options.sizes.empty() ? options.sizes
+                          : options.quick       ? std::string("96x72,160x120")
+                                                : std::string("640x480,800x600,1024x768"));
     } catch (const std::invalid_argument& e) {
         fmt::print(stderr, "caustica bench: error: {}\n", e.what());
-        return kExitInvalid;
+        return std::nullopt;
     }
-    if (options.runs < 1 || options.warmup < 0) {
-        fmt::print(stderr, "caustica bench: error: --runs must be at least 1 and --warmup at least 0\n");
-        return kExitInvalid;
-    }
-    std::vector<std::string> files = options.scenes.empty() ? defaultScenes() : options.scenes;
-    if (files.empty()) {
-        fmt::print(stderr, "caustica bench: error: no scenes given and no samples/*.scene found\n");
-        return kExitInvalid;
-    }
-    std::vector<Scene> scenes;
+}
+
+// Loads every scene (printing its diagnostics) with --set and the slices of --slices or --quick;
+// returns false when one is invalid.
+bool loadScenes(const BenchCliOptions& options, const std::vector<std::string>& files, std::vector<Scene>& scenes) {
     for (const auto& file : files) {
         LoadResult loaded = loadSceneFile(file);
         for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
-        if (!loaded.ok()) return kExitInvalid;
+        if (!loaded.ok()) return false;
         Scene scene = std::move(*loaded.scene);
         try {
             for (const auto& s : options.sets) applyOverride(scene, s);
@@ -147,11 +142,16 @@ int runBench(const BenchCliOptions& options) {
             else if (options.quick) applyOverride(scene, "slices", std::to_string(std::min(scene.render.slices, 64)));
         } catch (const std::invalid_argument& e) {
             fmt::print(stderr, "caustica bench: error: {}\n", e.what());
-            return kExitInvalid;
+            return false;
         }
         scenes.push_back(std::move(scene));
     }
+    return true;
+}
 
+// Opens the context and prints the device and how the times are taken; on failure prints why,
+// sets `exitCode` and returns null.
+std::unique_ptr<vk::Context> openBenchContext(const BenchCliOptions& options, int& exitCode) {
     vk::ContextOptions contextOptions;
     contextOptions.device = options.device;
     std::unique_ptr<vk::Context> context;
@@ -159,157 +159,214 @@ int runBench(const BenchCliOptions& options) {
         context = std::make_unique<vk::Context>(contextOptions);
     } catch (const vk::DeviceSelectionError& e) {
         fmt::print(stderr, "caustica bench: error: {}\n", e.what());
-        return options.device.empty() ? kExitFailure : kExitInvalid;
+        exitCode = options.device.empty() ? kExitFailure : kExitInvalid;
+        return nullptr;
     }
     const vk::DeviceInfo& device = context->deviceInfo();
     fmt::print("device: {} ({}, {})\n", device.name, vk::deviceTypeName(device.type), device.driver);
     fmt::print("runs: {} after {} warm-up; times in ms: median [min-max]\n", options.runs, options.warmup);
     if (!context->timestampsSupported()) fmt::print("note: no timestamps on this queue: GPU times are n/a\n");
     std::fflush(stdout);
+    return context;
+}
+
+// A set of pipelines timed on a configuration, and what its runs measured.
+struct Mode {
+    std::string name;
+    RenderOptions render;
+    Samples samples;
+    RenderResult last;
+};
+
+// The specialized pipelines, after the general ones (no specialization, no skipping) with
+// --compare-general; both with pass timings.
+std::vector<Mode> benchModes(bool compareGeneral) {
+    std::vector<Mode> modes;
+    if (compareGeneral) {
+        Mode general{"general", {}, {}, {}};
+        general.render.specialize = false;
+        general.render.skipEmptyPlanes = false;
+        general.render.skipEmptyPixels = false;
+        general.render.skipLightOutsideBounds = false;
+        general.render.skipInvisibleLight = false;
+        general.render.skipStraightLight = false;
+        modes.push_back(std::move(general));
+    }
+    modes.push_back({"specialized", {}, {}, {}});
+    for (auto& m : modes) m.render.passTimings = true;
+    return modes;
+}
+
+// The warm-up and the timed runs of every mode on `scene`, alternating, so that a machine that
+// slows down or speeds up over time affects both alike (and the floor kernel, with --probe).
+// Returns false, after printing why, when the scene does not fit the device.
+bool timeModes(Renderer& renderer, const Scene& scene, const Size& size, const BenchCliOptions& options,
+               std::vector<Mode>& modes, std::vector<double>& probeMs) {
+    for (int run = 0; run < options.warmup + options.runs; ++run) {
+        if (options.probe) {
+            const ProbeResult p = renderer.probe(scene);
+            if (run >= options.warmup && p.gpuMs >= 0.0) probeMs.push_back(p.gpuMs);
+        }
+        for (auto& m : modes) {
+            RenderResult r;
+            try {
+                r = renderer.render(scene, m.render);
+            } catch (const ResourceError& e) {
+                fmt::print(stderr, "caustica bench: error: {} at {}x{}: {}\n", scene.name, size.width, size.height,
+                           e.what());
+                return false;
+            }
+            if (run >= options.warmup) {
+                if (r.lightMs >= 0.0) m.samples.light.push_back(r.lightMs);
+                if (r.viewMs >= 0.0) m.samples.view.push_back(r.viewMs);
+                if (r.gpuMs >= 0.0) m.samples.gpu.push_back(r.gpuMs);
+                m.samples.wall.push_back(r.wallMs);
+            }
+            m.last = std::move(r);
+        }
+    }
+    return true;
+}
+
+Row rowOf(const Mode& m, const Scene& scene, const Size& size, const BenchCliOptions& options,
+          const std::vector<double>& probeMs) {
+    Row row;
+    row.scene = scene.name;
+    row.mode = m.name;
+    row.features = describe(deriveFeatures(scene));
+    row.specialization = m.last.specialization;
+    row.width = size.width;
+    row.height = size.height;
+    row.slices = m.last.planes;
+    row.lights = int(scene.lights.size());
+    row.firstPlane = m.last.firstPlane;
+    row.lastPlane = m.last.lastPlane;
+    row.runs = options.runs;
+    row.warmup = options.warmup;
+    row.light = stat(m.samples.light);
+    row.view = stat(m.samples.view);
+    row.gpu = stat(m.samples.gpu);
+    row.wall = stat(m.samples.wall);
+    const double t = row.gpu.median >= 0.0 ? row.gpu.median : row.wall.median;
+    row.nsPerPixelPlane = t * 1e6 / (double(size.width) * size.height * std::max(1, row.slices));
+    row.probe = stat(probeMs);
+    if (row.probe.median > 0.0 && row.gpu.median >= 0.0) row.probeRatio = row.gpu.median / row.probe.median;
+    return row;
+}
+
+// One configuration's rows, one per mode; with two modes both carry the ratio general / specialized.
+// Nothing when the scene does not fit the device.
+std::optional<std::vector<Row>> benchConfiguration(Renderer& renderer, const Scene& scene, const Size& size,
+                                                   const BenchCliOptions& options) {
+    std::vector<Mode> modes = benchModes(options.compareGeneral);
+    std::vector<double> probeMs;
+    if (!timeModes(renderer, scene, size, options, modes, probeMs)) return std::nullopt;
+    std::vector<Row> group;
+    for (const auto& m : modes) group.push_back(rowOf(m, scene, size, options, probeMs));
+    if (group.size() == 2) {
+        const double g = group[0].gpu.median >= 0 ? group[0].gpu.median : group[0].wall.median;
+        const double s = group[1].gpu.median >= 0 ? group[1].gpu.median : group[1].wall.median;
+        if (s > 0.0) group[0].ratio = group[1].ratio = g / s;
+    }
+    return group;
+}
+
+void printRow(const Row& row) {
+    fmt::print("{} {}x{} {} slices {} light{} {}: light {} | view {} | gpu {} | wall {} | {:.1f} ns/pixel/plane "
+               "| planes {}-{}{}\n",
+               row.scene, row.width, row.height, row.slices, row.lights, row.lights == 1 ? "" : "s", row.mode,
+               ms(row.light), ms(row.view), ms(row.gpu), ms(row.wall), row.nsPerPixelPlane, row.firstPlane,
+               row.lastPlane,
+               row.ratio && row.mode == "specialized" ? fmt::format(" | ratio general/specialized {:.2f}", *row.ratio)
+                                                      : std::string());
+    if (row.probeRatio)
+        fmt::print("  floor (--probe): {} ms, {:.1f} ns/pixel/plane; the sweep is {:.1f}x the floor\n", ms(row.probe),
+                   row.probe.median * 1e6 / (double(row.width) * row.height * std::max(1, row.slices)),
+                   *row.probeRatio);
+    std::fflush(stdout);
+}
+
+void writeJson(const std::string& path, const vk::DeviceInfo& device, const BenchCliOptions& options,
+               const std::vector<Row>& rows) {
+    nlohmann::json j;
+    j["device"] = device.name;
+    j["driver"] = device.driver;
+    j["runs"] = options.runs;
+    j["warmup"] = options.warmup;
+    j["results"] = nlohmann::json::array();
+    for (const Row& r : rows) {
+        nlohmann::json o = {{"scene", r.scene},       {"mode", r.mode},
+                            {"width", r.width},       {"height", r.height},
+                            {"slices", r.slices},     {"lights", r.lights},
+                            {"first_plane", r.firstPlane}, {"last_plane", r.lastPlane},
+                            {"features", r.features}, {"specialization", r.specialization},
+                            {"light_ms", toJson(r.light)}, {"view_ms", toJson(r.view)},
+                            {"gpu_ms", toJson(r.gpu)},     {"wall_ms", toJson(r.wall)},
+                            {"ns_per_pixel_plane", r.nsPerPixelPlane}};
+        if (r.ratio) o["ratio"] = *r.ratio;
+        if (r.probeRatio) {
+            o["probe_ms"] = toJson(r.probe);
+            o["probe_ratio"] = *r.probeRatio;
+        }
+        j["results"].push_back(std::move(o));
+    }
+    std::ofstream out(path);
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+void writeCsv(const std::string& path, const vk::DeviceInfo& device, const std::vector<Row>& rows) {
+    std::ofstream out(path);
+    out << "device,scene,mode,width,height,slices,lights,first_plane,last_plane,runs,warmup,"
+           "light_ms_median,light_ms_min,light_ms_max,view_ms_median,view_ms_min,view_ms_max,"
+           "gpu_ms_median,gpu_ms_min,gpu_ms_max,wall_ms_median,wall_ms_min,wall_ms_max,ns_per_pixel_plane,ratio\n";
+    for (const Row& r : rows) {
+        out << fmt::format("\"{}\",{},{},{},{},{},{},{},{},{},{}", device.name, r.scene, r.mode, r.width, r.height,
+                           r.slices, r.lights, r.firstPlane, r.lastPlane, r.runs, r.warmup);
+        for (const Stat* s : {&r.light, &r.view, &r.gpu, &r.wall})
+            out << fmt::format(",{:.3f},{:.3f},{:.3f}", s->median, s->min, s->max);
+        out << fmt::format(",{:.3f},{}\n", r.nsPerPixelPlane, r.ratio ? fmt::format("{:.4f}", *r.ratio) : "");
+    }
+    if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+int runBench(const BenchCliOptions& options) {
+    const std::optional<std::vector<Size>> sizes = chooseSizes(options);
+    if (!sizes) return kExitInvalid;
+    if (options.runs < 1 || options.warmup < 0) {
+        fmt::print(stderr, "caustica bench: error: --runs must be at least 1 and --warmup at least 0\n");
+        return kExitInvalid;
+    }
+    const std::vector<std::string> files = options.scenes.empty() ? defaultScenes() : options.scenes;
+    if (files.empty()) {
+        fmt::print(stderr, "caustica bench: error: no scenes given and no samples/*.scene found\n");
+        return kExitInvalid;
+    }
+    std::vector<Scene> scenes;
+    if (!loadScenes(options, files, scenes)) return kExitInvalid;
+
+    int openCode = kExitOk;
+    const std::unique_ptr<vk::Context> context = openBenchContext(options, openCode);
+    if (!context) return openCode;
 
     Renderer renderer(*context);
     std::vector<Row> rows;
     for (Scene scene : scenes) {
-        for (const Size& size : sizes) {
+        for (const Size& size : *sizes) {
             applyOverride(scene, "width", std::to_string(size.width));
             applyOverride(scene, "height", std::to_string(size.height));
-            struct Mode {
-                std::string name;
-                RenderOptions render;
-                Samples samples;
-                RenderResult last;
-            };
-            std::vector<Mode> modes;
-            if (options.compareGeneral) {
-                Mode general{"general", {}, {}, {}};
-                general.render.specialize = false;
-                general.render.skipEmptyPlanes = false;
-                general.render.skipEmptyPixels = false;
-                general.render.skipLightOutsideBounds = false;
-                general.render.skipInvisibleLight = false;
-                general.render.skipStraightLight = false;
-                modes.push_back(std::move(general));
-            }
-            modes.push_back({"specialized", {}, {}, {}});
-            for (auto& m : modes) m.render.passTimings = true;
-
-            // Alternating runs, so that a machine that slows down or speeds up over time
-            // affects both alike (and the floor kernel, with --probe).
-            std::vector<double> probeMs;
-            for (int run = 0; run < options.warmup + options.runs; ++run) {
-                if (options.probe) {
-                    const ProbeResult p = renderer.probe(scene);
-                    if (run >= options.warmup && p.gpuMs >= 0.0) probeMs.push_back(p.gpuMs);
-                }
-                for (auto& m : modes) {
-                    RenderResult r;
-                    try {
-                        r = renderer.render(scene, m.render);
-                    } catch (const ResourceError& e) {
-                        fmt::print(stderr, "caustica bench: error: {} at {}x{}: {}\n", scene.name, size.width,
-                                   size.height, e.what());
-                        return kExitInvalid;
-                    }
-                    if (run >= options.warmup) {
-                        if (r.lightMs >= 0.0) m.samples.light.push_back(r.lightMs);
-                        if (r.viewMs >= 0.0) m.samples.view.push_back(r.viewMs);
-                        if (r.gpuMs >= 0.0) m.samples.gpu.push_back(r.gpuMs);
-                        m.samples.wall.push_back(r.wallMs);
-                    }
-                    m.last = std::move(r);
-                }
-            }
-            std::vector<Row> group;
-            for (auto& m : modes) {
-                Row row;
-                row.scene = scene.name;
-                row.mode = m.name;
-                row.features = describe(deriveFeatures(scene));
-                row.specialization = m.last.specialization;
-                row.width = size.width;
-                row.height = size.height;
-                row.slices = m.last.planes;
-                row.lights = int(scene.lights.size());
-                row.firstPlane = m.last.firstPlane;
-                row.lastPlane = m.last.lastPlane;
-                row.runs = options.runs;
-                row.warmup = options.warmup;
-                row.light = stat(m.samples.light);
-                row.view = stat(m.samples.view);
-                row.gpu = stat(m.samples.gpu);
-                row.wall = stat(m.samples.wall);
-                const double t = row.gpu.median >= 0.0 ? row.gpu.median : row.wall.median;
-                row.nsPerPixelPlane = t * 1e6 / (double(size.width) * size.height * std::max(1, row.slices));
-                row.probe = stat(probeMs);
-                if (row.probe.median > 0.0 && row.gpu.median >= 0.0) row.probeRatio = row.gpu.median / row.probe.median;
-                group.push_back(std::move(row));
-            }
-            if (group.size() == 2) {
-                const double g = group[0].gpu.median >= 0 ? group[0].gpu.median : group[0].wall.median;
-                const double s = group[1].gpu.median >= 0 ? group[1].gpu.median : group[1].wall.median;
-                if (s > 0.0) group[0].ratio = group[1].ratio = g / s;
-            }
-            for (const Row& row : group) {
-                fmt::print("{} {}x{} {} slices {} light{} {}: light {} | view {} | gpu {} | wall {} | {:.1f} ns/pixel/plane "
-                           "| planes {}-{}{}\n",
-                           row.scene, row.width, row.height, row.slices, row.lights, row.lights == 1 ? "" : "s",
-                           row.mode, ms(row.light), ms(row.view), ms(row.gpu), ms(row.wall), row.nsPerPixelPlane,
-                           row.firstPlane, row.lastPlane,
-                           row.ratio && row.mode == "specialized" ? fmt::format(" | ratio general/specialized {:.2f}", *row.ratio)
-                                                                  : std::string());
-                if (row.probeRatio)
-                    fmt::print("  floor (--probe): {} ms, {:.1f} ns/pixel/plane; the sweep is {:.1f}x the floor\n",
-                               ms(row.probe),
-                               row.probe.median * 1e6 / (double(size.width) * size.height * std::max(1, row.slices)),
-                               *row.probeRatio);
-                std::fflush(stdout);
+            const std::optional<std::vector<Row>> group = benchConfiguration(renderer, scene, size, options);
+            if (!group) return kExitInvalid;
+            for (const Row& row : *group) {
+                printRow(row);
                 rows.push_back(row);
             }
         }
     }
 
     try {
-        if (!options.json.empty()) {
-            nlohmann::json j;
-            j["device"] = device.name;
-            j["driver"] = device.driver;
-            j["runs"] = options.runs;
-            j["warmup"] = options.warmup;
-            j["results"] = nlohmann::json::array();
-            for (const Row& r : rows) {
-                nlohmann::json o = {{"scene", r.scene},       {"mode", r.mode},
-                                    {"width", r.width},       {"height", r.height},
-                                    {"slices", r.slices},     {"lights", r.lights},
-                                    {"first_plane", r.firstPlane}, {"last_plane", r.lastPlane},
-                                    {"features", r.features}, {"specialization", r.specialization},
-                                    {"light_ms", toJson(r.light)}, {"view_ms", toJson(r.view)},
-                                    {"gpu_ms", toJson(r.gpu)},     {"wall_ms", toJson(r.wall)},
-                                    {"ns_per_pixel_plane", r.nsPerPixelPlane}};
-                if (r.ratio) o["ratio"] = *r.ratio;
-                if (r.probeRatio) {
-                    o["probe_ms"] = toJson(r.probe);
-                    o["probe_ratio"] = *r.probeRatio;
-                }
-                j["results"].push_back(std::move(o));
-            }
-            std::ofstream out(options.json);
-            out << j.dump(2) << "\n";
-            if (!out) throw std::runtime_error("cannot write " + options.json);
-        }
-        if (!options.csv.empty()) {
-            std::ofstream out(options.csv);
-            out << "device,scene,mode,width,height,slices,lights,first_plane,last_plane,runs,warmup,"
-                   "light_ms_median,light_ms_min,light_ms_max,view_ms_median,view_ms_min,view_ms_max,"
-                   "gpu_ms_median,gpu_ms_min,gpu_ms_max,wall_ms_median,wall_ms_min,wall_ms_max,ns_per_pixel_plane,ratio\n";
-            for (const Row& r : rows) {
-                out << fmt::format("\"{}\",{},{},{},{},{},{},{},{},{},{}", device.name, r.scene, r.mode, r.width, r.height,
-                                   r.slices, r.lights, r.firstPlane, r.lastPlane, r.runs, r.warmup);
-                for (const Stat* s : {&r.light, &r.view, &r.gpu, &r.wall})
-                    out << fmt::format(",{:.3f},{:.3f},{:.3f}", s->median, s->min, s->max);
-                out << fmt::format(",{:.3f},{}\n", r.nsPerPixelPlane, r.ratio ? fmt::format("{:.4f}", *r.ratio) : "");
-            }
-            if (!out) throw std::runtime_error("cannot write " + options.csv);
-        }
+        if (!options.json.empty()) writeJson(options.json, context->deviceInfo(), options, rows);
+        if (!options.csv.empty()) writeCsv(options.csv, context->deviceInfo(), rows);
     } catch (const std::exception& e) {
         fmt::print(stderr, "caustica bench: error: {}\n", e.what());
         return kExitFailure;
