@@ -136,17 +136,10 @@ bool color3(const char* label, glm::dvec3& v) {
     return true;
 }
 
-// The panel: reads the session, returns the edits it asks for (applied before the next render).
-std::vector<Edit> buildPanel(const ViewSession& session, const vk::Context& context, std::uint32_t windowWidth,
-                             std::uint32_t windowHeight) {
-    std::vector<Edit> edits;
-    const ViewState& state = session.state();
-    const Scene& scene = state.scene();
-    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
-    ImGui::SetNextWindowSize(ImVec2(340, float(std::min<std::uint32_t>(windowHeight - 16, 620))), ImGuiCond_FirstUseEver);
-    ImGui::Begin("caustica");
+// The panel's sections: each reads the state and adds the edits it asks for.
 
-    // Status --------------------------------------------------------------------------------
+void statusSection(const ViewSession& session, const vk::Context& context, std::uint32_t windowWidth,
+                   std::uint32_t windowHeight) {
     const RenderResult& r = session.lastResult();
     ImGui::Text("%s", context.deviceInfo().name.c_str());
     ImGui::Text("window %ux%u, render %dx%d", windowWidth, windowHeight, r.image.width, r.image.height);
@@ -155,111 +148,131 @@ std::vector<Edit> buildPanel(const ViewSession& session, const vk::Context& cont
     ImGui::TextWrapped("%s", session.quality().status.c_str());
     if (!session.renderError().empty())
         ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "%s", session.renderError().c_str());
+}
 
-    // Render ------------------------------------------------------------------------------
-    if (ImGui::CollapsingHeader("Render", ImGuiTreeNodeFlags_DefaultOpen)) {
-        int slices = scene.render.slices;
-        if (ImGui::SliderInt("slices", &slices, 4, 1024, "%d", ImGuiSliderFlags_Logarithmic))
-            edits.push_back(SetSlices{std::max(1, slices)});
-        ViewSettings vs = state.settings();
+void renderSection(const ViewState& state, std::vector<Edit>& edits) {
+    if (!ImGui::CollapsingHeader("Render", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    const Scene& scene = state.scene();
+    int slices = scene.render.slices;
+    if (ImGui::SliderInt("slices", &slices, 4, 1024, "%d", ImGuiSliderFlags_Logarithmic))
+        edits.push_back(SetSlices{std::max(1, slices)});
+    ViewSettings vs = state.settings();
+    bool changed = false;
+    changed |= dragDouble("resolution", vs.resolutionScale, 0.005, 0.05, 2.0, "x%.2f");
+    changed |= ImGui::Checkbox("refine when still", &vs.refine);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(80);
+    changed |= ImGui::SliderInt("levels", &vs.refineLevels, 0, 4);
+    changed |= dragDouble("moving fps", vs.targetFps, 0.1, 0.5, 120.0, "%.1f");
+    changed |= dragDouble("exposure", vs.exposure, 0.01, 0.01, 100.0, "%.2f");
+    if (changed) edits.push_back(SetViewSettings{vs});
+    double filter = scene.render.filter;
+    if (dragDouble("filter width", filter, 0.01, 0.0, kMaxFilter, "%.2f")) edits.push_back(SetFilter{filter});
+    double lightScale = scene.render.lightScale;
+    if (dragDouble("light scale", lightScale, 0.005, 0.05, kMaxLightScale, "%.2f"))
+        edits.push_back(SetLightScale{lightScale});
+}
+
+void lightSection(const Scene& scene, std::vector<Edit>& edits) {
+    if (!ImGui::CollapsingHeader("Light", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+        ImGui::PushID(int(i));
+        const Light& l = scene.lights[i];
+        glm::dvec3 d = l.direction, e = l.irradiance;
+        int frame = l.frame == LightFrame::Camera ? 0 : 1;
         bool changed = false;
-        changed |= dragDouble("resolution", vs.resolutionScale, 0.005, 0.05, 2.0, "x%.2f");
-        changed |= ImGui::Checkbox("refine when still", &vs.refine);
+        ImGui::Text("light %zu, fixed to", i);
         ImGui::SameLine();
-        ImGui::SetNextItemWidth(80);
-        changed |= ImGui::SliderInt("levels", &vs.refineLevels, 0, 4);
-        changed |= dragDouble("moving fps", vs.targetFps, 0.1, 0.5, 120.0, "%.1f");
-        changed |= dragDouble("exposure", vs.exposure, 0.01, 0.01, 100.0, "%.2f");
-        if (changed) edits.push_back(SetViewSettings{vs});
-        double filter = scene.render.filter;
-        if (dragDouble("filter width", filter, 0.01, 0.0, kMaxFilter, "%.2f")) edits.push_back(SetFilter{filter});
-        double lightScale = scene.render.lightScale;
-        if (dragDouble("light scale", lightScale, 0.005, 0.05, kMaxLightScale, "%.2f"))
-            edits.push_back(SetLightScale{lightScale});
+        changed |= ImGui::RadioButton("camera", &frame, 0);
+        ImGui::SameLine();
+        changed |= ImGui::RadioButton("world", &frame, 1);
+        changed |= dragDouble3("direction", d, 0.005, -1.0, 1.0);
+        changed |= dragDouble3("irradiance", e, 0.01, 0.0, 1000.0, "%.2f");
+        if (changed && glm::length(d) > 1e-6)
+            edits.push_back(SetLight{int(i), d, e, frame == 0 ? LightFrame::Camera : LightFrame::World});
+        ImGui::PopID();
     }
+}
 
-    // Lights ------------------------------------------------------------------------------
-    if (ImGui::CollapsingHeader("Light", ImGuiTreeNodeFlags_DefaultOpen)) {
-        for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-            ImGui::PushID(int(i));
-            const Light& l = scene.lights[i];
-            glm::dvec3 d = l.direction, e = l.irradiance;
-            int frame = l.frame == LightFrame::Camera ? 0 : 1;
+void materialSection(const Scene& scene, std::vector<Edit>& edits) {
+    if (!ImGui::CollapsingHeader("Materials", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    for (std::size_t i = 0; i < scene.materials.size(); ++i) {
+        ImGui::PushID(int(100 + i));
+        Material m = scene.materials[i];
+        if (ImGui::TreeNodeEx(m.name.c_str(), ImGuiTreeNodeFlags_DefaultOpen, "%s (%s)", m.name.c_str(),
+                              m.transparent ? "transparent" : "opaque")) {
             bool changed = false;
-            ImGui::Text("light %zu, fixed to", i);
-            ImGui::SameLine();
-            changed |= ImGui::RadioButton("camera", &frame, 0);
-            ImGui::SameLine();
-            changed |= ImGui::RadioButton("world", &frame, 1);
-            changed |= dragDouble3("direction", d, 0.005, -1.0, 1.0);
-            changed |= dragDouble3("irradiance", e, 0.01, 0.0, 1000.0, "%.2f");
-            if (changed && glm::length(d) > 1e-6)
-                edits.push_back(SetLight{int(i), d, e, frame == 0 ? LightFrame::Camera : LightFrame::World});
-            ImGui::PopID();
-        }
-    }
-
-    // Materials ---------------------------------------------------------------------------
-    if (ImGui::CollapsingHeader("Materials", ImGuiTreeNodeFlags_DefaultOpen)) {
-        for (std::size_t i = 0; i < scene.materials.size(); ++i) {
-            ImGui::PushID(int(100 + i));
-            Material m = scene.materials[i];
-            if (ImGui::TreeNodeEx(m.name.c_str(), ImGuiTreeNodeFlags_DefaultOpen, "%s (%s)", m.name.c_str(),
-                                  m.transparent ? "transparent" : "opaque")) {
-                bool changed = false;
-                if (m.transparent) {
-                    changed |= dragDouble("ior", m.ior, 0.002, 1.0, 3.0);
-                    changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
-                } else {
-                    changed |= color3("albedo", m.albedo);
-                    changed |= dragDouble("schlick", m.schlick, 0.005, 0.0, 1.0);
-                }
-                changed |= dragDouble("roughness", m.roughness, 0.002, 0.001, 1.0);
-                if (changed) edits.push_back(SetMaterial{int(i), m});
-                ImGui::TreePop();
+            if (m.transparent) {
+                changed |= dragDouble("ior", m.ior, 0.002, 1.0, 3.0);
+                changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
+            } else {
+                changed |= color3("albedo", m.albedo);
+                changed |= dragDouble("schlick", m.schlick, 0.005, 0.0, 1.0);
             }
-            ImGui::PopID();
+            changed |= dragDouble("roughness", m.roughness, 0.002, 0.001, 1.0);
+            if (changed) edits.push_back(SetMaterial{int(i), m});
+            ImGui::TreePop();
         }
+        ImGui::PopID();
     }
+}
 
-    // Perturbations -------------------------------------------------------------------------
+// Shown only when some shape has a perturbation.
+void perturbationSection(const Scene& scene, std::vector<Edit>& edits) {
     bool anyPerturbation = false;
     for (const Object& o : scene.objects)
         for (int s = 0, n = countShapes(o.root); s < n; ++s)
             anyPerturbation |= !findShape(const_cast<Node&>(o.root), s)->perturbations.empty();
-    if (anyPerturbation && ImGui::CollapsingHeader("Perturbations", ImGuiTreeNodeFlags_DefaultOpen)) {
-        for (std::size_t oi = 0; oi < scene.objects.size(); ++oi) {
-            Node& root = const_cast<Node&>(scene.objects[oi].root);
-            for (int s = 0, n = countShapes(root); s < n; ++s) {
-                const Shape* shape = findShape(root, s);
-                for (std::size_t k = 0; k < shape->perturbations.size(); ++k) {
-                    double f = shape->perturbations[k].factor;
-                    const std::string label = fmt::format("{} #{}.{}", scene.objects[oi].name, s, k);
-                    if (dragDouble(label.c_str(), f, 0.005, -10.0, 10.0))
-                        edits.push_back(SetPerturbation{int(oi), s, int(k), f});
-                }
+    if (!anyPerturbation || !ImGui::CollapsingHeader("Perturbations", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    for (std::size_t oi = 0; oi < scene.objects.size(); ++oi) {
+        Node& root = const_cast<Node&>(scene.objects[oi].root);
+        for (int s = 0, n = countShapes(root); s < n; ++s) {
+            const Shape* shape = findShape(root, s);
+            for (std::size_t k = 0; k < shape->perturbations.size(); ++k) {
+                double f = shape->perturbations[k].factor;
+                const std::string label = fmt::format("{} #{}.{}", scene.objects[oi].name, s, k);
+                if (dragDouble(label.c_str(), f, 0.005, -10.0, 10.0))
+                    edits.push_back(SetPerturbation{int(oi), s, int(k), f});
             }
         }
     }
+}
 
-    // Clipping plane ----------------------------------------------------------------------
-    if (ImGui::CollapsingHeader("Clipping plane")) {
-        ClipPlane c = state.clip();
-        bool changed = ImGui::Checkbox("cut", &c.enabled);
-        ImGui::SameLine();
-        changed |= ImGui::Checkbox("transparent objects only", &c.transparentOnly);
-        changed |= dragDouble3("normal", c.normal, 0.005, -1.0, 1.0);
-        changed |= dragDouble("offset", c.offset, 0.005, -100.0, 100.0);
-        if (changed && glm::length(c.normal) > 1e-6) edits.push_back(SetClip{c});
-    }
+void clipSection(const ViewState& state, std::vector<Edit>& edits) {
+    if (!ImGui::CollapsingHeader("Clipping plane")) return;
+    ClipPlane c = state.clip();
+    bool changed = ImGui::Checkbox("cut", &c.enabled);
+    ImGui::SameLine();
+    changed |= ImGui::Checkbox("transparent objects only", &c.transparentOnly);
+    changed |= dragDouble3("normal", c.normal, 0.005, -1.0, 1.0);
+    changed |= dragDouble("offset", c.offset, 0.005, -100.0, 100.0);
+    if (changed && glm::length(c.normal) > 1e-6) edits.push_back(SetClip{c});
+}
 
-    if (ImGui::CollapsingHeader("Camera")) {
-        const OrbitCamera& cam = state.camera();
-        const glm::dvec3 eye = cam.eye();
-        ImGui::Text("eye %.2f %.2f %.2f", eye.x, eye.y, eye.z);
-        ImGui::Text("target %.2f %.2f %.2f", cam.target.x, cam.target.y, cam.target.z);
-        if (ImGui::Button("reset camera (R)")) edits.push_back(ResetCamera{});
-    }
+void cameraSection(const ViewState& state, std::vector<Edit>& edits) {
+    if (!ImGui::CollapsingHeader("Camera")) return;
+    const OrbitCamera& cam = state.camera();
+    const glm::dvec3 eye = cam.eye();
+    ImGui::Text("eye %.2f %.2f %.2f", eye.x, eye.y, eye.z);
+    ImGui::Text("target %.2f %.2f %.2f", cam.target.x, cam.target.y, cam.target.z);
+    if (ImGui::Button("reset camera (R)")) edits.push_back(ResetCamera{});
+}
+
+// The panel: reads the session, returns the edits it asks for (applied before the next render).
+std::vector<Edit> buildPanel(const ViewSession& session, const vk::Context& context, std::uint32_t windowWidth,
+                             std::uint32_t windowHeight) {
+    std::vector<Edit> edits;
+    const ViewState& state = session.state();
+    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(340, float(std::min<std::uint32_t>(windowHeight - 16, 620))), ImGuiCond_FirstUseEver);
+    ImGui::Begin("caustica");
+    statusSection(session, context, windowWidth, windowHeight);
+    renderSection(state, edits);
+    lightSection(state.scene(), edits);
+    materialSection(state.scene(), edits);
+    perturbationSection(state.scene(), edits);
+    clipSection(state, edits);
+    cameraSection(state, edits);
     if (ImGui::CollapsingHeader("Keys")) ImGui::TextUnformatted(kKeys);
     ImGui::End();
     return edits;
