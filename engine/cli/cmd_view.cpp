@@ -19,13 +19,13 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_vulkan.h>
 
-#include <caustica/dsl/overrides.hpp>
-#include <caustica/dsl/parser.hpp>
+#include <caustica/dsl/scene.hpp>
 #include <caustica/image.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica/vk/context.hpp>
 
 #include "command.hpp"
+#include "command_common.hpp"
 #include "view_session.hpp"
 #include "view_window.hpp"
 
@@ -296,38 +296,14 @@ void drawDiagnostics(const ViewSession& session, std::uint32_t windowHeight, con
     ImGui::End();
 }
 
-int printValidation(const vk::Context& context) {
-    const auto messages = context.validationMessages();
-    if (messages.empty()) return kExitOk;
-    fmt::print(stderr, "caustica view: error: validation reported {} message(s):\n", messages.size());
-    for (const auto& m : messages) fmt::print(stderr, "  {}\n", m.text);
-    return kExitFailure;
-}
-
 void saveImage(const std::string& path, const ImageRGBA& image) {
     const std::filesystem::path parent = std::filesystem::path(path).parent_path();
     if (!parent.empty()) std::filesystem::create_directories(parent);
     writeImage(path, image);
 }
 
-int runView(const ViewCliOptions& options) {
-    LoadResult loaded = loadSceneFile(options.scene);
-    for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
-    if (!loaded.ok()) return kExitInvalid;
-    Scene scene = std::move(*loaded.scene);
-    try {
-        if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
-        for (const auto& s : options.sets) applyOverride(scene, s);
-    } catch (const std::invalid_argument& e) {
-        fmt::print(stderr, "caustica view: error: {}\n", e.what());
-        return kExitInvalid;
-    }
-    if (options.width < 16 || options.height < 16 || options.width > kMaxImageSize || options.height > kMaxImageSize) {
-        fmt::print(stderr, "caustica view: error: the window size must be within 16..{}\n", kMaxImageSize);
-        return kExitInvalid;
-    }
-
-    ViewState state(scene);
+// --scale and --no-refine; false, after printing why, when the scale is out of range.
+bool applyViewOptions(const ViewCliOptions& options, ViewState& state) {
     ViewSettings vs = state.settings();
     if (options.scale) vs.resolutionScale = *options.scale;
     if (options.noRefine) vs.refine = false;
@@ -335,16 +311,23 @@ int runView(const ViewCliOptions& options) {
         state.apply(SetViewSettings{vs});
     } catch (const std::invalid_argument& e) {
         fmt::print(stderr, "caustica view: error: {}\n", e.what());
-        return kExitInvalid;
+        return false;
     }
+    return true;
+}
 
-    std::unique_ptr<Window> window;
+std::unique_ptr<Window> openWindow(const ViewCliOptions& options) {
     try {
-        window = std::make_unique<Window>(options.width, options.height, "caustica view - " + options.scene);
+        return std::make_unique<Window>(options.width, options.height, "caustica view - " + options.scene);
     } catch (const std::exception& e) {
         fmt::print(stderr, "caustica view: error: {}\n", e.what());
-        return kExitFailure;
+        return nullptr;
     }
+}
+
+// A context that can present to the window; prints the device. On failure prints why, sets
+// `exitCode` and returns null.
+std::unique_ptr<vk::Context> openViewContext(const ViewCliOptions& options, int& exitCode) {
     vk::ContextOptions contextOptions;
     contextOptions.validate = options.validate;
     contextOptions.device = options.device;
@@ -354,13 +337,16 @@ int runView(const ViewCliOptions& options) {
         context = std::make_unique<vk::Context>(contextOptions);
     } catch (const vk::DeviceSelectionError& e) {
         fmt::print(stderr, "caustica view: error: {}\n", e.what());
-        return options.device.empty() ? kExitFailure : kExitInvalid;
+        exitCode = options.device.empty() ? kExitFailure : kExitInvalid;
+        return nullptr;
     }
     fmt::print("device: {} ({}){}\n", context->deviceInfo().name, vk::deviceTypeName(context->deviceInfo().type),
                context->validationEnabled() ? ", validation on" : "");
+    return context;
+}
 
-    Input input;
-    GLFWwindow* win = window->get();
+// The scroll wheel and the keys into `input`, then Dear ImGui (its GLFW backend chains the callbacks).
+void startInput(GLFWwindow* win, Input& input) {
     glfwSetWindowUserPointer(win, &input);
     glfwSetScrollCallback(win, [](GLFWwindow* w, double, double dy) {
         static_cast<Input*>(glfwGetWindowUserPointer(w))->scroll += dy;
@@ -374,166 +360,255 @@ int runView(const ViewCliOptions& options) {
     ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini beside the user's files
     ImGui::StyleColorsDark();
     ImGui_ImplGlfw_InitForVulkan(win, true);  // chains the callbacks above
+}
 
-    int exitCode = kExitOk;
-    {
-        auto session = std::make_unique<ViewSession>(*context, std::move(state), options.scene);
-        auto presenter = std::make_unique<Presenter>(*context, win);
-        bool panel = !options.noPanel;
-        int frame = 0;
-        int shots = 0;
-        std::string message;
-        auto messageUntil = std::chrono::steady_clock::now();
-        auto lastPoll = std::chrono::steady_clock::now();
-        double lastX = 0, lastY = 0;
-        glfwGetCursorPos(win, &lastX, &lastY);
-        std::vector<std::uint8_t> pixels;
-        const bool headless = options.frames > 0;
-        const std::string stem = scene.name.empty() ? std::string("view") : scene.name;
-        auto say = [&](std::string text) {
-            fmt::print("{}\n", text);
-            std::fflush(stdout);
-            message = std::move(text);
-            messageUntil = std::chrono::steady_clock::now() + std::chrono::seconds(4);
-        };
-        auto shotPath = [&](const char* ext) {
-            return (std::filesystem::path(options.shotDir) / fmt::format("{}-{:03}.{}", stem, shots++, ext)).string();
-        };
-        bool captureWindow = false;
-        std::vector<Edit> panelEdits;
-        std::string capturePath;
-
-        try {
-            while (!glfwWindowShouldClose(win)) {
-                if (headless && frame >= options.frames) break;
-                glfwPollEvents();
-                const auto now = std::chrono::steady_clock::now();
-                if (now - lastPoll > std::chrono::milliseconds(250)) {
-                    lastPoll = now;
-                    if (session->pollFile())
-                        say(session->parseFailed() ? fmt::format("{}: parse error, keeping the last good scene", options.scene)
-                                                   : fmt::format("reloaded {}", options.scene));
-                }
-                if (now > messageUntil) message.clear();
-
-                // The panel's edits of the last frame apply now, with the mouse's and the keys'.
-                std::vector<Edit> edits = std::move(panelEdits);
-                panelEdits.clear();
-                const ImGuiIO& io = ImGui::GetIO();  // what ImGui wanted during the last frame
-
-                // Mouse: orbit, pan, zoom (unless ImGui has the mouse).
-                double x = 0, y = 0;
-                glfwGetCursorPos(win, &x, &y);
-                const double dx = x - lastX, dy = y - lastY;
-                lastX = x, lastY = y;
-                bool moving = ImGui::IsAnyItemActive();  // dragging a control of the panel
-                if (!io.WantCaptureMouse) {
-                    const bool left = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
-                    const bool right = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
-                                       glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
-                    const bool shift = glfwGetKey(win, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS ||
-                                       glfwGetKey(win, GLFW_KEY_RIGHT_SHIFT) == GLFW_PRESS;
-                    const double h = std::max(1u, presenter->height());
-                    if ((left && !shift) && (dx != 0 || dy != 0)) edits.push_back(Orbit{-dx * 0.01, dy * 0.01});
-                    if ((right || (left && shift)) && (dx != 0 || dy != 0)) edits.push_back(Pan{dx / h, dy / h});
-                    if (input.scroll != 0) edits.push_back(Zoom{std::pow(0.9, input.scroll)});
-                    moving |= left || right || input.scroll != 0;
-                }
-                input.scroll = 0;
-
-                // Keys.
-                if (!io.WantCaptureKeyboard) {
-                    for (int key : input.keys) {
-                        switch (key) {
-                            case GLFW_KEY_ESCAPE:
-                            case GLFW_KEY_Q: glfwSetWindowShouldClose(win, GLFW_TRUE); break;
-                            case GLFW_KEY_TAB:
-                            case GLFW_KEY_F1: panel = !panel; break;
-                            case GLFW_KEY_R: edits.push_back(ResetCamera{}); break;
-                            case GLFW_KEY_S:
-                            case GLFW_KEY_E:
-                                if (session->hasImage()) {
-                                    const std::string path = shotPath(key == GLFW_KEY_S ? "png" : "exr");
-                                    saveImage(path, session->image());
-                                    say("saved " + path);
-                                }
-                                break;
-                            case GLFW_KEY_W:
-                                captureWindow = true;
-                                capturePath = shotPath("png");
-                                break;
-                            default: break;
-                        }
-                    }
-                }
-                input.keys.clear();
-
-                for (const Edit& e : edits) {
-                    try {
-                        session->apply(e);
-                    } catch (const std::invalid_argument& err) {
-                        say(fmt::format("{}: {}", describe(e), err.what()));
-                    }
-                }
-
-                session->setViewport(int(presenter->width()), int(presenter->height()));
-                session->setMoving(moving);
-                if (headless) session->forceNextFrame();
-                const bool rendered = session->frame();
-                if (rendered || pixels.size() != std::size_t(presenter->width()) * presenter->height() * 4)
-                    displayPixels(session->image(), presenter->width(), presenter->height(), presenter->bgra(),
-                                  session->state().settings().exposure, session->state().scene().environment, pixels);
-
-                // The panel shows the frame just rendered; what it changes applies to the next.
-                ImGui_ImplVulkan_NewFrame();
-                ImGui_ImplGlfw_NewFrame();
-                ImGui::NewFrame();
-                if (panel) panelEdits = buildPanel(*session, *context, presenter->width(), presenter->height());
-                drawDiagnostics(*session, presenter->height(), message);
-                ImGui::Render();
-                const bool lastHeadless = headless && frame + 1 == options.frames;
-                std::vector<std::uint8_t> captured;
-                const bool wantCapture = captureWindow || (lastHeadless && !options.windowScreenshot.empty());
-                if (!presenter->present(pixels, ImGui::GetDrawData(), wantCapture ? &captured : nullptr)) {
-                    pixels.clear();  // resized: redo this frame
-                    continue;
-                }
-                if (wantCapture) {
-                    const std::string path = captureWindow ? capturePath : options.windowScreenshot;
-                    saveImage(path, bytesToImage(captured, int(presenter->width()), int(presenter->height())));
-                    if (captureWindow) say("saved " + path);
-                    captureWindow = false;
-                }
-                ++frame;
-                // Nothing left to refine and nobody moving: sleep until an event (or the next poll).
-                if (!headless && !rendered && !moving) glfwWaitEventsTimeout(0.25);
-            }
-            if (headless) {
-                if (!options.screenshot.empty()) {
-                    saveImage(options.screenshot, session->image());
-                    fmt::print("wrote {}\n", options.screenshot);
-                }
-                if (!options.windowScreenshot.empty()) fmt::print("wrote {}\n", options.windowScreenshot);
-                const RenderResult& r = session->lastResult();
-                fmt::print("frames: {}, last {}x{}, {} slices, {:.1f} ms wall{}\n", frame, r.image.width, r.image.height,
-                           r.planes, r.wallMs, r.gpuTimeAvailable() ? fmt::format(", {:.1f} ms GPU", r.gpuMs) : "");
-                if (!session->renderError().empty()) {
-                    fmt::print(stderr, "caustica view: error: {}\n", session->renderError());
-                    exitCode = kExitInvalid;
-                }
-            }
-        } catch (const std::exception& e) {
-            fmt::print(stderr, "caustica view: error: {}\n", e.what());
-            exitCode = kExitFailure;
-        }
-        vkDeviceWaitIdle(context->device());
-        presenter.reset();
-        session.reset();
+// The window's frames: events, edits, render, panel, present; until the window closes or, with
+// --frames, that many frames were shown.
+class FrameLoop {
+public:
+    FrameLoop(const ViewCliOptions& options, const std::string& sceneName, vk::Context& context, GLFWwindow* win,
+              Input& input, ViewSession& session, Presenter& presenter)
+        : options_(options), context_(context), win_(win), input_(input), session_(session), presenter_(presenter),
+          headless_(options.frames > 0), stem_(sceneName.empty() ? std::string("view") : sceneName) {
+        glfwGetCursorPos(win_, &lastX_, &lastY_);
     }
+
+    bool headless() const noexcept { return headless_; }
+
+    void run() {
+        while (!glfwWindowShouldClose(win_)) {
+            if (headless_ && frame_ >= options_.frames) break;
+            glfwPollEvents();
+            pollFile();
+            // The panel's edits of the last frame apply now, with the mouse's and the keys'.
+            std::vector<Edit> edits = std::move(panelEdits_);
+            panelEdits_.clear();
+            const bool moving = mouse(edits);
+            keys(edits);
+            apply(edits);
+            const bool rendered = render(moving);
+            drawUi();
+            if (!present()) {
+                pixels_.clear();  // resized: redo this frame
+                continue;
+            }
+            ++frame_;
+            // Nothing left to refine and nobody moving: sleep until an event (or the next poll).
+            if (!headless_ && !rendered && !moving) glfwWaitEventsTimeout(0.25);
+        }
+    }
+
+    // After a headless run: the screenshots and the last frame's numbers; the exit code.
+    int finishHeadless() {
+        if (!options_.screenshot.empty()) {
+            saveImage(options_.screenshot, session_.image());
+            fmt::print("wrote {}\n", options_.screenshot);
+        }
+        if (!options_.windowScreenshot.empty()) fmt::print("wrote {}\n", options_.windowScreenshot);
+        const RenderResult& r = session_.lastResult();
+        fmt::print("frames: {}, last {}x{}, {} slices, {:.1f} ms wall{}\n", frame_, r.image.width, r.image.height,
+                   r.planes, r.wallMs, r.gpuTimeAvailable() ? fmt::format(", {:.1f} ms GPU", r.gpuMs) : "");
+        if (!session_.renderError().empty()) {
+            fmt::print(stderr, "caustica view: error: {}\n", session_.renderError());
+            return kExitInvalid;
+        }
+        return kExitOk;
+    }
+
+private:
+    // Printed, and shown in the window for a few seconds.
+    void say(std::string text) {
+        fmt::print("{}\n", text);
+        std::fflush(stdout);
+        message_ = std::move(text);
+        messageUntil_ = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+    }
+
+    std::string shotPath(const char* ext) {
+        return (std::filesystem::path(options_.shotDir) / fmt::format("{}-{:03}.{}", stem_, shots_++, ext)).string();
+    }
+
+    // The watched file, four times a second; and the message's time runs out.
+    void pollFile() {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - lastPoll_ > std::chrono::milliseconds(250)) {
+            lastPoll_ = now;
+            if (session_.pollFile())
+                say(session_.parseFailed() ? fmt::format("{}: parse error, keeping the last good scene", options_.scene)
+                                           : fmt::format("reloaded {}", options_.scene));
+        }
+        if (now > messageUntil_) message_.clear();
+    }
+
+    // Orbit, pan, zoom (unless ImGui had the mouse during the last frame). Returns whether the
+    // user is moving the view or dragging a control of the panel.
+    bool mouse(std::vector<Edit>& edits) {
+        const ImGuiIO& io = ImGui::GetIO();
+        double x = 0, y = 0;
+        glfwGetCursorPos(win_, &x, &y);
+        const double dx = x - lastX_, dy = y - lastY_;
+        lastX_ = x, lastY_ = y;
+        bool moving = ImGui::IsAnyItemActive();  // dragging a control of the panel
+        if (!io.WantCaptureMouse) {
+            const bool left = glfwGetMouseButton(win_, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+            const bool right = glfwGetMouseButton(win_, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
+                               glfwGetMouseButton(win_, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
+            const bool shift = glfwGetKey(win_, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS ||
+                               glfwGetKey(win_, GLFW_KEY_RIGHT_SHIFT) == GLFW_PRESS;
+            const double h = std::max(1u, presenter_.height());
+            if ((left && !shift) && (dx != 0 || dy != 0)) edits.push_back(Orbit{-dx * 0.01, dy * 0.01});
+            if ((right || (left && shift)) && (dx != 0 || dy != 0)) edits.push_back(Pan{dx / h, dy / h});
+            if (input_.scroll != 0) edits.push_back(Zoom{std::pow(0.9, input_.scroll)});
+            moving |= left || right || input_.scroll != 0;
+        }
+        input_.scroll = 0;
+        return moving;
+    }
+
+    // The keys pressed (unless ImGui had the keyboard during the last frame).
+    void keys(std::vector<Edit>& edits) {
+        if (!ImGui::GetIO().WantCaptureKeyboard) {
+            for (int key : input_.keys) {
+                switch (key) {
+                    case GLFW_KEY_ESCAPE:
+                    case GLFW_KEY_Q: glfwSetWindowShouldClose(win_, GLFW_TRUE); break;
+                    case GLFW_KEY_TAB:
+                    case GLFW_KEY_F1: panel_ = !panel_; break;
+                    case GLFW_KEY_R: edits.push_back(ResetCamera{}); break;
+                    case GLFW_KEY_S:
+                    case GLFW_KEY_E:
+                        if (session_.hasImage()) {
+                            const std::string path = shotPath(key == GLFW_KEY_S ? "png" : "exr");
+                            saveImage(path, session_.image());
+                            say("saved " + path);
+                        }
+                        break;
+                    case GLFW_KEY_W:
+                        captureWindow_ = true;
+                        capturePath_ = shotPath("png");
+                        break;
+                    default: break;
+                }
+            }
+        }
+        input_.keys.clear();
+    }
+
+    // An edit the state refuses is reported and skipped.
+    void apply(const std::vector<Edit>& edits) {
+        for (const Edit& e : edits) {
+            try {
+                session_.apply(e);
+            } catch (const std::invalid_argument& err) {
+                say(fmt::format("{}: {}", describe(e), err.what()));
+            }
+        }
+    }
+
+    // Renders when the session wants to (every frame when headless) and tone-maps the render to
+    // the window's pixels when it changed or the window did. Returns whether it rendered.
+    bool render(bool moving) {
+        session_.setViewport(int(presenter_.width()), int(presenter_.height()));
+        session_.setMoving(moving);
+        if (headless_) session_.forceNextFrame();
+        const bool rendered = session_.frame();
+        if (rendered || pixels_.size() != std::size_t(presenter_.width()) * presenter_.height() * 4)
+            displayPixels(session_.image(), presenter_.width(), presenter_.height(), presenter_.bgra(),
+                          session_.state().settings().exposure, session_.state().scene().environment, pixels_);
+        return rendered;
+    }
+
+    // The panel shows the frame just rendered; what it changes applies to the next.
+    void drawUi() {
+        ImGui_ImplVulkan_NewFrame();
+        ImGui_ImplGlfw_NewFrame();
+        ImGui::NewFrame();
+        if (panel_) panelEdits_ = buildPanel(session_, context_, presenter_.width(), presenter_.height());
+        drawDiagnostics(session_, presenter_.height(), message_);
+        ImGui::Render();
+    }
+
+    // Presents the frame, saving the whole window when W asked for it (or --window-screenshot, on
+    // the last headless frame). Returns false when the window was resized and the frame must be redone.
+    bool present() {
+        const bool lastHeadless = headless_ && frame_ + 1 == options_.frames;
+        std::vector<std::uint8_t> captured;
+        const bool wantCapture = captureWindow_ || (lastHeadless && !options_.windowScreenshot.empty());
+        if (!presenter_.present(pixels_, ImGui::GetDrawData(), wantCapture ? &captured : nullptr)) return false;
+        if (wantCapture) {
+            const std::string path = captureWindow_ ? capturePath_ : options_.windowScreenshot;
+            saveImage(path, bytesToImage(captured, int(presenter_.width()), int(presenter_.height())));
+            if (captureWindow_) say("saved " + path);
+            captureWindow_ = false;
+        }
+        return true;
+    }
+
+    const ViewCliOptions& options_;
+    vk::Context& context_;
+    GLFWwindow* win_;
+    Input& input_;
+    ViewSession& session_;
+    Presenter& presenter_;
+    const bool headless_;
+    const std::string stem_;  // of the screenshots' names
+    bool panel_ = !options_.noPanel;
+    int frame_ = 0;
+    int shots_ = 0;
+    std::string message_;
+    std::chrono::steady_clock::time_point messageUntil_ = std::chrono::steady_clock::now();
+    std::chrono::steady_clock::time_point lastPoll_ = std::chrono::steady_clock::now();
+    double lastX_ = 0, lastY_ = 0;
+    std::vector<std::uint8_t> pixels_;  // the window's, tone-mapped
+    bool captureWindow_ = false;
+    std::string capturePath_;
+    std::vector<Edit> panelEdits_;
+};
+
+// The session and its window's frames; returns the exit code of the frames.
+int runFrames(const ViewCliOptions& options, const std::string& sceneName, vk::Context& context, GLFWwindow* win,
+              Input& input, ViewState state) {
+    auto session = std::make_unique<ViewSession>(context, std::move(state), options.scene);
+    auto presenter = std::make_unique<Presenter>(context, win);
+    int exitCode = kExitOk;
+    try {
+        FrameLoop loop(options, sceneName, context, win, input, *session, *presenter);
+        loop.run();
+        if (loop.headless()) exitCode = loop.finishHeadless();
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica view: error: {}\n", e.what());
+        exitCode = kExitFailure;
+    }
+    vkDeviceWaitIdle(context.device());
+    presenter.reset();
+    session.reset();
+    return exitCode;
+}
+
+int runView(const ViewCliOptions& options) {
+    const std::optional<Scene> scene =
+        loadSceneWithOverrides("view", options.scene, std::nullopt, std::nullopt, options.slices, options.sets);
+    if (!scene) return kExitInvalid;
+    if (options.width < 16 || options.height < 16 || options.width > kMaxImageSize || options.height > kMaxImageSize) {
+        fmt::print(stderr, "caustica view: error: the window size must be within 16..{}\n", kMaxImageSize);
+        return kExitInvalid;
+    }
+    ViewState state(*scene);
+    if (!applyViewOptions(options, state)) return kExitInvalid;
+
+    std::unique_ptr<Window> window = openWindow(options);
+    if (!window) return kExitFailure;
+    int openCode = kExitOk;
+    std::unique_ptr<vk::Context> context = openViewContext(options, openCode);
+    if (!context) return openCode;
+
+    Input input;
+    startInput(window->get(), input);
+    const int exitCode = runFrames(options, scene->name, *context, window->get(), input, std::move(state));
     ImGui_ImplGlfw_Shutdown();
     ImGui::DestroyContext();
     std::fflush(stdout);
-    const int validation = context->validationEnabled() ? printValidation(*context) : kExitOk;
+    const int validation = context->validationEnabled() ? validationExitCode("view", *context) : kExitOk;
     context.reset();
     window.reset();
     return exitCode != kExitOk ? exitCode : validation;
