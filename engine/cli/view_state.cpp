@@ -138,109 +138,111 @@ void ViewState::setScene(Scene scene, bool resetCamera) {
     ++revision_;
 }
 
-void ViewState::apply(const Edit& edit) {
-    Scene& s = scene_;
-    struct Visitor {
-        ViewState& v;
-        Scene& s;
-        void operator()(const SetMaterial& e) {
-            require(e.index >= 0 && e.index < int(s.materials.size()), "no such material");
-            checkMaterial(e.material);
-            Material m = e.material;
-            m.transparent = s.materials[std::size_t(e.index)].transparent;  // a kind never changes
-            m.name = s.materials[std::size_t(e.index)].name;
-            m.loc = s.materials[std::size_t(e.index)].loc;
-            s.materials[std::size_t(e.index)] = m;
-        }
-        void operator()(const SetPerturbation& e) {
-            require(e.object >= 0 && e.object < int(s.objects.size()), "no such object");
-            Shape* shape = findShape(s.objects[std::size_t(e.object)].root, e.shape);
-            require(shape != nullptr, "no such shape");
-            require(e.perturbation >= 0 && e.perturbation < int(shape->perturbations.size()), "no such perturbation");
-            require(std::isfinite(e.factor) && std::abs(e.factor) <= kMaxMagnitude, "factor must be finite");
-            Perturbation& p = shape->perturbations[std::size_t(e.perturbation)];
-            // A bounded shape's box holds only where no perturbation is positive; a factor that
-            // turns positive may grow the shape past it, so the box is dropped (the scene bounds
-            // then clip), never enlarged by guesswork.
-            if (e.factor > 0.0 && p.factor <= 0.0) shape->bounded = false;
-            p.factor = e.factor;
-        }
-        void operator()(const SetSlices& e) {
-            require(e.slices >= 1 && e.slices <= kMaxSlices, fmt::format("slices must be in [1, {}]", kMaxSlices));
-            s.render.slices = e.slices;
-        }
-        void operator()(const SetFilter& e) {
-            require(std::isfinite(e.filter) && e.filter >= 0.0 && e.filter <= kMaxFilter,
-                    fmt::format("filter must be in [0, {}]", kMaxFilter));
-            s.render.filter = e.filter;
-        }
-        void operator()(const SetLightScale& e) {
-            require(std::isfinite(e.lightScale) && e.lightScale > 0.0 && e.lightScale <= kMaxLightScale,
-                    fmt::format("light scale must be in (0, {}]", kMaxLightScale));
-            s.render.lightScale = e.lightScale;
-        }
-        void operator()(const SetResolutionScale& e) {
-            require(std::isfinite(e.scale) && e.scale >= 0.05 && e.scale <= 2.0, "resolution scale must be in [0.05, 2]");
-            v.settings_.resolutionScale = e.scale;
-        }
-        void operator()(const SetLight& e) {
-            require(e.index >= 0 && e.index < int(s.lights.size()), "no such light");
-            require(finite(e.direction) && glm::length(e.direction) > 1e-9, "light direction must be non-zero");
-            require(finite(e.irradiance) && glm::all(glm::greaterThanEqual(e.irradiance, glm::dvec3(0.0))),
-                    "irradiance must be >= 0");
-            Light& l = s.lights[std::size_t(e.index)];
-            glm::dvec3 d = glm::normalize(e.direction);
-            if (e.frame != l.frame) {
-                // Keep the direction the light has on screen now: convert it to the new frame.
-                const Basis b = basisOf(v.camera_.camera());
-                if (e.frame == LightFrame::World)
-                    d = glm::normalize(b.right * d.x + b.up * d.y + b.forward * d.z);
-                else
-                    d = glm::normalize(glm::dvec3(glm::dot(d, b.right), glm::dot(d, b.up), glm::dot(d, b.forward)));
-            }
-            l.direction = d;
-            l.irradiance = e.irradiance;
-            l.frame = e.frame;
-        }
-        void operator()(const SetClip& e) {
-            require(finite(e.clip.normal) && glm::length(e.clip.normal) > 1e-9, "clip normal must be non-zero");
-            require(std::isfinite(e.clip.offset), "clip offset must be finite");
-            v.clip_ = e.clip;
-            v.clip_.normal = glm::normalize(e.clip.normal);
-        }
-        void operator()(const Orbit& e) {
-            v.camera_.yaw = std::remainder(v.camera_.yaw + e.dYaw, 2.0 * M_PI);
-            v.camera_.pitch = std::clamp(v.camera_.pitch + e.dPitch, -kMaxPitch, kMaxPitch);
-            v.cameraMoved_ = true;
-        }
-        void operator()(const Pan& e) {
+// Applies one edit to the state it holds; throws std::invalid_argument for an edit the scene
+// language would reject (apply() then puts the state back).
+struct ViewState::Editor {
+    ViewState& v;
+    Scene& s;
+    void operator()(const SetMaterial& e) {
+        require(e.index >= 0 && e.index < int(s.materials.size()), "no such material");
+        checkMaterial(e.material);
+        Material m = e.material;
+        m.transparent = s.materials[std::size_t(e.index)].transparent;  // a kind never changes
+        m.name = s.materials[std::size_t(e.index)].name;
+        m.loc = s.materials[std::size_t(e.index)].loc;
+        s.materials[std::size_t(e.index)] = m;
+    }
+    void operator()(const SetPerturbation& e) {
+        require(e.object >= 0 && e.object < int(s.objects.size()), "no such object");
+        Shape* shape = findShape(s.objects[std::size_t(e.object)].root, e.shape);
+        require(shape != nullptr, "no such shape");
+        require(e.perturbation >= 0 && e.perturbation < int(shape->perturbations.size()), "no such perturbation");
+        require(std::isfinite(e.factor) && std::abs(e.factor) <= kMaxMagnitude, "factor must be finite");
+        Perturbation& p = shape->perturbations[std::size_t(e.perturbation)];
+        // A bounded shape's box holds only where no perturbation is positive; a factor that
+        // turns positive may grow the shape past it, so the box is dropped (the scene bounds
+        // then clip), never enlarged by guesswork.
+        if (e.factor > 0.0 && p.factor <= 0.0) shape->bounded = false;
+        p.factor = e.factor;
+    }
+    void operator()(const SetSlices& e) {
+        require(e.slices >= 1 && e.slices <= kMaxSlices, fmt::format("slices must be in [1, {}]", kMaxSlices));
+        s.render.slices = e.slices;
+    }
+    void operator()(const SetFilter& e) {
+        require(std::isfinite(e.filter) && e.filter >= 0.0 && e.filter <= kMaxFilter,
+                fmt::format("filter must be in [0, {}]", kMaxFilter));
+        s.render.filter = e.filter;
+    }
+    void operator()(const SetLightScale& e) {
+        require(std::isfinite(e.lightScale) && e.lightScale > 0.0 && e.lightScale <= kMaxLightScale,
+                fmt::format("light scale must be in (0, {}]", kMaxLightScale));
+        s.render.lightScale = e.lightScale;
+    }
+    void operator()(const SetResolutionScale& e) {
+        require(std::isfinite(e.scale) && e.scale >= 0.05 && e.scale <= 2.0, "resolution scale must be in [0.05, 2]");
+        v.settings_.resolutionScale = e.scale;
+    }
+    void operator()(const SetLight& e) {
+        require(e.index >= 0 && e.index < int(s.lights.size()), "no such light");
+        require(finite(e.direction) && glm::length(e.direction) > 1e-9, "light direction must be non-zero");
+        require(finite(e.irradiance) && glm::all(glm::greaterThanEqual(e.irradiance, glm::dvec3(0.0))),
+                "irradiance must be >= 0");
+        Light& l = s.lights[std::size_t(e.index)];
+        glm::dvec3 d = glm::normalize(e.direction);
+        if (e.frame != l.frame) {
+            // Keep the direction the light has on screen now: convert it to the new frame.
             const Basis b = basisOf(v.camera_.camera());
-            const double extent = 2.0 * v.camera_.distance * std::tan(glm::radians(v.camera_.fov) * 0.5);
-            v.camera_.target += (-e.dx * b.right + e.dy * b.up) * extent;
-            v.cameraMoved_ = true;
+            if (e.frame == LightFrame::World)
+                d = glm::normalize(b.right * d.x + b.up * d.y + b.forward * d.z);
+            else
+                d = glm::normalize(glm::dvec3(glm::dot(d, b.right), glm::dot(d, b.up), glm::dot(d, b.forward)));
         }
-        void operator()(const Zoom& e) {
-            require(std::isfinite(e.factor) && e.factor > 0.0, "zoom factor must be > 0");
-            v.camera_.distance = std::clamp(v.camera_.distance * e.factor, 1e-2, 1e3);
-            v.cameraMoved_ = true;
-        }
-        void operator()(const ResetCamera&) {
-            v.camera_ = v.fileCamera_;
-            v.cameraMoved_ = false;
-        }
-        void operator()(const SetViewSettings& e) {
-            const ViewSettings& n = e.settings;
-            require(n.resolutionScale >= 0.05 && n.resolutionScale <= 2.0, "resolution scale must be in [0.05, 2]");
-            require(n.refineLevels >= 0 && n.refineLevels <= 4, "refine levels must be in [0, 4]");
-            require(n.movingScale > 0.0 && n.movingScale <= 1.0, "moving scale must be in (0, 1]");
-            require(n.targetFps > 0.0 && n.exposure > 0.0, "target fps and exposure must be > 0");
-            v.settings_ = n;
-        }
-    };
+        l.direction = d;
+        l.irradiance = e.irradiance;
+        l.frame = e.frame;
+    }
+    void operator()(const SetClip& e) {
+        require(finite(e.clip.normal) && glm::length(e.clip.normal) > 1e-9, "clip normal must be non-zero");
+        require(std::isfinite(e.clip.offset), "clip offset must be finite");
+        v.clip_ = e.clip;
+        v.clip_.normal = glm::normalize(e.clip.normal);
+    }
+    void operator()(const Orbit& e) {
+        v.camera_.yaw = std::remainder(v.camera_.yaw + e.dYaw, 2.0 * M_PI);
+        v.camera_.pitch = std::clamp(v.camera_.pitch + e.dPitch, -kMaxPitch, kMaxPitch);
+        v.cameraMoved_ = true;
+    }
+    void operator()(const Pan& e) {
+        const Basis b = basisOf(v.camera_.camera());
+        const double extent = 2.0 * v.camera_.distance * std::tan(glm::radians(v.camera_.fov) * 0.5);
+        v.camera_.target += (-e.dx * b.right + e.dy * b.up) * extent;
+        v.cameraMoved_ = true;
+    }
+    void operator()(const Zoom& e) {
+        require(std::isfinite(e.factor) && e.factor > 0.0, "zoom factor must be > 0");
+        v.camera_.distance = std::clamp(v.camera_.distance * e.factor, 1e-2, 1e3);
+        v.cameraMoved_ = true;
+    }
+    void operator()(const ResetCamera&) {
+        v.camera_ = v.fileCamera_;
+        v.cameraMoved_ = false;
+    }
+    void operator()(const SetViewSettings& e) {
+        const ViewSettings& n = e.settings;
+        require(n.resolutionScale >= 0.05 && n.resolutionScale <= 2.0, "resolution scale must be in [0.05, 2]");
+        require(n.refineLevels >= 0 && n.refineLevels <= 4, "refine levels must be in [0, 4]");
+        require(n.movingScale > 0.0 && n.movingScale <= 1.0, "moving scale must be in (0, 1]");
+        require(n.targetFps > 0.0 && n.exposure > 0.0, "target fps and exposure must be > 0");
+        v.settings_ = n;
+    }
+};
+
+void ViewState::apply(const Edit& edit) {
     // Edits are checked before anything changes: a throwing visitor leaves a copy behind.
     ViewState before = *this;
     try {
-        std::visit(Visitor{*this, s}, edit);
+        std::visit(Editor{*this, scene_}, edit);
     } catch (...) {
         *this = std::move(before);
         throw;

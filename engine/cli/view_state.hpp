@@ -101,6 +101,8 @@ public:
     Scene frameScene(int width, int height, int slices) const;
 
 private:
+    struct Editor;  // the visitor apply() sends an edit to
+
     Scene scene_;
     OrbitCamera camera_;
     OrbitCamera fileCamera_;
