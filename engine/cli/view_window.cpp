@@ -51,6 +51,114 @@ void imageBarrier(VkCommandBuffer cb, VkImage image, VkImageLayout from, VkImage
     vkCmdPipelineBarrier2(cb, &dep);
 }
 
+// After a copy into `buffer`: makes it visible to the host.
+void hostReadBarrier(VkCommandBuffer cb, VkBuffer buffer) {
+    auto mb = make<VkBufferMemoryBarrier2>(VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER_2);
+    mb.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
+    mb.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
+    mb.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
+    mb.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
+    mb.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    mb.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    mb.buffer = buffer;
+    mb.size = VK_WHOLE_SIZE;
+    auto dep = make<VkDependencyInfo>(VK_STRUCTURE_TYPE_DEPENDENCY_INFO);
+    dep.bufferMemoryBarrierCount = 1;
+    dep.pBufferMemoryBarriers = &mb;
+    vkCmdPipelineBarrier2(cb, &dep);
+}
+
+void beginOneTimeCommands(VkCommandBuffer cb) {
+    VK_CHECK(vkResetCommandBuffer(cb, 0));
+    auto begin = make<VkCommandBufferBeginInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO);
+    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    VK_CHECK(vkBeginCommandBuffer(cb, &begin));
+}
+
+// The panel's render pass: draws over what the copy left (load), stays a colour attachment
+// (the barriers after it move the image on to presentation or readback).
+VkRenderPass createPanelRenderPass(VkDevice device, VkFormat format) {
+    VkAttachmentDescription color{};
+    color.format = format;
+    color.samples = VK_SAMPLE_COUNT_1_BIT;
+    color.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    color.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+    color.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    color.initialLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    color.finalLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    VkAttachmentReference ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+    VkSubpassDescription subpass{};
+    subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+    subpass.colorAttachmentCount = 1;
+    subpass.pColorAttachments = &ref;
+    VkSubpassDependency deps[2]{};
+    deps[0].srcSubpass = VK_SUBPASS_EXTERNAL;
+    deps[0].dstSubpass = 0;
+    deps[0].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    deps[0].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    deps[0].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+    deps[0].dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+    deps[1].srcSubpass = 0;
+    deps[1].dstSubpass = VK_SUBPASS_EXTERNAL;
+    deps[1].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    deps[1].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    deps[1].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+    deps[1].dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+    auto rpInfo = make<VkRenderPassCreateInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO);
+    rpInfo.attachmentCount = 1;
+    rpInfo.pAttachments = &color;
+    rpInfo.subpassCount = 1;
+    rpInfo.pSubpasses = &subpass;
+    rpInfo.dependencyCount = 2;
+    rpInfo.pDependencies = deps;
+    VkRenderPass renderPass = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateRenderPass(device, &rpInfo, nullptr, &renderPass));
+    return renderPass;
+}
+
+VkDescriptorPool createImguiPool(VkDevice device) {
+    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16}};
+    auto dpInfo = make<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    dpInfo.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+    dpInfo.maxSets = 16;
+    dpInfo.poolSizeCount = 1;
+    dpInfo.pPoolSizes = sizes;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorPool(device, &dpInfo, nullptr, &pool));
+    return pool;
+}
+
+// Submits `cb`, waiting for `wait` at the copy stage; signals `signal` and `fence` when done.
+void submitCommands(VkQueue queue, VkCommandBuffer cb, VkSemaphore wait, VkSemaphore signal, VkFence fence) {
+    auto waitInfo = make<VkSemaphoreSubmitInfo>(VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO);
+    waitInfo.semaphore = wait;
+    waitInfo.stageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
+    auto signalInfo = make<VkSemaphoreSubmitInfo>(VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO);
+    signalInfo.semaphore = signal;
+    signalInfo.stageMask = VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT;
+    auto cbInfo = make<VkCommandBufferSubmitInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO);
+    cbInfo.commandBuffer = cb;
+    auto info = make<VkSubmitInfo2>(VK_STRUCTURE_TYPE_SUBMIT_INFO_2);
+    info.waitSemaphoreInfoCount = 1;
+    info.pWaitSemaphoreInfos = &waitInfo;
+    info.commandBufferInfoCount = 1;
+    info.pCommandBufferInfos = &cbInfo;
+    info.signalSemaphoreInfoCount = 1;
+    info.pSignalSemaphoreInfos = &signalInfo;
+    VK_CHECK(vkQueueSubmit2(queue, 1, &info, fence));
+}
+
+VkResult presentImage(VkQueue queue, VkSwapchainKHR swapchain, std::uint32_t index, VkSemaphore wait) {
+    auto presentInfo = make<VkPresentInfoKHR>(VK_STRUCTURE_TYPE_PRESENT_INFO_KHR);
+    presentInfo.waitSemaphoreCount = 1;
+    presentInfo.pWaitSemaphores = &wait;
+    presentInfo.swapchainCount = 1;
+    presentInfo.pSwapchains = &swapchain;
+    presentInfo.pImageIndices = &index;
+    return vkQueuePresentKHR(queue, &presentInfo);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -115,54 +223,12 @@ Presenter::Presenter(vk::Context& context, GLFWwindow* window) : context_(&conte
 
     createSwapchain();
 
-    // The panel's render pass: draws over what the copy left (load), stays a colour attachment
-    // (the barriers after it move the image on to presentation or readback).
-    VkAttachmentDescription color{};
-    color.format = format_;
-    color.samples = VK_SAMPLE_COUNT_1_BIT;
-    color.loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
-    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    color.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
-    color.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-    color.initialLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    color.finalLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    VkAttachmentReference ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
-    VkSubpassDescription subpass{};
-    subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
-    subpass.colorAttachmentCount = 1;
-    subpass.pColorAttachments = &ref;
-    VkSubpassDependency deps[2]{};
-    deps[0].srcSubpass = VK_SUBPASS_EXTERNAL;
-    deps[0].dstSubpass = 0;
-    deps[0].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
-    deps[0].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
-    deps[0].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-    deps[0].dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-    deps[1].srcSubpass = 0;
-    deps[1].dstSubpass = VK_SUBPASS_EXTERNAL;
-    deps[1].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
-    deps[1].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
-    deps[1].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-    deps[1].dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-    auto rpInfo = make<VkRenderPassCreateInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO);
-    rpInfo.attachmentCount = 1;
-    rpInfo.pAttachments = &color;
-    rpInfo.subpassCount = 1;
-    rpInfo.pSubpasses = &subpass;
-    rpInfo.dependencyCount = 2;
-    rpInfo.pDependencies = deps;
-    VK_CHECK(vkCreateRenderPass(device, &rpInfo, nullptr, &renderPass_));
+    renderPass_ = createPanelRenderPass(device, format_);
     // Framebuffers need the render pass; createSwapchain() made the views.
     destroySwapchain();
     createSwapchain();
 
-    VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16}};
-    auto dpInfo = make<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-    dpInfo.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
-    dpInfo.maxSets = 16;
-    dpInfo.poolSizeCount = 1;
-    dpInfo.pPoolSizes = sizes;
-    VK_CHECK(vkCreateDescriptorPool(device, &dpInfo, nullptr, &imguiPool_));
+    imguiPool_ = createImguiPool(device);
 
     // The backend is compiled with IMGUI_IMPL_VULKAN_NO_PROTOTYPES: it calls through pointers
     // loaded here (volk's globals and the backend's own would otherwise share names).
@@ -185,10 +251,7 @@ Presenter::Presenter(vk::Context& context, GLFWwindow* window) : context_(&conte
 
     // Font atlas upload.
     VK_CHECK(vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX));
-    VK_CHECK(vkResetCommandBuffer(commands_, 0));
-    auto begin = make<VkCommandBufferBeginInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO);
-    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    VK_CHECK(vkBeginCommandBuffer(commands_, &begin));
+    beginOneTimeCommands(commands_);
     ImGui_ImplVulkan_CreateFontsTexture(commands_);
     VK_CHECK(vkEndCommandBuffer(commands_));
     context.submitAndWait(commands_, fence_);
@@ -354,10 +417,7 @@ bool Presenter::present(const std::vector<std::uint8_t>& pixels, ImDrawData* ui,
     staging_.write(pixels.data(), bytes);
 
     VkImage image = images_[index];
-    VK_CHECK(vkResetCommandBuffer(commands_, 0));
-    auto begin = make<VkCommandBufferBeginInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO);
-    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    VK_CHECK(vkBeginCommandBuffer(commands_, &begin));
+    beginOneTimeCommands(commands_);
     // The acquire semaphore is waited for at the copy stage; the barrier chains to it.
     imageBarrier(commands_, image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                  VK_PIPELINE_STAGE_2_COPY_BIT, 0, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
@@ -383,19 +443,7 @@ bool Presenter::present(const std::vector<std::uint8_t>& pixels, ImDrawData* ui,
                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                      VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
         vkCmdCopyImageToBuffer(commands_, image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback_.get(), 1, &region);
-        auto mb = make<VkBufferMemoryBarrier2>(VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER_2);
-        mb.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-        mb.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
-        mb.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
-        mb.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
-        mb.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        mb.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        mb.buffer = readback_.get();
-        mb.size = VK_WHOLE_SIZE;
-        auto dep = make<VkDependencyInfo>(VK_STRUCTURE_TYPE_DEPENDENCY_INFO);
-        dep.bufferMemoryBarrierCount = 1;
-        dep.pBufferMemoryBarriers = &mb;
-        vkCmdPipelineBarrier2(commands_, &dep);
+        hostReadBarrier(commands_, readback_.get());
         imageBarrier(commands_, image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
                      VK_PIPELINE_STAGE_2_COPY_BIT, 0, VK_PIPELINE_STAGE_2_NONE, 0);
     } else {
@@ -405,30 +453,8 @@ bool Presenter::present(const std::vector<std::uint8_t>& pixels, ImDrawData* ui,
     }
     VK_CHECK(vkEndCommandBuffer(commands_));
 
-    auto wait = make<VkSemaphoreSubmitInfo>(VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO);
-    wait.semaphore = acquired_;
-    wait.stageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-    auto signal = make<VkSemaphoreSubmitInfo>(VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO);
-    signal.semaphore = renderDone_[index];
-    signal.stageMask = VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT;
-    auto cb = make<VkCommandBufferSubmitInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO);
-    cb.commandBuffer = commands_;
-    auto submit = make<VkSubmitInfo2>(VK_STRUCTURE_TYPE_SUBMIT_INFO_2);
-    submit.waitSemaphoreInfoCount = 1;
-    submit.pWaitSemaphoreInfos = &wait;
-    submit.commandBufferInfoCount = 1;
-    submit.pCommandBufferInfos = &cb;
-    submit.signalSemaphoreInfoCount = 1;
-    submit.pSignalSemaphoreInfos = &signal;
-    VK_CHECK(vkQueueSubmit2(context_->queue(), 1, &submit, fence_));
-
-    auto presentInfo = make<VkPresentInfoKHR>(VK_STRUCTURE_TYPE_PRESENT_INFO_KHR);
-    presentInfo.waitSemaphoreCount = 1;
-    presentInfo.pWaitSemaphores = &renderDone_[index];
-    presentInfo.swapchainCount = 1;
-    presentInfo.pSwapchains = &swapchain_;
-    presentInfo.pImageIndices = &index;
-    r = vkQueuePresentKHR(context_->queue(), &presentInfo);
+    submitCommands(context_->queue(), commands_, acquired_, renderDone_[index], fence_);
+    r = presentImage(context_->queue(), swapchain_, index, renderDone_[index]);
 
     if (capture) {
         VK_CHECK(vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX));
