@@ -366,7 +366,8 @@ std::string slicesLines(const std::vector<Row>& rows, const std::string& scene, 
     return errors + "\n" + times + " |\n";
 }
 
-std::string slicesTable(const std::vector<Row>& rows, const std::vector<std::string>& scenes, const Settings& settings) {
+std::string slicesTable(const std::vector<Row>& rows, const std::vector<std::string>& scenes,
+                        const Settings& settings) {
     std::string md = "## Error with slices (RMSE; wall time below)\n\n";
     md += "| scene | size |";
     for (int s : settings.slices) md += fmt::format(" {} |", s);
@@ -598,8 +599,8 @@ struct Measurer {
         std::vector<Converged> converged;
         for (std::size_t k = 0; k < settings.sizes.size(); ++k) {
             const Size size = settings.sizes[k];
-            converged.push_back(
-                convergedReference(reference, sized(in.scene, size, std::nullopt), in.hash, size, spp, outDir / "cache"));
+            converged.push_back(convergedReference(reference, sized(in.scene, size, std::nullopt), in.hash, size, spp,
+                                                   outDir / "cache"));
             const Converged& c = converged.back();
             if (!quiet)
                 fmt::print("{} reference {} {} spp: {} ({})\n", in.name, size.str(), spp, fmtSeconds(c.seconds),
