@@ -84,12 +84,21 @@ Stat stat(std::vector<double> v) {
 
 struct Samples {
     std::vector<double> light, view, gpu, wall;
+    std::vector<std::vector<double>> sections;  // per named section of the sweep (RenderResult::sections)
+};
+
+// One named section of the sweep: its GPU time over the runs and its dispatches in one run.
+struct SectionRow {
+    std::string name;
+    Stat ms;
+    std::uint64_t dispatches = 0;
 };
 
 struct Row {
     std::string scene, mode, features, specialization;
     int width = 0, height = 0, slices = 0, lights = 0, firstPlane = 0, lastPlane = 0, runs = 0, warmup = 0;
     Stat light, view, gpu, wall;
+    std::vector<SectionRow> sections;
     double nsPerPixelPlane = -1.0;  // GPU total / (pixels x slices)
     std::optional<double> ratio;    // general / specialized, on both rows of a comparison
     Stat probe;                     // --probe: the floor kernel's GPU time
@@ -220,6 +229,9 @@ bool timeModes(Renderer& renderer, const Scene& scene, const Size& size, const B
                 if (r.lightMs >= 0.0) m.samples.light.push_back(r.lightMs);
                 if (r.viewMs >= 0.0) m.samples.view.push_back(r.viewMs);
                 if (r.gpuMs >= 0.0) m.samples.gpu.push_back(r.gpuMs);
+                m.samples.sections.resize(r.sections.size());
+                for (std::size_t i = 0; i < r.sections.size(); ++i)
+                    if (r.sections[i].ms >= 0.0) m.samples.sections[i].push_back(r.sections[i].ms);
                 m.samples.wall.push_back(r.wallMs);
             }
             m.last = std::move(r);
@@ -247,6 +259,10 @@ Row rowOf(const Mode& m, const Scene& scene, const Size& size, const BenchCliOpt
     row.view = stat(m.samples.view);
     row.gpu = stat(m.samples.gpu);
     row.wall = stat(m.samples.wall);
+    for (std::size_t i = 0; i < m.last.sections.size(); ++i)
+        row.sections.push_back({m.last.sections[i].name,
+                                stat(i < m.samples.sections.size() ? m.samples.sections[i] : std::vector<double>{}),
+                                m.last.sections[i].dispatches});
     const double t = row.gpu.median >= 0.0 ? row.gpu.median : row.wall.median;
     row.nsPerPixelPlane = t * 1e6 / (double(size.width) * size.height * std::max(1, row.slices));
     row.probe = stat(probeMs);
@@ -279,6 +295,11 @@ void printRow(const Row& row) {
                row.lastPlane,
                row.ratio && row.mode == "specialized" ? fmt::format(" | ratio general/specialized {:.2f}", *row.ratio)
                                                       : std::string());
+    std::string sections;
+    for (const SectionRow& sec : row.sections)
+        sections += fmt::format("{}{} {} ({} dispatches)", sections.empty() ? "" : " | ", sec.name, ms(sec.ms),
+                                sec.dispatches);
+    if (!sections.empty()) fmt::print("  sections: {}\n", sections);
     if (row.probeRatio)
         fmt::print("  floor (--probe): {} ms, {:.1f} ns/pixel/plane; the sweep is {:.1f}x the floor\n", ms(row.probe),
                    row.probe.median * 1e6 / (double(row.width) * row.height * std::max(1, row.slices)),
@@ -303,6 +324,9 @@ void writeJson(const std::string& path, const vk::DeviceInfo& device, const Benc
                             {"light_ms", toJson(r.light)}, {"view_ms", toJson(r.view)},
                             {"gpu_ms", toJson(r.gpu)},     {"wall_ms", toJson(r.wall)},
                             {"ns_per_pixel_plane", r.nsPerPixelPlane}};
+        o["sections"] = nlohmann::json::array();
+        for (const SectionRow& sec : r.sections)
+            o["sections"].push_back({{"name", sec.name}, {"ms", toJson(sec.ms)}, {"dispatches", sec.dispatches}});
         if (r.ratio) o["ratio"] = *r.ratio;
         if (r.probeRatio) {
             o["probe_ms"] = toJson(r.probe);
