@@ -6,6 +6,9 @@
 #define CAUSTICA_SCENE_GLSL
 
 #include "caustica_shared.h"
+// The functions the C++ engine runs too: quadrics, perturbations and the postfix programs'
+// operations (quadricEval, addPerturbation, csgCombine).
+#include "caustica_field.h"
 
 #ifdef CAUSTICA_SCENE_UBO  // the sweep's frame is a uniform buffer (see below)
 layout(std140, set = 0, binding = BINDING_FRAME) uniform FrameUniforms { FrameParams frame; };
@@ -69,12 +72,6 @@ layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 // ---------------------------------------------------------------------------------------------
 // Functions: value and analytic gradient packed as vec4(grad.xyz, value).
 
-vec4 quadricEval(mat4 q, vec3 p) {
-    vec4 h = vec4(p, 1.0);
-    vec4 qh = q * h;  // q is symmetric, so grad F = 2 (q h).xyz
-    return vec4(2.0 * qh.xyz, dot(h, qh));
-}
-
 // F' = F + sum f_i R_i, R_i = Q_i^3 where Q_i >= 0 (C^2, grad R = 3 Q^2 grad Q).
 vec4 shapeEval(uint s, vec3 p) {
     uvec4 info = shapeInfo(s);
@@ -82,11 +79,7 @@ vec4 shapeEval(uint s, vec3 p) {
     if (MAX_PERTURBATIONS == 0u) return f;  // specialized: the loop is compiled out
     for (uint i = 0u; i < min(info.y, MAX_PERTURBATIONS); ++i) {
         uint k = info.x + i;
-        vec4 q = quadricEval(perturbationQ(k), p);
-        if (q.w > 0.0) {
-            float q2 = q.w * q.w;
-            f += perturbationFactor(k).x * vec4(3.0 * q2 * q.xyz, q2 * q.w);
-        }
+        f = addPerturbation(f, perturbationQ(k), perturbationFactor(k).x, p);
     }
     return f;
 }
@@ -105,11 +98,7 @@ vec4 objectEval(uint o, vec3 p) {
             stack[sp++] = shapeEval(code.y, p);
         } else {
             vec4 b = stack[--sp];
-            vec4 a = stack[sp - 1];
-            if (code.x == NODE_UNION) a = a.w >= b.w ? a : b;
-            else if (code.x == NODE_INTERSECT) a = a.w <= b.w ? a : b;
-            else a = a.w <= -b.w ? a : -b;
-            stack[sp - 1] = a;
+            stack[sp - 1] = csgCombine(code.x, stack[sp - 1], b);
         }
     }
     return stack[0];

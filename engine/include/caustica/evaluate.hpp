@@ -1,5 +1,6 @@
-// CPU evaluation of the packed object trees: the same arithmetic as glsl/sweep.glsl, in double
-// precision. Used by tests and by tools that need F' off the GPU.
+// CPU evaluation of the packed object trees: the functions of glsl/caustica_field.h that the
+// shaders run (glsl/scene.glsl), compiled here in double precision. Used by tests and by tools
+// that need F' off the GPU.
 #pragma once
 
 #include <glm/glm.hpp>
