@@ -1,6 +1,6 @@
 // The prelude of the math that the C++ engine and the GLSL shaders compile from one source
-// (caustica_field.h). Those functions are written in the subset both languages share, with the
-// scalar and vector types spelled real, real3, real4 and realmat4:
+// (caustica_field.h, caustica_shading.h). Those functions are written in the subset both
+// languages share, with the scalar and vector types spelled real, real3, real4 and realmat4:
 //
 //   GLSL: float, vec3, vec4, mat4 (the shaders' precision; the built-ins are GLSL's own).
 //   C++:  double, glm::dvec3, glm::dvec4, glm::dmat4, so that the CPU forms are the references
@@ -11,10 +11,10 @@
 // out/inout parameters (each function returns its result) and no GLSL-only built-ins. A literal
 // such as 0.5 is a float in GLSL and a double in C++, as each needs.
 //
-// In C++ each shared header puts its functions into a namespace of its own (caustica::field),
-// opened by CAUSTICA_SHARED_BEGIN, that sees caustica::math's types and built-ins, and marks
-// each function CAUSTICA_SHARED_FN (inline: a header's definitions); in GLSL the macros are
-// empty and the functions are global, as the shaders call them.
+// In C++ each shared header puts its functions into a namespace of its own (caustica::field,
+// caustica::shading), opened by CAUSTICA_SHARED_BEGIN, that sees caustica::math's types and
+// built-ins, and marks each function CAUSTICA_SHARED_FN (inline: a header's definitions); in
+// GLSL the macros are empty and the functions are global, as the shaders call them.
 #ifndef CAUSTICA_MATH_H
 #define CAUSTICA_MATH_H
 

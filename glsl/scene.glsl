@@ -7,8 +7,10 @@
 
 #include "caustica_shared.h"
 // The functions the C++ engine runs too: quadrics, perturbations and the postfix programs'
-// operations (quadricEval, addPerturbation, csgCombine).
+// operations (quadricEval, addPerturbation, csgCombine), Fresnel and the BRDFs
+// (fresnelDielectric, ggx, smithG1, cookTorrance, schlickZ, receiverBrdfCos) and PI.
 #include "caustica_field.h"
+#include "caustica_shading.h"
 
 #ifdef CAUSTICA_SCENE_UBO  // the sweep's frame is a uniform buffer (see below)
 layout(std140, set = 0, binding = BINDING_FRAME) uniform FrameUniforms { FrameParams frame; };
@@ -58,8 +60,6 @@ vec4 materialAbsorption(uint i) { return materials[i].absorption; }
 vec4 materialAlbedo(uint i) { return materials[i].albedo; }
 vec4 materialSurface(uint i) { return materials[i].surface; }
 #endif
-
-const float PI = 3.14159265358979;
 
 // Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
 // pipeline built without constants (the reference shaders, the general sweep) handles any scene.
@@ -168,59 +168,6 @@ vec4 indexField(vec3 p, float width) {
         field.w = mix(field.w, nO, t);
     }
     return field;
-}
-
-// Unpolarised Fresnel reflectance of a dielectric interface (1 at total internal reflection).
-float fresnelDielectric(float cosI, float etaI, float etaT) {
-    cosI = clamp(cosI, 0.0, 1.0);
-    float sinT2 = (etaI / etaT) * (etaI / etaT) * (1.0 - cosI * cosI);
-    if (sinT2 >= 1.0) return 1.0;
-    float cosT = sqrt(1.0 - sinT2);
-    float rs = (etaI * cosI - etaT * cosT) / (etaI * cosI + etaT * cosT);
-    float rp = (etaT * cosI - etaI * cosT) / (etaT * cosI + etaI * cosT);
-    return 0.5 * (rs * rs + rp * rp);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Shading.
-
-// GGX (Trowbridge-Reitz) distribution, alpha = roughness.
-float ggx(float nh, float alpha) {
-    float a2 = alpha * alpha;
-    float d = nh * nh * (a2 - 1.0) + 1.0;
-    return a2 / (PI * d * d);
-}
-
-// Smith-Schlick masking for GGX.
-float smithG1(float nx, float alpha) {
-    float k = alpha * 0.5;
-    return nx / (nx * (1.0 - k) + k);
-}
-
-// Cook-Torrance specular BRDF of a dielectric interface (times cos), without the light.
-float cookTorrance(vec3 n, vec3 v, vec3 l, float alpha, float etaI, float etaT) {
-    float nl = dot(n, l), nv = dot(n, v);
-    if (nl <= 0.0 || nv <= 0.0) return 0.0;
-    vec3 h = normalize(l + v);
-    float f = fresnelDielectric(dot(v, h), etaI, etaT);
-    alpha = max(alpha, 1e-3);
-    return f * ggx(max(dot(n, h), 0.0), alpha) * smithG1(nl, alpha) * smithG1(nv, alpha) / (4.0 * nv);
-}
-
-// Schlick's distribution Z(t) = r / (pi (1 + r t^2 - t^2)^2): r = 1 uniform, r -> 0 a mirror.
-float schlickZ(float t, float r) {
-    float d = 1.0 + r * t * t - t * t;
-    return r / (PI * d * d);
-}
-
-// Receiver: albedo * [ s/pi + (1 - s) Z(n.h; s) G / (4 n.l n.v) ] times n.l, s = Schlick parameter.
-vec3 receiverBrdfCos(vec3 albedo, float s, vec3 n, vec3 v, vec3 l) {
-    float nl = dot(n, l), nv = dot(n, v);
-    if (nl <= 0.0 || nv <= 0.0) return vec3(0.0);
-    vec3 h = normalize(l + v);
-    float r = max(s, 1e-3);
-    float glossy = schlickZ(max(dot(n, h), 0.0), r) * smithG1(nl, r) * smithG1(nv, r) / (4.0 * nl * nv);
-    return albedo * (s / PI + (1.0 - s) * glossy) * nl;
 }
 
 #endif
