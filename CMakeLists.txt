@@ -29,6 +29,7 @@ find_package(Vulkan REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OpenImageIO REQUIRED IMPORTED_TARGET OpenImageIO)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+include(${PROJECT_SOURCE_DIR}/cmake/CausticaShaders.cmake)
 
 add_compile_definitions(CAUSTICA_VERSION="${PROJECT_VERSION}")
 

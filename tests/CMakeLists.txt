@@ -2,6 +2,17 @@
 # layer on (the fixtures in vk_test.hpp fail a test on any validation message).
 file(GLOB CAUSTICA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(caustica_tests ${CAUSTICA_TEST_SOURCES})
+
+# The shaders only the tests run (tests/shaders/*.comp), compiled as the engine's are, into
+# <caustica/test_shaders/NAME.h>; they may include the engine's (glsl/).
+set(CAUSTICA_TEST_SHADER_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+file(GLOB CAUSTICA_TEST_SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
+caustica_compile_shaders(caustica_test_shaders
+  OUTPUT_DIR ${CAUSTICA_TEST_SHADER_DIR}/caustica/test_shaders
+  SOURCES ${CAUSTICA_TEST_SHADER_SOURCES}
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl)
+add_dependencies(caustica_tests caustica_test_shaders)
+target_include_directories(caustica_tests PRIVATE ${CAUSTICA_TEST_SHADER_DIR})
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(caustica_tests PRIVATE caustica_engine GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(caustica_tests PRIVATE

@@ -17,7 +17,7 @@
 #include <caustica/renderer.hpp>
 #include <caustica/vk/commands.hpp>
 #include <caustica/vk/pipeline.hpp>
-#include <caustica/shaders/selftest_fill.h>
+#include <caustica/test_shaders/selftest_fill.h>
 #include <caustica_shared.h>
 
 #include "vk_test.hpp"
@@ -114,7 +114,7 @@ TEST_F(VulkanTest, UnknownDeviceNameListsTheDevices) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Dispatch and readback with glsl/selftest_fill.comp
+// Dispatch and readback with tests/shaders/selftest_fill.comp
 
 struct FillRig {
     static constexpr std::uint32_t W = 13, H = 7, Layers = 4;  // not multiples of the workgroup

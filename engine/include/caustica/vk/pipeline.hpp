@@ -19,7 +19,8 @@ struct ShaderCode {
     std::span<const std::uint32_t> words;
 };
 
-// ShaderCode for the shader glsl/NAME.comp; needs #include <caustica/shaders/NAME.h>.
+// ShaderCode for the shader glsl/NAME.comp; needs #include <caustica/shaders/NAME.h> (a test's
+// shader tests/shaders/NAME.comp: <caustica/test_shaders/NAME.h>).
 #define CAUSTICA_SHADER(NAME) \
     ::caustica::vk::ShaderCode { #NAME, std::span<const std::uint32_t>(spirv_##NAME) }
 
