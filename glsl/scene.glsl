@@ -6,6 +6,11 @@
 #define CAUSTICA_SCENE_GLSL
 
 #include "caustica_shared.h"
+// The functions the C++ engine runs too: quadrics, perturbations and the postfix programs'
+// operations (quadricEval, addPerturbation, csgCombine), Fresnel and the BRDFs
+// (fresnelDielectric, ggx, smithG1, cookTorrance, schlickZ, receiverBrdfCos) and PI.
+#include "caustica_field.h"
+#include "caustica_shading.h"
 
 #ifdef CAUSTICA_SCENE_UBO  // the sweep's frame is a uniform buffer (see below)
 layout(std140, set = 0, binding = BINDING_FRAME) uniform FrameUniforms { FrameParams frame; };
@@ -56,8 +61,6 @@ vec4 materialAlbedo(uint i) { return materials[i].albedo; }
 vec4 materialSurface(uint i) { return materials[i].surface; }
 #endif
 
-const float PI = 3.14159265358979;
-
 // Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
 // pipeline built without constants (the reference shaders, the general sweep) handles any scene.
 layout(constant_id = SPEC_MAX_PERTURBATIONS) const uint MAX_PERTURBATIONS = 0xFFFFFFFFu;
@@ -69,12 +72,6 @@ layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 // ---------------------------------------------------------------------------------------------
 // Functions: value and analytic gradient packed as vec4(grad.xyz, value).
 
-vec4 quadricEval(mat4 q, vec3 p) {
-    vec4 h = vec4(p, 1.0);
-    vec4 qh = q * h;  // q is symmetric, so grad F = 2 (q h).xyz
-    return vec4(2.0 * qh.xyz, dot(h, qh));
-}
-
 // F' = F + sum f_i R_i, R_i = Q_i^3 where Q_i >= 0 (C^2, grad R = 3 Q^2 grad Q).
 vec4 shapeEval(uint s, vec3 p) {
     uvec4 info = shapeInfo(s);
@@ -82,11 +79,7 @@ vec4 shapeEval(uint s, vec3 p) {
     if (MAX_PERTURBATIONS == 0u) return f;  // specialized: the loop is compiled out
     for (uint i = 0u; i < min(info.y, MAX_PERTURBATIONS); ++i) {
         uint k = info.x + i;
-        vec4 q = quadricEval(perturbationQ(k), p);
-        if (q.w > 0.0) {
-            float q2 = q.w * q.w;
-            f += perturbationFactor(k).x * vec4(3.0 * q2 * q.xyz, q2 * q.w);
-        }
+        f = addPerturbation(f, perturbationQ(k), perturbationFactor(k).x, p);
     }
     return f;
 }
@@ -105,11 +98,7 @@ vec4 objectEval(uint o, vec3 p) {
             stack[sp++] = shapeEval(code.y, p);
         } else {
             vec4 b = stack[--sp];
-            vec4 a = stack[sp - 1];
-            if (code.x == NODE_UNION) a = a.w >= b.w ? a : b;
-            else if (code.x == NODE_INTERSECT) a = a.w <= b.w ? a : b;
-            else a = a.w <= -b.w ? a : -b;
-            stack[sp - 1] = a;
+            stack[sp - 1] = csgCombine(code.x, stack[sp - 1], b);
         }
     }
     return stack[0];
@@ -179,59 +168,6 @@ vec4 indexField(vec3 p, float width) {
         field.w = mix(field.w, nO, t);
     }
     return field;
-}
-
-// Unpolarised Fresnel reflectance of a dielectric interface (1 at total internal reflection).
-float fresnelDielectric(float cosI, float etaI, float etaT) {
-    cosI = clamp(cosI, 0.0, 1.0);
-    float sinT2 = (etaI / etaT) * (etaI / etaT) * (1.0 - cosI * cosI);
-    if (sinT2 >= 1.0) return 1.0;
-    float cosT = sqrt(1.0 - sinT2);
-    float rs = (etaI * cosI - etaT * cosT) / (etaI * cosI + etaT * cosT);
-    float rp = (etaT * cosI - etaI * cosT) / (etaT * cosI + etaI * cosT);
-    return 0.5 * (rs * rs + rp * rp);
-}
-
-// ---------------------------------------------------------------------------------------------
-// Shading.
-
-// GGX (Trowbridge-Reitz) distribution, alpha = roughness.
-float ggx(float nh, float alpha) {
-    float a2 = alpha * alpha;
-    float d = nh * nh * (a2 - 1.0) + 1.0;
-    return a2 / (PI * d * d);
-}
-
-// Smith-Schlick masking for GGX.
-float smithG1(float nx, float alpha) {
-    float k = alpha * 0.5;
-    return nx / (nx * (1.0 - k) + k);
-}
-
-// Cook-Torrance specular BRDF of a dielectric interface (times cos), without the light.
-float cookTorrance(vec3 n, vec3 v, vec3 l, float alpha, float etaI, float etaT) {
-    float nl = dot(n, l), nv = dot(n, v);
-    if (nl <= 0.0 || nv <= 0.0) return 0.0;
-    vec3 h = normalize(l + v);
-    float f = fresnelDielectric(dot(v, h), etaI, etaT);
-    alpha = max(alpha, 1e-3);
-    return f * ggx(max(dot(n, h), 0.0), alpha) * smithG1(nl, alpha) * smithG1(nv, alpha) / (4.0 * nv);
-}
-
-// Schlick's distribution Z(t) = r / (pi (1 + r t^2 - t^2)^2): r = 1 uniform, r -> 0 a mirror.
-float schlickZ(float t, float r) {
-    float d = 1.0 + r * t * t - t * t;
-    return r / (PI * d * d);
-}
-
-// Receiver: albedo * [ s/pi + (1 - s) Z(n.h; s) G / (4 n.l n.v) ] times n.l, s = Schlick parameter.
-vec3 receiverBrdfCos(vec3 albedo, float s, vec3 n, vec3 v, vec3 l) {
-    float nl = dot(n, l), nv = dot(n, v);
-    if (nl <= 0.0 || nv <= 0.0) return vec3(0.0);
-    vec3 h = normalize(l + v);
-    float r = max(s, 1e-3);
-    float glossy = schlickZ(max(dot(n, h), 0.0), r) * smithG1(nl, r) * smithG1(nv, r) / (4.0 * nl * nv);
-    return albedo * (s / PI + (1.0 - s) * glossy) * nl;
 }
 
 #endif
