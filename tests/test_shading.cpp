@@ -17,6 +17,7 @@
 #include <fmt/format.h>
 #include <glm/glm.hpp>
 
+#include <caustica/bindings.hpp>
 #include <caustica/vk/commands.hpp>
 #include <caustica/vk/pipeline.hpp>
 #include <caustica/test_shaders/shading_probe.h>
@@ -316,7 +317,7 @@ TEST_F(VulkanTest, ShadingModelsOnTheDeviceMatchTheirDoublePrecisionForms) {
     constexpr int kSamples = 8192;
     const std::vector<ProbeInput> inputs = probeInputs(kSamples);
 
-    vk::SweepLayout layout(context());
+    SweepLayout layout(context());
     vk::PipelineCache cache(context(), layout.pipelineLayout());
     vk::CommandStream stream(context(), "shading probe commands");
     const VkBufferUsageFlags usage =
