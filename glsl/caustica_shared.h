@@ -1,14 +1,18 @@
 // Structs, binding numbers and sizes shared by the C++ engine and the GLSL shaders.
-// All storage buffers use std430; every member is a vec4/mat4/uvec4 so that the C++ and GLSL
-// layouts agree without padding rules (checked by static_assert below).
+// Storage buffers use std430 and uniform buffers std140. Every member is named for what it holds;
+// the structs keep C++ and GLSL layouts equal by starting every vec3/vec4/mat4 at a multiple of 16
+// bytes (a vec3 is followed by a float that shares its 16 bytes) and padding each struct to a
+// multiple of 16 (checked by the static_asserts below).
 #ifndef CAUSTICA_SHARED_H
 #define CAUSTICA_SHARED_H
 
 #ifdef __cplusplus
+#include <cstddef>
 #include <cstdint>
 #include <glm/glm.hpp>
 namespace caustica::gpu {
 using uint = std::uint32_t;
+using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using uvec4 = glm::uvec4;
 using mat4 = glm::mat4;
@@ -71,7 +75,7 @@ CAUSTICA_CONST LIGHT_RAY_VEC4S = 2;
 CAUSTICA_CONST MAX_SPLAT_RADIUS = 4;     // widest footprint of a light ray's splat, in texels either side
 // The forward transport also deposits each light ray's flux where it meets a receiver, per
 // receiver (opaque object) and light: LIGHT_FLUX_CHANNELS floats per texel of the light grid,
-// after the splat targets, for the first MAX_RECEIVER_SLOTS opaque objects (GpuObject.info.w).
+// after the splat targets, for the first MAX_RECEIVER_SLOTS opaque objects (GpuObject.receiverSlot).
 CAUSTICA_CONST MAX_RECEIVER_SLOTS = 8;
 
 // The view rays are traced through the whole sweep in one dispatch (view_trace.comp); where
@@ -144,33 +148,47 @@ CAUSTICA_CONST SWEEP_SOLVED_PERTURBATIONS = 4;
 
 struct GpuShape {
     mat4 q;
-    uvec4 info;  // x = first perturbation, y = count, z = shape kind, w = 0
+    uint firstPerturbation;
+    uint perturbationCount;
+    uint kind;  // dsl ShapeKind
+    uint pad0;
 };
 
 // f * R(x), R = Q^3 where Q >= 0.
 struct GpuPerturbation {
     mat4 q;
-    vec4 factor;  // x = form factor
+    float factor;  // the form factor f
+    float pad0, pad1, pad2;
 };
 
+// One instruction of an object's postfix program.
 struct GpuNode {
-    uvec4 code;  // x = opcode, y = argument (shape index), zw = 0
+    uint opcode;  // NODE_*
+    uint shape;   // NODE_SHAPE: the shape pushed
+    uint pad0, pad1;
 };
 
 struct GpuObject {
-    uvec4 info;     // x = first node, y = node count, z = material index, w = receiver slot + 1 (0: none)
-    vec4 boxMin;    // world-space box containing the object's inside (clipped by the bounds)
+    uint firstNode;
+    uint nodeCount;
+    uint material;
+    uint receiverSlot;  // the receiver's deposit slot + 1 (0: none)
+    vec4 boxMin;        // world-space box containing the object's inside (clipped by the bounds); w = 0
     vec4 boxMax;
 };
 
 struct GpuMaterial {
-    vec4 absorption;  // rgb per metre; w = ior (0 for an opaque receiver)
-    vec4 albedo;      // rgb; w = Schlick parameter (1 diffuse .. 0 mirror)
-    vec4 surface;     // x = Cook-Torrance roughness, yzw = 0
+    vec3 absorption;  // rgb per metre
+    float ior;        // 0 for an opaque receiver
+    vec3 albedo;      // rgb
+    float schlick;    // Schlick parameter (1 diffuse .. 0 mirror)
+    float roughness;  // Cook-Torrance roughness of a transparent surface
+    float pad0, pad1, pad2;
 };
 
 struct GpuLight {
-    vec4 direction;   // world space, unit, the direction of travel; w = 1: it deposits on receivers (render.deposits, kMinDepositTexels)
+    vec3 direction;   // world space, unit, the direction of travel
+    float deposits;   // 1: it deposits on receivers (render.deposits, kMinDepositTexels); 0: receivers look it up
     vec4 irradiance;  // rgb; w = 0
     // The light's grid: texel (u, v) of plane j lies at camera-space x, y = grid.xy + (u, v) *
     // texel + j * grid.zw. The shear grid.zw follows the light, so light that is not refracted
@@ -217,7 +235,12 @@ struct SweepPush {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(GpuShape) == 80);
+static_assert(sizeof(GpuShape) == 80 && offsetof(GpuShape, firstPerturbation) == 64);
+static_assert(offsetof(GpuPerturbation, factor) == 64);
+static_assert(offsetof(GpuObject, boxMin) == 16);
+static_assert(offsetof(GpuMaterial, ior) == 12 && offsetof(GpuMaterial, albedo) == 16 &&
+              offsetof(GpuMaterial, roughness) == 32);
+static_assert(offsetof(GpuLight, deposits) == 12 && offsetof(GpuLight, irradiance) == 16);
 static_assert(sizeof(GpuPerturbation) == 80);
 static_assert(sizeof(GpuNode) == 16);
 static_assert(sizeof(GpuObject) == 48);

@@ -26,12 +26,12 @@ vec3 rayQuadric(mat4 q, vec3 o, vec3 d) {
 
 void loadShape(uint s, vec3 o, vec3 d) {
     shapeBase = rayQuadric(shapeQ(s), o, d);
-    uvec4 info = shapeInfo(s);
-    shapePertCount = min(int(info.y), int(CROSSING_PERTURBATIONS));
+    uint firstPert = shapeFirstPerturbation(s), pertCount = shapePerturbationCount(s);
+    shapePertCount = min(int(pertCount), int(CROSSING_PERTURBATIONS));
     for (int i = 0; i < CROSSING_PERTURBATIONS; ++i) {  // a constant bound: the array stays in registers
         if (i >= shapePertCount) break;
-        uint k = info.x + uint(i);
-        shapePert[i] = vec4(rayQuadric(perturbationQ(k), o, d), perturbationFactor(k).x);
+        uint k = firstPert + uint(i);
+        shapePert[i] = vec4(rayQuadric(perturbationQ(k), o, d), perturbationFactor(k));
     }
 }
 

@@ -143,11 +143,11 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
                 vec2 ob = boxSlab(x, d, objectBoxMin(o).xyz, objectBoxMax(o).xyz);
                 float lo = max(t, ob.x), hi = min(best, ob.y);
                 if (!(hi > lo)) continue;
-                uint first = objectInfo(o).x, count = objectInfo(o).y;
+                uint first = objectFirstNode(o), count = objectNodeCount(o);
                 for (uint n = first; n < first + count; ++n) {
-                    uvec4 code = nodeCode(n);
-                    if (code.x != NODE_SHAPE) continue;
-                    loadShape(code.y, x, d);
+                    uint op = nodeOpcode(n), shape = nodeShape(n);
+                    if (op != NODE_SHAPE) continue;
+                    loadShape(shape, x, d);
                     float tb, ta;
                     if (firstCrossing(lo, hi, leaf, 0.0, tb, ta)) {
                         best = ta;

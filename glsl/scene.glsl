@@ -34,32 +34,30 @@ layout(std140, set = 0, binding = BINDING_PERTURBATIONS_UBO) uniform Perturbatio
 layout(std140, set = 0, binding = BINDING_NODES_UBO) uniform NodeUniforms { GpuNode nodesU[SCENE_UBO_NODES]; };
 layout(std140, set = 0, binding = BINDING_OBJECTS_UBO) uniform ObjectUniforms { GpuObject objectsU[SCENE_UBO_OBJECTS]; };
 layout(std140, set = 0, binding = BINDING_MATERIALS_UBO) uniform MaterialUniforms { GpuMaterial materialsU[SCENE_UBO_MATERIALS]; };
+#define SCENE_MEMBER(uniforms, storage, i, member) (SCENE_IN_UBO ? uniforms[i].member : storage[i].member)
+#else
+#define SCENE_MEMBER(uniforms, storage, i, member) (storage[i].member)
+#endif
 // One accessor per member (the uniform and the storage blocks' structs are distinct types; their
 // members are not).
-mat4 shapeQ(uint i) { return SCENE_IN_UBO ? shapesU[i].q : shapes[i].q; }
-uvec4 shapeInfo(uint i) { return SCENE_IN_UBO ? shapesU[i].info : shapes[i].info; }
-mat4 perturbationQ(uint i) { return SCENE_IN_UBO ? perturbationsU[i].q : perturbations[i].q; }
-vec4 perturbationFactor(uint i) { return SCENE_IN_UBO ? perturbationsU[i].factor : perturbations[i].factor; }
-uvec4 nodeCode(uint i) { return SCENE_IN_UBO ? nodesU[i].code : nodes[i].code; }
-uvec4 objectInfo(uint i) { return SCENE_IN_UBO ? objectsU[i].info : objects[i].info; }
-vec4 objectBoxMin(uint i) { return SCENE_IN_UBO ? objectsU[i].boxMin : objects[i].boxMin; }
-vec4 objectBoxMax(uint i) { return SCENE_IN_UBO ? objectsU[i].boxMax : objects[i].boxMax; }
-vec4 materialAbsorption(uint i) { return SCENE_IN_UBO ? materialsU[i].absorption : materials[i].absorption; }
-vec4 materialAlbedo(uint i) { return SCENE_IN_UBO ? materialsU[i].albedo : materials[i].albedo; }
-vec4 materialSurface(uint i) { return SCENE_IN_UBO ? materialsU[i].surface : materials[i].surface; }
-#else
-mat4 shapeQ(uint i) { return shapes[i].q; }
-uvec4 shapeInfo(uint i) { return shapes[i].info; }
-mat4 perturbationQ(uint i) { return perturbations[i].q; }
-vec4 perturbationFactor(uint i) { return perturbations[i].factor; }
-uvec4 nodeCode(uint i) { return nodes[i].code; }
-uvec4 objectInfo(uint i) { return objects[i].info; }
-vec4 objectBoxMin(uint i) { return objects[i].boxMin; }
-vec4 objectBoxMax(uint i) { return objects[i].boxMax; }
-vec4 materialAbsorption(uint i) { return materials[i].absorption; }
-vec4 materialAlbedo(uint i) { return materials[i].albedo; }
-vec4 materialSurface(uint i) { return materials[i].surface; }
-#endif
+mat4 shapeQ(uint i) { return SCENE_MEMBER(shapesU, shapes, i, q); }
+uint shapeFirstPerturbation(uint i) { return SCENE_MEMBER(shapesU, shapes, i, firstPerturbation); }
+uint shapePerturbationCount(uint i) { return SCENE_MEMBER(shapesU, shapes, i, perturbationCount); }
+mat4 perturbationQ(uint i) { return SCENE_MEMBER(perturbationsU, perturbations, i, q); }
+float perturbationFactor(uint i) { return SCENE_MEMBER(perturbationsU, perturbations, i, factor); }
+uint nodeOpcode(uint i) { return SCENE_MEMBER(nodesU, nodes, i, opcode); }
+uint nodeShape(uint i) { return SCENE_MEMBER(nodesU, nodes, i, shape); }
+uint objectFirstNode(uint i) { return SCENE_MEMBER(objectsU, objects, i, firstNode); }
+uint objectNodeCount(uint i) { return SCENE_MEMBER(objectsU, objects, i, nodeCount); }
+uint objectMaterial(uint i) { return SCENE_MEMBER(objectsU, objects, i, material); }
+uint objectReceiverSlot(uint i) { return SCENE_MEMBER(objectsU, objects, i, receiverSlot); }
+vec4 objectBoxMin(uint i) { return SCENE_MEMBER(objectsU, objects, i, boxMin); }
+vec4 objectBoxMax(uint i) { return SCENE_MEMBER(objectsU, objects, i, boxMax); }
+vec3 materialAbsorption(uint i) { return SCENE_MEMBER(materialsU, materials, i, absorption); }
+float materialIor(uint i) { return SCENE_MEMBER(materialsU, materials, i, ior); }
+vec3 materialAlbedo(uint i) { return SCENE_MEMBER(materialsU, materials, i, albedo); }
+float materialSchlick(uint i) { return SCENE_MEMBER(materialsU, materials, i, schlick); }
+float materialRoughness(uint i) { return SCENE_MEMBER(materialsU, materials, i, roughness); }
 
 // Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
 // pipeline built without constants (the reference shaders, the general sweep) handles any scene.
@@ -74,31 +72,31 @@ layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 
 // F' = F + sum f_i R_i, R_i = Q_i^3 where Q_i >= 0 (C^2, grad R = 3 Q^2 grad Q).
 vec4 shapeEval(uint s, vec3 p) {
-    uvec4 info = shapeInfo(s);
+    uint firstPert = shapeFirstPerturbation(s), pertCount = shapePerturbationCount(s);
     vec4 f = quadricEval(shapeQ(s), p);
     if (MAX_PERTURBATIONS == 0u) return f;  // specialized: the loop is compiled out
-    for (uint i = 0u; i < min(info.y, MAX_PERTURBATIONS); ++i) {
-        uint k = info.x + i;
-        f = addPerturbation(f, perturbationQ(k), perturbationFactor(k).x, p);
+    for (uint i = 0u; i < min(pertCount, MAX_PERTURBATIONS); ++i) {
+        uint k = firstPert + i;
+        f = addPerturbation(f, perturbationQ(k), perturbationFactor(k), p);
     }
     return f;
 }
 
 // Runs the object's postfix program: union = max, intersect = min, subtract = min(a, -b).
 vec4 objectEval(uint o, vec3 p) {
-    if (!HAS_CSG) return shapeEval(nodeCode(objectInfo(o).x).y, p);  // specialized: one shape per object
-    uint first = objectInfo(o).x, count = objectInfo(o).y;
+    if (!HAS_CSG) return shapeEval(nodeShape(objectFirstNode(o)), p);  // specialized: one shape per object
+    uint first = objectFirstNode(o), count = objectNodeCount(o);
     // A single shape needs no stack (a dynamically indexed local array is slow on CPU drivers).
-    if (count == 1u) return shapeEval(nodeCode(first).y, p);
+    if (count == 1u) return shapeEval(nodeShape(first), p);
     vec4 stack[CSG_STACK];
     int sp = 0;
     for (uint n = first; n < first + count; ++n) {
-        uvec4 code = nodeCode(n);
-        if (code.x == NODE_SHAPE) {
-            stack[sp++] = shapeEval(code.y, p);
+        uint op = nodeOpcode(n), shape = nodeShape(n);
+        if (op == NODE_SHAPE) {
+            stack[sp++] = shapeEval(shape, p);
         } else {
             vec4 b = stack[--sp];
-            stack[sp - 1] = csgCombine(code.x, stack[sp - 1], b);
+            stack[sp - 1] = csgCombine(op, stack[sp - 1], b);
         }
     }
     return stack[0];
@@ -117,11 +115,14 @@ int classify(vec3 p) {
     return -1;
 }
 
-GpuMaterial materialAt(uint i) { return GpuMaterial(materialAbsorption(i), materialAlbedo(i), materialSurface(i)); }
+GpuMaterial materialAt(uint i) {
+    return GpuMaterial(materialAbsorption(i), materialIor(i), materialAlbedo(i), materialSchlick(i), materialRoughness(i),
+                       0.0, 0.0, 0.0);
+}
 
-uint materialOf(int o) { return objectInfo(o).z; }
-bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materialAbsorption(materialOf(o)).w <= 0.0); }
-float iorOf(int o) { return o < 0 ? 1.0 : max(materialAbsorption(materialOf(o)).w, 1e-3); }
+uint materialOf(int o) { return objectMaterial(o); }
+bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materialIor(materialOf(o)) <= 0.0); }
+float iorOf(int o) { return o < 0 ? 1.0 : max(materialIor(materialOf(o)), 1e-3); }
 // Radiance in a medium of index n is n^2 times what it is in vacuum along the same ray (L / n^2 is
 // conserved): the environment, defined outside every object, seen from inside medium o (a ray
 // that leaves the bounds inside it) is n^2 times brighter, and a view ray refracted from index n1
@@ -131,7 +132,7 @@ float envInMedium(int o) {
     return n * n;
 }
 float radianceRatio(float n1, float n2) { return (n1 / n2) * (n1 / n2); }
-vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materialAbsorption(materialOf(o)).rgb; }
+vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materialAbsorption(materialOf(o)); }
 
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
 int interfaceObject(int from, int to) { return to > from ? to : from; }
@@ -150,7 +151,7 @@ vec4 indexField(vec3 p, float width) {
     vec4 field = vec4(0.0, 0.0, 0.0, 1.0);
     if (!HAS_REFRACTION || !inBounds(p)) return field;  // every index is 1: a constant field
     for (uint o = 0u; o < frame.counts.x; ++o) {
-        float nO = materialAbsorption(objectInfo(o).z).w;
+        float nO = materialIor(objectMaterial(o));
         if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
         if (!inBox(p, objectBoxMin(o).xyz - width, objectBoxMax(o).xyz + width)) continue;
         vec4 f = objectEval(o, p);

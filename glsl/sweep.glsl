@@ -84,7 +84,7 @@ bool nearTransparent(vec3 a, vec3 b, float margin) {
     if (!HAS_TRANSPARENT) return false;  // specialized: no media at all
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
     for (uint o = 0u; o < frame.counts.x; ++o)
-        if (materialAbsorption(objectInfo(o).z).w > 0.0 && objectBoxMeets(o, lo, hi)) return true;
+        if (materialIor(objectMaterial(o)) > 0.0 && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
 
@@ -133,12 +133,12 @@ bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(les
 // beyond the slots, or no deposits at all: the backward transport, or they did not fit).
 int receiverSlot(int o) {
     if (o < 0) return -1;
-    uint s = objectInfo(o).w;
+    uint s = objectReceiverSlot(o);
     return s == 0u || s > frame.counts.z ? -1 : int(s) - 1;
 }
-// Whether light `light` deposits its flux on the receivers (GpuLight.direction.w): where its
+// Whether light `light` deposits its flux on the receivers (GpuLight.deposits): where its
 // grid is too coarse for the bounds (light nearly across the view), receivers look it up.
-bool lightDeposits(uint light) { return frame.counts.z > 0u && frame.lights[light].direction.w > 0.5; }
+bool lightDeposits(uint light) { return frame.counts.z > 0u && frame.lights[light].deposits > 0.5; }
 
 // Continuous grid coordinates of the column of light `light` through p: p moved along the light's
 // direction onto plane 0 (the grid is sheared along the light, so every plane gives the same).
@@ -515,14 +515,14 @@ float nextCandidate(vec3 x, vec3 d, float after, float hi) {
         }
         float s0 = max(0.0, dot(0.5 * (lo + hiB) - x, d));
         vec3 origin = x + d * s0;
-        uint first = objectInfo(o).x, count = HAS_CSG ? objectInfo(o).y : 1u;
+        uint first = objectFirstNode(o), count = HAS_CSG ? objectNodeCount(o) : 1u;
         for (uint n = first; n < first + count; ++n) {
-            uvec4 code = nodeCode(n);
-            if (code.x != NODE_SHAPE) continue;
+            uint op = nodeOpcode(n), shape = nodeShape(n);
+            if (op != NODE_SHAPE) continue;
             float from = max(after, b0), to = min(best, b1);
             if (!(to > from)) break;
-            if (MAX_PERTURBATIONS == 0u || shapeInfo(code.y).y == 0u) {  // a quadric: its roots
-                vec2 r = s0 + quadraticRoots(rayQuadric(shapeQ(code.y), origin, d));
+            if (MAX_PERTURBATIONS == 0u || shapePerturbationCount(shape) == 0u) {  // a quadric: its roots
+                vec2 r = s0 + quadraticRoots(rayQuadric(shapeQ(shape), origin, d));
                 float root = r.x > from ? r.x : r.y;
                 if (root > from && root <= to) {
                     best = root;
@@ -530,7 +530,7 @@ float nextCandidate(vec3 x, vec3 d, float after, float hi) {
                 }
                 continue;
             }
-            loadShape(code.y, origin, d);
+            loadShape(shape, origin, d);
             float tBefore, tAfter;
             if (firstCrossing(from - s0, to - s0, leaf, eps, tBefore, tAfter)) {
                 best = s0 + tAfter;

@@ -66,7 +66,7 @@ void main() {
                     continue;
                 }
                 LightSample s = lightAt(a, l, j, medium);
-                lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.albedo.w, n, v, -s.direction);
+                lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, -s.direction);
             }
             radiance.rgb += throughput * lit;
             radiance.a = 1.0;
@@ -84,7 +84,7 @@ void main() {
 
         float n1 = iorOf(medium), n2 = iorOf(objectB);
         float fr = fresnelDielectric(dot(n, v), n1, n2);
-        float alpha = footprintRoughness(materialSurface(materialOf(surface)).x, surface, hit, nOut, widening, dot(n, v));
+        float alpha = footprintRoughness(materialRoughness(materialOf(surface)), surface, hit, nOut, widening, dot(n, v));
         // At total internal reflection the ray itself carries the reflection on (and will see the
         // environment where it leaves): adding the environment here as well would count it once
         // per bounce, and a ray caught between parallel faces would gather it without bound.

@@ -147,7 +147,7 @@ void main() {
         // per bounce.
         if (fr < 1.0) radiance += throughput * fr * env;
         if (lightCount() > 0u) {
-            float alpha = footprintRoughness(materialSurface(materialOf(surface)).x, surface, hit, nOut, widening, dot(n, v));
+            float alpha = footprintRoughness(materialRoughness(materialOf(surface)), surface, hit, nOut, widening, dot(n, v));
             leaveRecord(records, j, a, n, medium, v, alpha, throughput, objectB);
         }
         if (fr >= 1.0) {  // total internal reflection: stays in the medium

@@ -72,16 +72,19 @@ TEST(Pack, FlatPostfixProgramsAndTables) {
     ASSERT_EQ(p.perturbations.size(), 2u);
     ASSERT_EQ(p.objects.size(), 2u);
     ASSERT_EQ(p.materials.size(), 1u);
-    EXPECT_EQ(p.objects[0].info, gpu::uvec4(0, 1, 0, 0));
-    EXPECT_EQ(p.objects[1].info, gpu::uvec4(1, 5, 0, 0));
+    EXPECT_EQ(p.objects[0].firstNode, 0u);
+    EXPECT_EQ(p.objects[0].nodeCount, 1u);
+    EXPECT_EQ(p.objects[1].firstNode, 1u);
+    EXPECT_EQ(p.objects[1].nodeCount, 5u);
+    EXPECT_EQ(p.objects[1].material, 0u);
     const std::uint32_t expected[] = {gpu::NODE_SHAPE, gpu::NODE_SHAPE, gpu::NODE_SHAPE, gpu::NODE_UNION,
                                       gpu::NODE_SHAPE, gpu::NODE_SUBTRACT};
     ASSERT_EQ(p.nodes.size(), 6u);
-    for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(p.nodes[i].code.x, expected[i]) << i;
-    EXPECT_EQ(p.shapes[0].info.x, 0u);
-    EXPECT_EQ(p.shapes[0].info.y, 2u);
-    EXPECT_FLOAT_EQ(p.perturbations[1].factor.x, -0.5f);
-    EXPECT_FLOAT_EQ(p.materials[0].absorption.w, 1.5f);
+    for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(p.nodes[i].opcode, expected[i]) << i;
+    EXPECT_EQ(p.shapes[0].firstPerturbation, 0u);
+    EXPECT_EQ(p.shapes[0].perturbationCount, 2u);
+    EXPECT_FLOAT_EQ(p.perturbations[1].factor, -0.5f);
+    EXPECT_FLOAT_EQ(p.materials[0].ior, 1.5f);
     // The union's box covers both spheres (up to x = 2.1), the subtraction keeps its first
     // operand's box, and the default bounds (-2..2) clip it.
     EXPECT_FLOAT_EQ(p.objects[1].boxMin.x, 0.5f);
@@ -95,9 +98,9 @@ TEST(Pack, OpaqueMaterialHasNoIndex) {
     s.materials[0].albedo = {0.2, 0.4, 0.6};
     s.materials[0].schlick = 0.1;
     const PackedScene p = packScene(s);
-    EXPECT_EQ(p.materials[0].absorption.w, 0.0f);
+    EXPECT_EQ(p.materials[0].ior, 0.0f);
     EXPECT_FLOAT_EQ(p.materials[0].albedo.y, 0.4f);
-    EXPECT_FLOAT_EQ(p.materials[0].albedo.w, 0.1f);
+    EXPECT_FLOAT_EQ(p.materials[0].schlick, 0.1f);
 }
 
 TEST(Pack, TooDeepTreeIsRefused) {

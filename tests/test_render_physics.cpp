@@ -142,7 +142,7 @@ TEST_F(SweepPhysics, ReceiversBeyondTheDepositSlotsAreLitToo) {
         const Scene scene = parseScene(withoutFloor + (floorFirst ? floor + balls : balls + floor), "slots.scene");
         const PackedScene packed = packScene(scene);
         ASSERT_EQ(packed.receiverSlots, gpu::MAX_RECEIVER_SLOTS);
-        EXPECT_EQ(packed.objects[floorFirst ? 0 : 9].info.w, floorFirst ? 1u : 0u);
+        EXPECT_EQ(packed.objects[floorFirst ? 0 : 9].receiverSlot, floorFirst ? 1u : 0u);
         const ImageRGBA img = render(scene);
         double worst = 0.0;
         for (int y = 8; y < img.height - 8; ++y)

@@ -19,9 +19,9 @@ FieldSample unpack(const glm::dvec4& f) { return {f.w, glm::dvec3(f)}; }
 glm::dvec4 shapeField(const PackedScene& scene, std::size_t shape, const glm::dvec3& p) {
     const auto& s = scene.shapes.at(shape);
     glm::dvec4 f = field::quadricEval(glm::dmat4(s.q), p);
-    for (std::uint32_t i = 0; i < s.info.y; ++i) {
-        const auto& pert = scene.perturbations.at(s.info.x + i);
-        f = field::addPerturbation(f, glm::dmat4(pert.q), pert.factor.x, p);
+    for (std::uint32_t i = 0; i < s.perturbationCount; ++i) {
+        const auto& pert = scene.perturbations.at(s.firstPerturbation + i);
+        f = field::addPerturbation(f, glm::dmat4(pert.q), pert.factor, p);
     }
     return f;
 }
@@ -39,16 +39,16 @@ FieldSample evaluateShape(const PackedScene& scene, std::size_t shape, const glm
 FieldSample evaluateObject(const PackedScene& scene, std::size_t object, const glm::dvec3& p) {
     const auto& o = scene.objects.at(object);
     std::vector<glm::dvec4> stack;
-    for (std::uint32_t n = o.info.x; n < o.info.x + o.info.y; ++n) {
-        const auto& code = scene.nodes.at(n).code;
-        if (code.x == gpu::NODE_SHAPE) {
-            stack.push_back(shapeField(scene, code.y, p));
+    for (std::uint32_t n = o.firstNode; n < o.firstNode + o.nodeCount; ++n) {
+        const gpu::GpuNode& node = scene.nodes.at(n);
+        if (node.opcode == gpu::NODE_SHAPE) {
+            stack.push_back(shapeField(scene, node.shape, p));
             continue;
         }
         if (stack.size() < 2) throw std::logic_error("malformed object program");
         const glm::dvec4 b = stack.back();
         stack.pop_back();
-        stack.back() = field::csgCombine(code.x, stack.back(), b);
+        stack.back() = field::csgCombine(node.opcode, stack.back(), b);
     }
     if (stack.size() != 1) throw std::logic_error("malformed object program");
     return unpack(stack.front());

@@ -48,7 +48,9 @@ public:
             need = std::max(need, 1 + childNeed);
             if (node.op == NodeOp::Union) box = unite(box, childBox);
             if (node.op == NodeOp::Intersect) box = intersectBoxes(box, childBox);
-            out_.nodes.push_back({gpu::uvec4(opcode, 0, 0, 0)});
+            gpu::GpuNode combine{};
+            combine.opcode = opcode;
+            out_.nodes.push_back(combine);
         }
         return {box, need};
     }
@@ -96,11 +98,19 @@ private:
     void pushShape(const Shape& shape) {
         gpu::GpuShape s{};
         s.q = toGpu(shape.q);
-        s.info = gpu::uvec4(std::uint32_t(out_.perturbations.size()), std::uint32_t(shape.perturbations.size()),
-                            std::uint32_t(shape.kind), 0u);
-        for (const auto& p : shape.perturbations)
-            out_.perturbations.push_back({toGpu(p.q), gpu::vec4(float(p.factor), 0, 0, 0)});
-        out_.nodes.push_back({gpu::uvec4(gpu::NODE_SHAPE, std::uint32_t(out_.shapes.size()), 0, 0)});
+        s.firstPerturbation = std::uint32_t(out_.perturbations.size());
+        s.perturbationCount = std::uint32_t(shape.perturbations.size());
+        s.kind = std::uint32_t(shape.kind);
+        for (const auto& p : shape.perturbations) {
+            gpu::GpuPerturbation g{};
+            g.q = toGpu(p.q);
+            g.factor = float(p.factor);
+            out_.perturbations.push_back(g);
+        }
+        gpu::GpuNode node{};
+        node.opcode = gpu::NODE_SHAPE;
+        node.shape = std::uint32_t(out_.shapes.size());
+        out_.nodes.push_back(node);
         out_.shapes.push_back(s);
     }
 
@@ -116,10 +126,11 @@ PackedScene packScene(const Scene& scene) {
     PackedScene out;
     for (const auto& m : scene.materials) {
         gpu::GpuMaterial g{};
-        g.absorption = gpu::vec4(glm::vec3(m.transparent ? m.absorption : glm::dvec3(0.0)),
-                                 m.transparent ? float(m.ior) : 0.0f);
-        g.albedo = gpu::vec4(glm::vec3(m.albedo), float(m.schlick));
-        g.surface = gpu::vec4(float(m.roughness), 0, 0, 0);
+        g.absorption = glm::vec3(m.transparent ? m.absorption : glm::dvec3(0.0));
+        g.ior = m.transparent ? float(m.ior) : 0.0f;
+        g.albedo = glm::vec3(m.albedo);
+        g.schlick = float(m.schlick);
+        g.roughness = float(m.roughness);
         out.materials.push_back(g);
     }
     Packer packer(scene, out);
@@ -134,7 +145,9 @@ PackedScene packScene(const Scene& scene) {
                 need, gpu::CSG_STACK));
         box = intersectBoxes(box, packer.sceneBox());
         gpu::GpuObject g{};
-        g.info = gpu::uvec4(first, std::uint32_t(out.nodes.size()) - first, std::uint32_t(object.material), 0u);
+        g.firstNode = first;
+        g.nodeCount = std::uint32_t(out.nodes.size()) - first;
+        g.material = std::uint32_t(object.material);
         if (box.empty()) {  // nothing of it lies inside the bounds: a box no point is in
             g.boxMin = gpu::vec4(1, 1, 1, 0);
             g.boxMax = gpu::vec4(-1, -1, -1, 0);
@@ -142,7 +155,7 @@ PackedScene packScene(const Scene& scene) {
             g.boxMin = gpu::vec4(glm::vec3(box.min), 0);
             g.boxMax = gpu::vec4(glm::vec3(box.max), 0);
             if (!scene.materials[std::size_t(object.material)].transparent && out.receiverSlots < gpu::MAX_RECEIVER_SLOTS)
-                g.info.w = ++out.receiverSlots;
+                g.receiverSlot = ++out.receiverSlots;
         }
         out.objects.push_back(g);
     }
@@ -309,7 +322,8 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     // for the bounds (kMinDepositTexels).
     const bool deposits = scene.render.deposits && widestSection >= kMinDepositTexels * texel;
     for (std::size_t i = 0; i < lights; ++i) {
-        f.lights[i].direction = gpu::vec4(glm::vec3(dirs[i]), deposits ? 1.0f : 0.0f);
+        f.lights[i].direction = glm::vec3(dirs[i]);
+        f.lights[i].deposits = deposits ? 1.0f : 0.0f;
         f.lights[i].irradiance = gpu::vec4(glm::vec3(scene.lights[i].irradiance), 0);
         f.lights[i].grid = gpu::vec4(float(gridLo[i].x), float(gridLo[i].y), float(shear[i].x), float(shear[i].y));
     }

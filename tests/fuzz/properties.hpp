@@ -275,6 +275,8 @@ inline std::string checkParse(std::string_view text, const std::string& filename
 inline bool finite(const glm::vec4& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
 }
+inline bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+inline bool finite(float v) { return std::isfinite(v); }
 inline bool finite(const glm::mat4& m) { return finite(m[0]) && finite(m[1]) && finite(m[2]) && finite(m[3]); }
 
 // What the packed buffers hand the GPU is finite in float (the validated model keeps every
@@ -287,12 +289,13 @@ inline std::string checkPackedFinite(const PackedScene& p, const gpu::FrameParam
     for (auto& o : p.objects)
         if (!finite(o.boxMin) || !finite(o.boxMax)) return "packed object box not finite in float";
     for (auto& m : p.materials)
-        if (!finite(m.absorption) || !finite(m.albedo) || !finite(m.surface)) return "packed material not finite in float";
+        if (!finite(m.absorption) || !finite(m.ior) || !finite(m.albedo) || !finite(m.schlick) || !finite(m.roughness))
+            return "packed material not finite in float";
     for (const glm::vec4* v : {&f.eye, &f.right, &f.up, &f.forward, &f.environment, &f.sweep, &f.lightGrid, &f.shading,
                                &f.boundsMin, &f.boundsMax})
         if (!finite(*v)) return "frame parameters not finite in float";
     for (std::uint32_t i = 0; i < f.counts.y; ++i)
-        if (!finite(f.lights[i].direction) || !finite(f.lights[i].irradiance)) return "packed light not finite in float";
+        if (!finite(f.lights[i].direction) || !finite(f.lights[i].deposits) || !finite(f.lights[i].irradiance)) return "packed light not finite in float";
     return {};
 }
 

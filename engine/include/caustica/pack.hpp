@@ -19,7 +19,7 @@ struct PackedScene {
     std::vector<gpu::GpuObject> objects;
     std::vector<gpu::GpuMaterial> materials;
     // Opaque objects inside the bounds that have a slot for the light deposited on them
-    // (GpuObject.info.w), at most gpu::MAX_RECEIVER_SLOTS.
+    // (GpuObject.receiverSlot), at most gpu::MAX_RECEIVER_SLOTS.
     std::uint32_t receiverSlots = 0;
 };
 
@@ -57,7 +57,7 @@ bool crossSectionBox(const CameraCorners& corners, double z, glm::dvec2& lo, glm
 inline constexpr int kMinLightGridSize = 16;
 
 // Texels the bounds' widest cross-section with a plane must span (on its long side) for the
-// lights to deposit their flux on the receivers (GpuLight.direction.w): the light rays are one
+// lights to deposit their flux on the receivers (GpuLight.deposits): the light rays are one
 // per texel, and a receiver is lit by the rays that meet it. Light nearly across the view
 // shears the grid over far more than the bounds, so few rays meet them; there the receivers
 // look the light up on the plane before them instead.

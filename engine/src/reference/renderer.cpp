@@ -140,9 +140,9 @@ void checkOptions(const Scene& scene, const ReferenceOptions& options) {
 
 void checkPerturbations(const PackedScene& packed) {
     for (const auto& s : packed.shapes)
-        if (s.info.y > gpu::REF_MAX_PERTURBATIONS)
+        if (s.perturbationCount > gpu::REF_MAX_PERTURBATIONS)
             throw std::invalid_argument(fmt::format("a shape has {} perturbations; the reference evaluates at most {}",
-                                                    s.info.y, gpu::REF_MAX_PERTURBATIONS));
+                                                    s.perturbationCount, gpu::REF_MAX_PERTURBATIONS));
 }
 
 // The lights' launch rectangles, and the fixed point of the splat sums: a typical splat (a

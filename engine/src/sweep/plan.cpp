@@ -119,7 +119,7 @@ bool boxMayBeInView(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::
 }
 
 bool isTransparent(const PackedScene& packed, const gpu::GpuObject& o) {
-    return packed.materials[o.info.z].absorption.w > 0.0f;
+    return packed.materials[o.material].ior > 0.0f;
 }
 
 // Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'

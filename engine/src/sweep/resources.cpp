@@ -37,7 +37,7 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     // Deposits with the forward transport, where the lights make them (makeFrameParams: the
     // scene's `deposits` and a grid fine enough for the bounds).
     bool deposits = false;
-    for (std::uint32_t l = 0; l < s.lights; ++l) deposits = deposits || frame.lights[l].direction.w > 0.5f;
+    for (std::uint32_t l = 0; l < s.lights; ++l) deposits = deposits || frame.lights[l].deposits > 0.5f;
     s.receiverSlots = keepsLightRays(s) && deposits ? packed.receiverSlots : 0u;
     s.bufferBytes[gpu::BINDING_FRAME] = sizeof(gpu::FrameParams);
     s.bufferBytes[gpu::BINDING_SHAPES] = arrayBytes(packed.shapes);
@@ -90,16 +90,16 @@ VkDeviceSize lightQueueDispatchBytes(const SweepSize& s) {
 VkDeviceSize recordDispatchBytes(const SweepSize& s) { return 3ull * sizeof(std::uint32_t) * std::max(1u, s.planes); }
 
 bool isTransparentObject(const PackedScene& packed, const gpu::GpuObject& o) {
-    return packed.materials[o.info.z].absorption.w > 0.0f;
+    return packed.materials[o.material].ior > 0.0f;
 }
 
 // Whether some receiver (opaque object) looks some light up on the planes: a light without
 // deposits, or a receiver beyond the deposit slots.
 bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s) {
     bool every = true;  // every light deposits
-    for (std::uint32_t l = 0; l < s.lights; ++l) every = every && frame.lights[l].direction.w > 0.5f && s.receiverSlots > 0;
+    for (std::uint32_t l = 0; l < s.lights; ++l) every = every && frame.lights[l].deposits > 0.5f && s.receiverSlots > 0;
     for (const gpu::GpuObject& o : packed.objects)
-        if (!isTransparentObject(packed, o) && (!every || o.info.w == 0 || o.info.w > s.receiverSlots)) return true;
+        if (!isTransparentObject(packed, o) && (!every || o.receiverSlot == 0 || o.receiverSlot > s.receiverSlots)) return true;
     return false;
 }
 
