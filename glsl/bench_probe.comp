@@ -9,9 +9,9 @@
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
-    vec2 ndc = (vec2(px) + 0.5) / vec2(frame.image.xy) * 2.0 - 1.0;
-    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    if (any(greaterThanEqual(px, ivec2(uvec2(frame.width, frame.height))))) return;
+    vec2 ndc = (vec2(px) + 0.5) / vec2(uvec2(frame.width, frame.height)) * 2.0 - 1.0;
+    float tanHalf = frame.tanHalfFov, aspect = frame.aspect;
     vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
     vec3 x = frame.eye.xyz;
     uint object = push.light;  // the object evaluated

@@ -12,6 +12,7 @@
 #include <glm/glm.hpp>
 namespace caustica::gpu {
 using uint = std::uint32_t;
+using vec2 = glm::vec2;
 using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using uvec4 = glm::uvec4;
@@ -84,7 +85,7 @@ CAUSTICA_CONST MAX_RECEIVER_SLOTS = 8;
 // Record: (point xyz, plane), (normal facing the ray xyz, medium + 1), (towards the eye xyz,
 // highlight roughness or RECORD_RECEIVER), (path throughput rgb, object crossed into + 1). An
 // answered record holds (radiance rgb, RECORD_ANSWERED) in its first vec4. The records come from
-// a pool (FrameParams.counts.w) of VIEW_RECORDS_PER_PIXEL per pixel, as far as one storage
+// a pool (FrameParams.viewRecordPool) of VIEW_RECORDS_PER_PIXEL per pixel, as far as one storage
 // buffer holds them; each pixel's form a list.
 CAUSTICA_CONST VIEW_RECORD_VEC4S = 4;
 CAUSTICA_CONST VIEW_RECORDS_PER_PIXEL = 4;
@@ -110,7 +111,7 @@ CAUSTICA_CONST LIGHT_QUEUE_STRAIGHT = 2;
 CAUSTICA_CONST LIGHT_QUEUES = 3;
 CAUSTICA_CONST LIGHT_QUEUE_GROUP = WORKGROUP_X * WORKGROUP_Y;  // rays stepped per workgroup
 
-// How light is carried from plane to plane (FrameParams.shading.w).
+// How light is carried from plane to plane (FrameParams.transport).
 CAUSTICA_CONST LIGHT_SPLAT = 0;   // forward: light rays keep their own state and splat their flux onto each plane (conserves energy)
 CAUSTICA_CONST LIGHT_GATHER = 1;  // backward: the paper's back-trace and per-plane area ratio
 CAUSTICA_CONST CSG_STACK = 8;   // deepest postfix stack an object program may need
@@ -123,7 +124,7 @@ CAUSTICA_CONST SPEC_HAS_CSG = 101;            // bool: some object is a tree (un
 CAUSTICA_CONST SPEC_HAS_TRANSPARENT = 102;    // bool: some material is transparent
 CAUSTICA_CONST SPEC_HAS_REFRACTION = 103;     // bool: some transparent material has ior != 1
 CAUSTICA_CONST SPEC_HAS_ABSORPTION = 104;     // bool: some transparent material absorbs
-CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (default ~0u: FrameParams.counts.y)
+CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (default ~0u: FrameParams.lightCount)
 CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can meet no object box (default off)
 CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;
 CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
@@ -197,19 +198,40 @@ struct GpuLight {
 };
 
 struct FrameParams {
-    vec4 eye;          // xyz; w = tan(fov / 2)
-    vec4 right;        // camera x axis; w = aspect (width / height)
-    vec4 up;           // camera y axis
-    vec4 forward;      // camera z axis (into the scene)
-    vec4 environment;  // rgb radiance of the surroundings
-    vec4 sweep;        // x = depth of plane 0, y = plane spacing, z = plane count, w = index smoothing width (m)
-    vec4 lightGrid;    // xy = 0 (each light has its own origin and shear), zw = texel size dx, dy
-    vec4 shading;      // x = filter width (texels), y = max caustic gain, z = bisection steps, w = LIGHT_SPLAT or LIGHT_GATHER
-    vec4 boundsMin;
-    vec4 boundsMax;
-    uvec4 image;       // x = width, y = height, z = light grid width, w = light grid height
-    uvec4 counts;      // x = objects, y = lights, z = receiver slots with deposits (0: none), w = the pool of view records (0: none)
-    uvec4 shapes;      // x = 1 where the view solves for the crossings (every shape's perturbations fit the search), y = the most candidates on a ray, z = 1 where the light does too (no perturbations), w = 0
+    vec3 eye;
+    float tanHalfFov;       // tan(fov / 2)
+    vec3 right;             // camera x axis
+    float aspect;           // width / height
+    vec3 up;                // camera y axis
+    float pad0;
+    vec3 forward;           // camera z axis (into the scene)
+    float pad1;
+    vec3 environment;       // rgb radiance of the surroundings
+    float pad2;
+    float firstPlaneDepth;  // depth of plane 0 (m, along forward)
+    float planeSpacing;     // m
+    float planeCount;
+    float indexSmoothing;   // width of the band the index is smoothed over (m)
+    vec2 pad3;              // (each light has its own grid origin and shear: GpuLight.grid)
+    vec2 lightTexel;        // the light grid's texel size dx, dy (m)
+    float filterWidth;      // the light lookups' filter (texels)
+    float maxGain;          // the gather transport's bound on the caustic gain
+    float bisectionSteps;
+    float transport;        // LIGHT_SPLAT or LIGHT_GATHER (host: lightTransportOf)
+    vec3 boundsMin;
+    float pad4;
+    vec3 boundsMax;
+    float pad5;
+    uint width, height;            // the image
+    uint lightWidth, lightHeight;  // the light grid
+    uint objectCount;
+    uint lightCount;
+    uint receiverSlots;    // receiver slots with deposits (0: none)
+    uint viewRecordPool;   // the pool of view records (0: none)
+    uint viewSolvesCrossings;   // 1 where the view solves for the crossings (every shape's perturbations fit the search)
+    uint crossingCandidates;    // the most candidates on a ray
+    uint lightSolvesCrossings;  // 1 where the light does too (no perturbations)
+    uint pad6;
     GpuLight lights[MAX_LIGHTS];
 };
 
@@ -246,7 +268,9 @@ static_assert(sizeof(GpuNode) == 16);
 static_assert(sizeof(GpuObject) == 48);
 static_assert(sizeof(GpuMaterial) == 48);
 static_assert(sizeof(GpuLight) == 48);
-static_assert(offsetof(FrameParams, image) == 160);
+static_assert(offsetof(FrameParams, firstPlaneDepth) == 80 && offsetof(FrameParams, lightTexel) == 104 &&
+              offsetof(FrameParams, boundsMin) == 128 && offsetof(FrameParams, width) == 160 &&
+              offsetof(FrameParams, objectCount) == 176 && offsetof(FrameParams, viewSolvesCrossings) == 192);
 static_assert(offsetof(FrameParams, lights) == 208);
 static_assert(sizeof(FrameParams) == 208 + 48 * MAX_LIGHTS);
 static_assert(sizeof(SweepPush) == 80);

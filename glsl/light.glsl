@@ -61,8 +61,8 @@ void book(uint light, uint entry, vec3 flux) {
 // sheared along the light, so light that is not refracted stays on its texel.
 vec2 straightOn(LightRay r, uint light) {
     float df = max(dot(r.dir, frame.forward.xyz), 1e-3);
-    vec2 lateral = vec2(dot(r.dir, frame.right.xyz), dot(r.dir, frame.up.xyz)) * (frame.sweep.y / df);
-    return r.pos + (lateral - frame.lights[light].grid.zw) / frame.lightGrid.zw;
+    vec2 lateral = vec2(dot(r.dir, frame.right.xyz), dot(r.dir, frame.up.xyz)) * (frame.planeSpacing / df);
+    return r.pos + (lateral - frame.lights[light].grid.zw) / frame.lightTexel;
 }
 
 // The queues of light_classify.comp: per light, plane and queue the rays counted, then per light
@@ -72,7 +72,7 @@ layout(std430, set = 0, binding = BINDING_LIGHT_QUEUE_DISPATCH) buffer LightQueu
 
 uint queueSlot(uint light, uint j, uint queue) { return (light * planeCount() + j) * LIGHT_QUEUES + queue; }
 uint queueEntry(uint light, uint queue, uint i) {
-    return frame.counts.y * planeCount() * LIGHT_QUEUES + (light * LIGHT_QUEUES + queue) * lightTexels() + i;
+    return frame.lightCount * planeCount() * LIGHT_QUEUES + (light * LIGHT_QUEUES + queue) * lightTexels() + i;
 }
 
 // Whether a tent of at most MAX_SPLAT_RADIUS texels around `nearest` can reach a resolved texel.

@@ -36,12 +36,12 @@ void main() {
     vec3 d = ray.dir;
     float cosIn = dot(d, frame.forward.xyz);
     vec3 a = lightGridPoint(ray.pos, j - 1u, light);
-    vec3 b = a + d * (frame.sweep.y / max(cosIn, 1e-3));
-    if (cosIn <= 1e-3 || nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
+    vec3 b = a + d * (frame.planeSpacing / max(cosIn, 1e-3));
+    if (cosIn <= 1e-3 || nearTransparent(a, b, 1e-4 * frame.planeSpacing)) {
         enqueue(t, light, j, LIGHT_QUEUE_MEDIA);
         return;
     }
-    if (nearObject(a, b, 1e-4 * frame.sweep.y)) {
+    if (nearObject(a, b, 1e-4 * frame.planeSpacing)) {
         enqueue(t, light, j, LIGHT_QUEUE_RECEIVER);
         return;
     }

@@ -20,7 +20,7 @@ void main() {
         int layer = lightLayer(light, push.plane + k);
         imageStore(lightIntensity, ivec3(t, layer), vec4(valid * frame.lights[light].irradiance.rgb, valid));
         imageStore(lightDirection, ivec3(t, layer), vec4(frame.lights[light].direction.xyz, texelMedium(o)));
-        if (frame.shading.w == float(LIGHT_SPLAT)) {
+        if (frame.transport == float(LIGHT_SPLAT)) {
             LightRay r;
             r.pos = vec2(t);
             r.dir = frame.lights[light].direction.xyz;

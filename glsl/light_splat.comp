@@ -59,25 +59,25 @@ void main() {
     vec3 d = ray.dir;
     float cosIn = dot(d, fwd);
     vec3 a = lightGridPoint(ray.pos, j - 1u, light);
-    float step = frame.sweep.y / max(cosIn, 1e-3);
+    float step = frame.planeSpacing / max(cosIn, 1e-3);
     vec3 b = a + d * step;
     vec3 flux = ray.flux;
     vec4 receiverHit = vec4(0.0, 0.0, 0.0, -1.0);  // where the ray meets a receiver (w: the object; -1 none)
     vec3 hitFlux = flux;
     bool media = QUEUE == LIGHT_QUEUE_MEDIA, objects = QUEUE != LIGHT_QUEUE_STRAIGHT;
-    if (media && cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
+    if (media && cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.planeSpacing)) {
         b = a;
         flux *= traceLightToPlane(b, d, planeDepth(j));
         book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
         receiverHit = tracedReceiverHit;
         hitFlux = ray.flux * tracedReceiverTransmittance;
-    } else if (objects && cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.sweep.y)) {
+    } else if (objects && cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.planeSpacing)) {
         // Straight through empty space: the first receiver on the way, if any (outside every
         // transparent object, the ray is outside every object).
         vec3 pa, pb;
         int o = probeOwner(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
         if (o >= 0) {
-            o = bisectOwner(pa, pb, -1, o, int(frame.shading.z));
+            o = bisectOwner(pa, pb, -1, o, int(frame.bisectionSteps));
             receiverHit = vec4(0.5 * (pa + pb), float(o));
         }
     }

@@ -16,7 +16,7 @@ void main() {
     uint light = push.light, j = push.plane;
     int prev = lightLayer(light, j - 1u), cur = lightLayer(light, j);
     vec3 fwd = frame.forward.xyz;
-    float spacing = frame.sweep.y;
+    float spacing = frame.planeSpacing;
     vec3 lightDir = frame.lights[light].direction.xyz;
 
     vec3 p = lightTexelPoint(t, j, light);
@@ -37,13 +37,13 @@ void main() {
         back[k] = lightTexelCoord(pk - dk * (spacing / max(dot(dk, fwd), 1e-3)), j - 1u, light);
     }
     mat2 jacobian = mat2(0.5 * (back[2] - back[1]), 0.5 * (back[4] - back[3]));
-    float gain = frame.shading.y;
+    float gain = frame.maxGain;
     float areaRatio = clamp(abs(determinant(jacobian)), 1.0 / gain, gain);
 
     // Refine the back-traced point with the direction found there, then look the light up.
     LightSample s0 = lookupLight(back[0], light, j - 1u, ANY_MEDIUM);
     vec3 q = p - s0.direction * (spacing / max(dot(s0.direction, fwd), 1e-3));
-    LightSample s = filteredLight(lightTexelCoord(q, j - 1u, light), light, j - 1u, frame.shading.x, ANY_MEDIUM);
+    LightSample s = filteredLight(lightTexelCoord(q, j - 1u, light), light, j - 1u, frame.filterWidth, ANY_MEDIUM);
     vec3 d = s.direction;
     float cosIn = max(dot(d, fwd), 1e-3);
     vec3 intensity = s.intensity * propagateThroughMedia(q, p, d);

@@ -39,7 +39,7 @@ void main() {
     vec3 origin = lightGridPoint(vec2(t), first - 1u, light);
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
     float zFrom = 3.0e38, zTo = -3.0e38;
-    for (uint o = 0u; o < frame.counts.x; ++o) {
+    for (uint o = 0u; o < frame.objectCount; ++o) {
         if (receiverSlot(int(o)) < 0 || !all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
         float s0 = 0.0, s1 = 3.0e38;
         if (!clipToBox(origin, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, s0, s1)) continue;
@@ -48,9 +48,9 @@ void main() {
     }
     if (zFrom > zTo) return;
     // Plane step k covers the depths from plane k-1 to plane k.
-    float kFrom = max(float(first), floor((zFrom - frame.sweep.x) / frame.sweep.y));
-    float kTo = min(float(stop - 1u), ceil((zTo - frame.sweep.x) / frame.sweep.y) + 1.0);
-    float step = frame.sweep.y / max(cosIn, 1e-3);
+    float kFrom = max(float(first), floor((zFrom - frame.firstPlaneDepth) / frame.planeSpacing));
+    float kTo = min(float(stop - 1u), ceil((zTo - frame.firstPlaneDepth) / frame.planeSpacing) + 1.0);
+    float step = frame.planeSpacing / max(cosIn, 1e-3);
     // Its neighbours go straight too (a neighbour that may have been refracted would have put
     // this texel among the stepped ones): the footprint of light_splat.comp's straight rays.
     vec2 here = straightOn(ray, light);
@@ -63,12 +63,12 @@ void main() {
         uint j = uint(k);
         vec3 a = lightGridPoint(ray.pos, j - 1u, light);
         vec3 b = a + d * step;
-        if (!nearReceiver(a, b, 1e-4 * frame.sweep.y)) continue;
+        if (!nearReceiver(a, b, 1e-4 * frame.planeSpacing)) continue;
         vec3 pa, pb;
         int o = probeOwner(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
         bool ends = false;
         if (o >= 0) {
-            o = bisectOwner(pa, pb, -1, o, int(frame.shading.z));
+            o = bisectOwner(pa, pb, -1, o, int(frame.bisectionSteps));
             int slot = receiverSlot(o);
             if (slot >= 0)
                 splatTent(receiverFluxBase(light, uint(slot)), false,

@@ -139,7 +139,7 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
             best = 0.0;
             bestBefore = 0.0;
         } else if (tExit > t) {
-            for (uint o = 0u; o < frame.counts.x; ++o) {
+            for (uint o = 0u; o < frame.objectCount; ++o) {
                 vec2 ob = boxSlab(x, d, objectBoxMin(o).xyz, objectBoxMax(o).xyz);
                 float lo = max(t, ob.x), hi = min(best, ob.y);
                 if (!(hi > lo)) continue;

@@ -28,14 +28,14 @@ void main() {
     uint item = gl_GlobalInvocationID.x;
     if (item >= push.count) return;
     uint pixel = push.offset + item;
-    uint width = frame.image.x, height = frame.image.y;
+    uint width = frame.width, height = frame.height;
     if (pixel >= width * height) return;
     rngInit(pixel, 0u);
     uint px = pixel % width, py = pixel / width;
 
     vec2 jitter = vec2(rand(), rand());
     vec2 ndc = (vec2(px, py) + jitter) / vec2(width, height) * 2.0 - 1.0;
-    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    float tanHalf = frame.tanHalfFov, aspect = frame.aspect;
     vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
     vec3 x = frame.eye.xyz;
     int medium = eyeMedium();
@@ -45,7 +45,7 @@ void main() {
     float offset = surfaceOffset();
     uint flags = ref.config.z;
     bool lightNee = (flags & (REF_FLAG_LIGHT_TRACE_DIRECT | REF_FLAG_NO_LIGHT_NEE)) == 0u;
-    uint lights = frame.counts.y;
+    uint lights = frame.lightCount;
 
     bool entering = false;
     bool alive = true;

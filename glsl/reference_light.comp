@@ -48,16 +48,16 @@ bool eyeConnection(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3
     vec3 v = -w / r;  // towards the eye
     float nv = dot(n, v), nl = dot(n, toLight);
     if (nv <= 0.0 || nl <= 0.0) return false;
-    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    float tanHalf = frame.tanHalfFov, aspect = frame.aspect;
     vec2 ndc = vec2(dot(w, frame.right.xyz) / (cz * tanHalf * aspect), -dot(w, frame.up.xyz) / (cz * tanHalf));
-    vec2 pix = (ndc * 0.5 + 0.5) * vec2(frame.image.xy);
-    if (any(lessThan(pix, vec2(0.0))) || any(greaterThanEqual(pix, vec2(frame.image.xy)))) return false;
-    uvec2 px = min(uvec2(pix), frame.image.xy - 1u);
+    vec2 pix = (ndc * 0.5 + 0.5) * vec2(uvec2(frame.width, frame.height));
+    if (any(lessThan(pix, vec2(0.0))) || any(greaterThanEqual(pix, vec2(uvec2(frame.width, frame.height))))) return false;
+    uvec2 px = min(uvec2(pix), uvec2(frame.width, frame.height) - 1u);
     vec3 f = receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, toLight) / nl;
     float cosTheta = cz / r;
     value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.trace.w));
     if (!any(greaterThan(value, vec3(0.0)))) return false;
-    base = 2u * (px.y * frame.image.x + px.x);
+    base = 2u * (px.y * frame.width + px.x);
     toEye = v;
     distance = r;
     return true;

@@ -108,7 +108,7 @@ bool inBounds(vec3 p) { return inBox(p, frame.boundsMin.xyz, frame.boundsMax.xyz
 // The object that owns point p: the last declared one whose inside holds it, or -1.
 int classify(vec3 p) {
     if (!inBounds(p)) return -1;
-    for (int o = int(frame.counts.x) - 1; o >= 0; --o) {
+    for (int o = int(frame.objectCount) - 1; o >= 0; --o) {
         if (!inBox(p, objectBoxMin(o).xyz, objectBoxMax(o).xyz)) continue;
         if (objectEval(uint(o), p).w > 0.0) return o;
     }
@@ -150,7 +150,7 @@ vec3 outwardNormal(int o, vec3 p) {
 vec4 indexField(vec3 p, float width) {
     vec4 field = vec4(0.0, 0.0, 0.0, 1.0);
     if (!HAS_REFRACTION || !inBounds(p)) return field;  // every index is 1: a constant field
-    for (uint o = 0u; o < frame.counts.x; ++o) {
+    for (uint o = 0u; o < frame.objectCount; ++o) {
         float nO = materialIor(objectMaterial(o));
         if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
         if (!inBox(p, objectBoxMin(o).xyz - width, objectBoxMax(o).xyz + width)) continue;

@@ -24,7 +24,7 @@ layout(push_constant) uniform PushConstants { SweepPush push; };
 layout(constant_id = SPEC_LIGHT_COUNT) const uint LIGHT_COUNT = 0xFFFFFFFFu;
 layout(constant_id = SPEC_SKIP_EMPTY_PIXELS) const bool SKIP_EMPTY_PIXELS = false;
 
-uint lightCount() { return LIGHT_COUNT == 0xFFFFFFFFu ? frame.counts.y : LIGHT_COUNT; }
+uint lightCount() { return LIGHT_COUNT == 0xFFFFFFFFu ? frame.lightCount : LIGHT_COUNT; }
 
 // Narrows [t0, t1] to the part of the ray x + t d inside the box lo..hi (slab method); false
 // where none is left.
@@ -47,7 +47,7 @@ bool nextBoxEntry(vec3 x, vec3 d, out float tEnter) {
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
     tEnter = 3.0e38;
     bool any = false;
-    for (uint o = 0u; o < frame.counts.x; ++o) {
+    for (uint o = 0u; o < frame.objectCount; ++o) {
         if (!all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
         float t0 = 0.0, t1 = 3.0e38;
         if (clipToBox(x, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, t0, t1)) {
@@ -73,7 +73,7 @@ bool objectBoxMeets(uint o, vec3 lo, vec3 hi) {
 // Whether the box around segment a-b, grown by `margin`, meets the box of any object.
 bool nearObject(vec3 a, vec3 b, float margin) {
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
-    for (uint o = 0u; o < frame.counts.x; ++o)
+    for (uint o = 0u; o < frame.objectCount; ++o)
         if (objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
@@ -83,7 +83,7 @@ bool nearObject(vec3 a, vec3 b, float margin) {
 bool nearTransparent(vec3 a, vec3 b, float margin) {
     if (!HAS_TRANSPARENT) return false;  // specialized: no media at all
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
-    for (uint o = 0u; o < frame.counts.x; ++o)
+    for (uint o = 0u; o < frame.objectCount; ++o)
         if (materialIor(objectMaterial(o)) > 0.0 && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
@@ -91,15 +91,15 @@ bool nearTransparent(vec3 a, vec3 b, float margin) {
 // ---------------------------------------------------------------------------------------------
 // Planes and the light grid.
 
-uint planeCount() { return uint(max(1.0, round(frame.sweep.z))); }
-float planeDepth(uint j) { return frame.sweep.x + float(j) * frame.sweep.y; }
+uint planeCount() { return uint(max(1.0, round(frame.planeCount))); }
+float planeDepth(uint j) { return frame.firstPlaneDepth + float(j) * frame.planeSpacing; }
 float depthOf(vec3 p) { return dot(p - frame.eye.xyz, frame.forward.xyz); }
 
 // The point at continuous grid coordinates f of light `light`'s grid on plane j (texel centres at
 // integers; see GpuLight.grid).
 vec3 lightGridPoint(vec2 f, uint j, uint light) {
     vec4 g = frame.lights[light].grid;
-    vec2 c = g.xy + f * frame.lightGrid.zw + float(j) * g.zw;
+    vec2 c = g.xy + f * frame.lightTexel + float(j) * g.zw;
     return frame.eye.xyz + c.x * frame.right.xyz + c.y * frame.up.xyz + planeDepth(j) * frame.forward.xyz;
 }
 vec3 lightTexelPoint(ivec2 t, uint j, uint light) { return lightGridPoint(vec2(t), j, light); }
@@ -108,10 +108,10 @@ vec3 lightTexelPoint(ivec2 t, uint j, uint light) { return lightGridPoint(vec2(t
 vec2 lightTexelCoord(vec3 p, uint j, uint light) {
     vec4 g = frame.lights[light].grid;
     vec3 d = p - frame.eye.xyz;
-    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - float(j) * g.zw) / frame.lightGrid.zw;
+    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - float(j) * g.zw) / frame.lightTexel;
 }
 
-ivec2 lightGridSize() { return ivec2(frame.image.zw); }
+ivec2 lightGridSize() { return ivec2(uvec2(frame.lightWidth, frame.lightHeight)); }
 
 // The light flux buffer: the ledger, then per light the flux splatted onto the next plane, then
 // per light and receiver slot the flux deposited on the receiver (LIGHT_FLUX_CHANNELS floats per
@@ -124,7 +124,7 @@ uint texelOffset(ivec2 t) { return uint(t.y * lightGridSize().x + t.x); }
 // receiver slot `slot`; channel c of texel t is at base + c * lightTexels() + texelOffset(t).
 uint planeFluxBase(uint light) { return LIGHT_FLUX_HEADER + light * LIGHT_FLUX_CHANNELS * lightTexels(); }
 uint receiverFluxBase(uint light, uint slot) {
-    return LIGHT_FLUX_HEADER + (frame.counts.y + light * frame.counts.z + slot) * LIGHT_FLUX_CHANNELS * lightTexels();
+    return LIGHT_FLUX_HEADER + (frame.lightCount + light * frame.receiverSlots + slot) * LIGHT_FLUX_CHANNELS * lightTexels();
 }
 uint fluxIndex(uint light, uint channel, ivec2 t) { return planeFluxBase(light) + channel * lightTexels() + texelOffset(t); }
 bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, lightGridSize())); }
@@ -134,11 +134,11 @@ bool inLightGrid(ivec2 t) { return all(greaterThanEqual(t, ivec2(0))) && all(les
 int receiverSlot(int o) {
     if (o < 0) return -1;
     uint s = objectReceiverSlot(o);
-    return s == 0u || s > frame.counts.z ? -1 : int(s) - 1;
+    return s == 0u || s > frame.receiverSlots ? -1 : int(s) - 1;
 }
 // Whether light `light` deposits its flux on the receivers (GpuLight.deposits): where its
 // grid is too coarse for the bounds (light nearly across the view), receivers look it up.
-bool lightDeposits(uint light) { return frame.counts.z > 0u && frame.lights[light].deposits > 0.5; }
+bool lightDeposits(uint light) { return frame.receiverSlots > 0u && frame.lights[light].deposits > 0.5; }
 
 // Continuous grid coordinates of the column of light `light` through p: p moved along the light's
 // direction onto plane 0 (the grid is sheared along the light, so every plane gives the same).
@@ -146,16 +146,16 @@ bool lightDeposits(uint light) { return frame.counts.z > 0u && frame.lights[ligh
 vec2 lightColumnCoord(vec3 p, uint light) {
     vec4 g = frame.lights[light].grid;
     vec3 d = p - frame.eye.xyz;
-    float s = (depthOf(p) - frame.sweep.x) / frame.sweep.y;
-    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - s * g.zw) / frame.lightGrid.zw;
+    float s = (depthOf(p) - frame.firstPlaneDepth) / frame.planeSpacing;
+    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - s * g.zw) / frame.lightTexel;
 }
 
 // Whether the box around segment a-b, grown by `margin`, meets the box of an object with a
 // receiver slot: there a light ray may meet a receiver and deposit its flux.
 bool nearReceiver(vec3 a, vec3 b, float margin) {
-    if (frame.counts.z == 0u) return false;
+    if (frame.receiverSlots == 0u) return false;
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
-    for (uint o = 0u; o < frame.counts.x; ++o)
+    for (uint o = 0u; o < frame.objectCount; ++o)
         if (receiverSlot(int(o)) >= 0 && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
@@ -311,7 +311,7 @@ LightSample lightAt(vec3 p, uint light, uint j, int medium) {
     for (int it = 0; it < 2; ++it) {
         float df = max(dot(s.direction, frame.forward.xyz), 1e-3);
         vec2 f = lightTexelCoord(p - s.direction * (back / df), plane, light);
-        s = frame.shading.w == float(LIGHT_SPLAT) && it == 1 ? filteredLight(f, light, plane, frame.shading.x, medium)
+        s = frame.transport == float(LIGHT_SPLAT) && it == 1 ? filteredLight(f, light, plane, frame.filterWidth, medium)
                                                            : lookupLight(f, light, plane, medium);
     }
     return s;
@@ -328,7 +328,7 @@ bool columnMeetsReceiver(ivec2 t, vec3 p, vec3 nOut, int o, uint light) {
     // Along the tangent plane (the column grazes it): the column's point nearest p.
     vec3 q = abs(ln) > 1e-3 ? c + l * (dot(p - c, nOut) / ln) : c + l * dot(p - c, l);
     if (classify(q - nOut * (1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz))) == o) return true;
-    float reach = 3.0 * max(frame.lightGrid.z, frame.lightGrid.w) / max(abs(ln), 0.2);
+    float reach = 3.0 * max(frame.lightTexel.x, frame.lightTexel.y) / max(abs(ln), 0.2);
     for (int k = 0; k < 16; ++k)
         if (classify(q + l * (reach * ((float(k) + 0.5) / 8.0 - 1.0))) == o) return true;
     return false;
@@ -408,7 +408,7 @@ vec3 propagationReflected;
 vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     vec3 transmittance = vec3(1.0);
     propagationReflected = vec3(0.0);
-    float width = frame.sweep.w;
+    float width = frame.indexSmoothing;
     if (!nearTransparent(a, b, width)) return transmittance;
     vec3 seg = b - a;
     float len = length(seg);
@@ -464,11 +464,11 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
 // shape's sign changes of F' by interval bounds and bisection, as in the reference), an object's
 // box or the bounds, so probeOwner finds those places instead of sampling the piece, and nothing
 // is left to bisect. (Shapes with more perturbations are probed and bisected.)
-bool solvedCrossings() { return MAX_PERTURBATIONS <= SWEEP_SOLVED_PERTURBATIONS || frame.shapes.x != 0u; }
+bool solvedCrossings() { return MAX_PERTURBATIONS <= SWEEP_SOLVED_PERTURBATIONS || frame.viewSolvesCrossings != 0u; }
 // The light rays solve for their crossings only where every shape is a plain quadric: they look
 // one plane step ahead at a time, and over so short a piece four probes of a perturbed shape cost
 // less than its interval search (FrameParams.shapes.z says so for the general pipelines).
-bool lightSolvesCrossings() { return MAX_PERTURBATIONS == 0u || frame.shapes.z != 0u; }
+bool lightSolvesCrossings() { return MAX_PERTURBATIONS == 0u || frame.lightSolvesCrossings != 0u; }
 
 // The tolerance of solved crossings (metres): a surface within it past a piece's end is crossed on
 // that piece, and one within it of a piece's start was crossed before. A light ray restarts on
@@ -503,7 +503,7 @@ float nextCandidate(vec3 x, vec3 d, float after, float hi) {
     float best = hi;
     bool found = false;
     float leaf = crossingLeaf(), eps = crossingEps();
-    for (uint o = 0u; o < frame.counts.x; ++o) {
+    for (uint o = 0u; o < frame.objectCount; ++o) {
         vec3 lo = objectBoxMin(o).xyz, hiB = objectBoxMax(o).xyz;
         float margin = 1e-4 * length(hiB - lo) + 1e-6;
         float b0 = 0.0, b1 = 3.0e38;
@@ -551,7 +551,7 @@ float nextCandidate(vec3 x, vec3 d, float after, float hi) {
 int solvedOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
     float eps = crossingEps();
     float after = eps;
-    for (uint k = 0u; k < frame.shapes.y; ++k) {  // at most every candidate
+    for (uint k = 0u; k < frame.crossingCandidates; ++k) {  // at most every candidate
         float s = nextCandidate(x, d, after, t + eps);
         if (s < 0.0) break;
         float past = s + eps;
@@ -625,7 +625,7 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
     tracedReceiverHit = vec4(0.0, 0.0, 0.0, -1.0);
     vec3 fwd = frame.forward.xyz;
     int medium = lightSolvesCrossings() ? classify(x + d * crossingEps()) : classify(x);
-    int bisections = int(frame.shading.z);
+    int bisections = int(frame.bisectionSteps);
     for (int crossing = 0; crossing <= kLightCrossings; ++crossing) {
         float df = dot(d, fwd);
         if (df <= 1e-3) return transmittance;  // turned back: the caller books it

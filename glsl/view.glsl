@@ -90,7 +90,7 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
 // (`widening`) and by the surface's obliquity (1 / cos), both taken as the geometric mean over
 // the two axes (one widens, the other does not).
 float footprintRoughness(float alpha, int surface, vec3 hit, vec3 nOut, float widening, float cosV) {
-    float pixel = 2.0 * frame.eye.w / float(frame.image.y) * length(hit - frame.eye.xyz) *
+    float pixel = 2.0 * frame.tanHalfFov / float(frame.height) * length(hit - frame.eye.xyz) *
                   sqrt(widening / max(cosV, 1e-2));
     vec3 u = normalize(cross(nOut, abs(nOut.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
     vec3 v = cross(nOut, u);
@@ -106,21 +106,21 @@ float refractionWidening(float cosI, float cosT) { return clamp(cosT / max(cosI,
 
 // ---------------------------------------------------------------------------------------------
 // Light records (caustica_shared.h): VIEW_RECORD_VEC4S vec4s each, taken from a pool of
-// frame.counts.w (VIEW_RECORDS_PER_PIXEL per pixel, as far as one buffer holds them); each pixel
+// frame.viewRecordPool (VIEW_RECORDS_PER_PIXEL per pixel, as far as one buffer holds them); each pixel
 // keeps its records as a list.
 
 layout(std430, set = 0, binding = BINDING_VIEW_RECORDS) buffer ViewRecordBuffer { vec4 viewRecords[]; };
 layout(std430, set = 0, binding = BINDING_RECORD_INDEX) buffer RecordIndexBuffer { uint recordIndex[]; };
 
-uint pixelCount() { return frame.image.x * frame.image.y; }
-uint recordCapacity() { return frame.counts.w; }
+uint pixelCount() { return frame.width * frame.height; }
+uint recordCapacity() { return frame.viewRecordPool; }
 // The record index (caustica_shared.h, RECORD_INDEX_*): the header, per plane its count, first
 // sorted slot and fill counter, per pixel its first record + 1 (0: none), per record the next
 // record of its pixel + 1, then the record ids sorted by plane.
 uint recordCountAt(uint j) { return RECORD_INDEX_HEADER + j; }
 uint recordOffsetAt(uint j) { return RECORD_INDEX_HEADER + planeCount() + j; }
 uint recordFillAt(uint j) { return RECORD_INDEX_HEADER + 2u * planeCount() + j; }
-uint pixelHeadAt(ivec2 px) { return RECORD_INDEX_HEADER + 3u * planeCount() + uint(px.y) * frame.image.x + uint(px.x); }
+uint pixelHeadAt(ivec2 px) { return RECORD_INDEX_HEADER + 3u * planeCount() + uint(px.y) * frame.width + uint(px.x); }
 uint recordNextAt(uint record) { return RECORD_INDEX_HEADER + 3u * planeCount() + pixelCount() + record; }
 uint sortedRecordAt(uint i) { return RECORD_INDEX_HEADER + 3u * planeCount() + pixelCount() + recordCapacity() + i; }
 uint recordBase(uint record) { return record * VIEW_RECORD_VEC4S; }

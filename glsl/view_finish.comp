@@ -33,7 +33,7 @@ vec3 shadeReceiver(vec3 p, vec3 d, int o, int surface) {
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
+    if (any(greaterThanEqual(px, ivec2(uvec2(frame.width, frame.height))))) return;
     vec4 radiance = imageLoad(viewRadiance, px);
     vec4 position = imageLoad(viewPosition, px);
     if (position.w == float(VIEW_ALIVE)) {

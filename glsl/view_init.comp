@@ -5,9 +5,9 @@
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
-    vec2 ndc = (vec2(px) + 0.5) / vec2(frame.image.xy) * 2.0 - 1.0;
-    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    if (any(greaterThanEqual(px, ivec2(uvec2(frame.width, frame.height))))) return;
+    vec2 ndc = (vec2(px) + 0.5) / vec2(uvec2(frame.width, frame.height)) * 2.0 - 1.0;
+    float tanHalf = frame.tanHalfFov, aspect = frame.aspect;
     vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
     // On plane 0, or at the eye when plane 0 lies behind it (the camera is inside the bounds).
     vec3 x = frame.eye.xyz + d * (max(planeDepth(0u), 0.0) / dot(d, frame.forward.xyz));

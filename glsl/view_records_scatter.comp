@@ -6,7 +6,7 @@
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
+    if (any(greaterThanEqual(px, ivec2(uvec2(frame.width, frame.height))))) return;
     for (uint next = recordIndex[pixelHeadAt(px)]; next != 0u; next = recordIndex[recordNextAt(next - 1u)]) {
         uint record = next - 1u, j = uint(viewRecords[recordBase(record)].w);
         uint slot = recordIndex[recordOffsetAt(j)] + atomicAdd(recordIndex[recordFillAt(j)], 1u);

@@ -10,7 +10,7 @@
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
+    if (any(greaterThanEqual(px, ivec2(uvec2(frame.width, frame.height))))) return;
     vec4 position = imageLoad(viewPosition, px);
     if (position.w != float(VIEW_ALIVE)) return;
     vec4 direction = imageLoad(viewDirection, px);
@@ -25,7 +25,7 @@ void main() {
     vec3 fwd = frame.forward.xyz, env = frame.environment.rgb;
     float zj = planeDepth(j);
     bool done = false, atReceiver = false;
-    int bisections = int(frame.shading.z);
+    int bisections = int(frame.bisectionSteps);
 
     for (int crossing = 0; crossing <= kMaxCrossings && !done; ++crossing) {
         float df = dot(d, fwd);

@@ -15,9 +15,9 @@
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(px, ivec2(frame.image.xy)))) return;
-    vec2 ndc = (vec2(px) + 0.5) / vec2(frame.image.xy) * 2.0 - 1.0;
-    float tanHalf = frame.eye.w, aspect = frame.right.w;
+    if (any(greaterThanEqual(px, ivec2(uvec2(frame.width, frame.height))))) return;
+    vec2 ndc = (vec2(px) + 0.5) / vec2(uvec2(frame.width, frame.height)) * 2.0 - 1.0;
+    float tanHalf = frame.tanHalfFov, aspect = frame.aspect;
     vec3 d = normalize(frame.forward.xyz + ndc.x * tanHalf * aspect * frame.right.xyz - ndc.y * tanHalf * frame.up.xyz);
     // On plane 0, or at the eye when plane 0 lies behind it (the camera is inside the bounds).
     vec3 x = frame.eye.xyz + d * (max(planeDepth(0u), 0.0) / dot(d, frame.forward.xyz));
@@ -36,7 +36,7 @@ void main() {
     float widening = 1.0;  // the beam's widening by refractions so far (footprintRoughness)
     vec3 fwd = frame.forward.xyz, env = frame.environment.rgb;
     bool done = false, atReceiver = false, offSweep = false;
-    int bisections = int(frame.shading.z);
+    int bisections = int(frame.bisectionSteps);
     int surfaceAtReceiver = 0;
     uint j = push.resolved.x, lastPlane = push.resolved.y;
     int crossed = 0;  // surfaces crossed on the way to plane j so far
@@ -69,7 +69,7 @@ void main() {
                     j = lastPlane + 1u;
                     break;
                 }
-                float plane = ceil((depthOf(0.5 * (a + b)) - frame.sweep.x) / frame.sweep.y);
+                float plane = ceil((depthOf(0.5 * (a + b)) - frame.firstPlaneDepth) / frame.planeSpacing);
                 j = uint(clamp(plane, float(j), float(lastPlane)));
                 found = true;
                 break;
@@ -84,7 +84,7 @@ void main() {
                     done = true;
                     break;
                 }
-                float front = floor((depthOf(x + d * tEnter) - frame.sweep.x) / frame.sweep.y);
+                float front = floor((depthOf(x + d * tEnter) - frame.firstPlaneDepth) / frame.planeSpacing);
                 if (front >= float(j)) {
                     uint p = uint(min(front, float(lastPlane)));
                     x += d * ((planeDepth(p) - depthOf(x)) / df);

@@ -133,8 +133,9 @@ TEST(CorpusRegression, BoundsWithAnOverflowingExtent) {
     const caustica::LoadResult r = caustica::parseSceneText(text, "huge-bounds.scene");
     if (r.ok()) {  // (rejected by validation: fixed there)
         const caustica::gpu::FrameParams f = caustica::makeFrameParams(*r.scene);
-        EXPECT_TRUE(caustica::fuzz::finite(f.lightGrid) && caustica::fuzz::finite(f.sweep))
-            << "light grid " << f.lightGrid.x << " " << f.lightGrid.z << ", sweep " << f.sweep.x << " " << f.sweep.y;
+        EXPECT_TRUE(std::isfinite(f.lightTexel.x) && std::isfinite(f.lightTexel.y) && std::isfinite(f.firstPlaneDepth) &&
+                    std::isfinite(f.planeSpacing))
+            << "light texel " << f.lightTexel.x << ", planes " << f.firstPlaneDepth << " " << f.planeSpacing;
     }
 }
 

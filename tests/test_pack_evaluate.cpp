@@ -199,8 +199,8 @@ TEST(FrameParams, CameraBasisDepthRangeAndLightGrid) {
     for (int i = 0; i < 8; ++i) {
         const glm::vec3 c((i & 1) ? 1 : -1, (i & 2) ? 1 : -1, (i & 4) ? 1 : -1);
         const float z = glm::dot(c - glm::vec3(f.eye), w);
-        EXPECT_GE(z, f.sweep.x - 1e-4f);
-        EXPECT_LE(z, f.sweep.x + f.sweep.y * (f.sweep.z - 1) + 1e-4f);
+        EXPECT_GE(z, f.firstPlaneDepth - 1e-4f);
+        EXPECT_LE(z, f.firstPlaneDepth + f.planeSpacing * (f.planeCount - 1) + 1e-4f);
     }
     // The light's grid, sheared along the light, covers every point of the bounds on its plane.
     const gpu::vec4 g = f.lights[0].grid;
@@ -209,23 +209,23 @@ TEST(FrameParams, CameraBasisDepthRangeAndLightGrid) {
     for (int i = 0; i < 2000; ++i) {
         const glm::vec3 p(u01(rng), u01(rng), u01(rng));
         const glm::vec3 d = p - glm::vec3(f.eye);
-        const float plane = (glm::dot(d, w) - f.sweep.x) / f.sweep.y;
-        const float gx = (glm::dot(d, r) - g.x - plane * g.z) / f.lightGrid.z;
-        const float gy = (glm::dot(d, u) - g.y - plane * g.w) / f.lightGrid.w;
+        const float plane = (glm::dot(d, w) - f.firstPlaneDepth) / f.planeSpacing;
+        const float gx = (glm::dot(d, r) - g.x - plane * g.z) / f.lightTexel.x;
+        const float gy = (glm::dot(d, u) - g.y - plane * g.w) / f.lightTexel.y;
         // Between two planes a point may lie up to a texel beyond the planes' cross-sections.
         ASSERT_GE(gx, -1.5f) << i;
-        ASSERT_LE(gx, float(f.image.z) + 0.5f) << i;
+        ASSERT_LE(gx, float(f.lightWidth) + 0.5f) << i;
         ASSERT_GE(gy, -1.5f) << i;
-        ASSERT_LE(gy, float(f.image.w) + 0.5f) << i;
+        ASSERT_LE(gy, float(f.lightHeight) + 0.5f) << i;
     }
     // Light that is not refracted keeps its texel from plane to plane: the shear is the light's
     // lateral travel over one plane spacing.
     const glm::vec3 ld(f.lights[0].direction);
-    const float step = f.sweep.y / glm::dot(ld, w);
+    const float step = f.planeSpacing / glm::dot(ld, w);
     EXPECT_NEAR(g.z, glm::dot(ld, r) * step, 1e-5);
     EXPECT_NEAR(g.w, glm::dot(ld, u) * step, 1e-5);
-    EXPECT_EQ(f.sweep.z, 17.0f);
-    EXPECT_EQ(f.counts.y, 1u);
+    EXPECT_EQ(f.planeCount, 17.0f);
+    EXPECT_EQ(f.lightCount, 1u);
     EXPECT_NEAR(f.lights[0].direction.z, -std::sqrt(0.5), 1e-6);
 }
 

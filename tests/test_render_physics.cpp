@@ -169,7 +169,7 @@ TEST_F(SweepPhysics, DepositsThatDoNotFitAreLeftOutAndSaidSo) {
     } else {
         EXPECT_TRUE(r.depositsLeftOut.empty()) << r.depositsLeftOut;
     }
-    std::printf("[physics] a %ux%u light grid: %s\n", makeFrameParams(scene).image.z, makeFrameParams(scene).image.w,
+    std::printf("[physics] a %ux%u light grid: %s\n", makeFrameParams(scene).lightWidth, makeFrameParams(scene).lightHeight,
                 r.receiverSlots ? "with deposits" : r.depositsLeftOut.c_str());
     double worst = 0.0;
     for (int y = 64; y < r.image.height - 64; y += 8)
@@ -466,7 +466,7 @@ TEST_F(SweepPhysics, CausticFocusFollowsTheBallLensFormula) {
                 bestPeak = peak;
                 best[k] = h;
             }
-            const double exact = tracedFloorPeak(indices[k], h, light, makeFrameParams(scene).lightGrid.z);
+            const double exact = tracedFloorPeak(indices[k], h, light, makeFrameParams(scene).lightTexel.x);
             if (exact > bestTraced) {
                 bestTraced = exact;
                 traced[k] = h;

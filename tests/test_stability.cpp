@@ -129,7 +129,7 @@ double checkLens(Stability&, const std::string& objects, double radius, double s
                  const char* what, double* peakOut = nullptr, int slices = 40) {
     const Scene with = parseScene(lensScene(objects, slices), "lens.scene");
     const Scene without = parseScene(lensScene("", slices), "lens.scene");
-    const double texel = makeFrameParams(with).lightGrid.z;
+    const double texel = makeFrameParams(with).lightTexel.x;
     const double aperture = radius > 0 ? kPi * (radius + 0.5 * texel) * (radius + 0.5 * texel) : (side + texel) * (side + texel);
     Renderer renderer(test::sharedContext());
     const ImageRGBA a = renderer.render(with).image, b = renderer.render(without).image;

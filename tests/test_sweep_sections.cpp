@@ -81,5 +81,5 @@ TEST(LightTransport, TheFrameCarriesTheTransportItWasGiven) {
         setLightTransport(frame, kind);
         EXPECT_EQ(lightTransportOf(frame), kind);
     }
-    EXPECT_EQ(frame.shading.w, float(gpu::LIGHT_SPLAT));
+    EXPECT_EQ(frame.transport, float(gpu::LIGHT_SPLAT));
 }

@@ -231,13 +231,15 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     const glm::dvec3 up = glm::cross(right, forward);
     const int width = scene.render.width, height = scene.render.height;
     const double tanHalf = std::tan(glm::radians(cam.fov) * 0.5);
-    f.eye = gpu::vec4(glm::vec3(cam.eye), float(tanHalf));
-    f.right = gpu::vec4(glm::vec3(right), float(double(width) / double(height)));
-    f.up = gpu::vec4(glm::vec3(up), 0);
-    f.forward = gpu::vec4(glm::vec3(forward), 0);
-    f.environment = gpu::vec4(glm::vec3(scene.environment), 0);
-    f.boundsMin = gpu::vec4(glm::vec3(scene.bounds.min), 0);
-    f.boundsMax = gpu::vec4(glm::vec3(scene.bounds.max), 0);
+    f.eye = glm::vec3(cam.eye);
+    f.tanHalfFov = float(tanHalf);
+    f.right = glm::vec3(right);
+    f.aspect = float(double(width) / double(height));
+    f.up = glm::vec3(up);
+    f.forward = glm::vec3(forward);
+    f.environment = glm::vec3(scene.environment);
+    f.boundsMin = glm::vec3(scene.bounds.min);
+    f.boundsMax = glm::vec3(scene.bounds.max);
 
     // Camera-space extent of the bounds: depth range of the planes and the light grid.
     const CameraCorners corners = cameraSpaceCorners(scene.bounds.min, scene.bounds.max, cam.eye, right, up, forward);
@@ -256,7 +258,9 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     const double z1 = std::max(hi.z, std::max(z0, 0.0) + nearest);
     const int slices = std::max(1, scene.render.slices);
     const double spacing = slices > 1 ? (z1 - z0) / double(slices - 1) : (z1 - z0);
-    f.sweep = gpu::vec4(float(z0), float(spacing), float(slices), 0.0f);
+    f.firstPlaneDepth = float(z0);
+    f.planeSpacing = float(spacing);
+    f.planeCount = float(slices);
 
     auto crossSection = [&](double z, glm::dvec2& lo2, glm::dvec2& hi2) { return crossSectionBox(corners, z, lo2, hi2); };
 
@@ -302,22 +306,30 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
         lw = std::max(lw, int(std::ceil(ext.x / texel)) + 1);
         lh = std::max(lh, int(std::ceil(ext.y / texel)) + 1);
     }
-    f.lightGrid = gpu::vec4(0.0f, 0.0f, float(texel), float(texel));
+    f.lightTexel = glm::vec2(float(texel));
     // The index is smoothed over a band a few planes and texels wide, so that the bend of a light
     // beam at an oblique surface is spread over several steps.
-    f.sweep.w = float(1.5 * std::max(spacing, texel));
-    f.image = gpu::uvec4(std::uint32_t(width), std::uint32_t(height), std::uint32_t(lw), std::uint32_t(lh));
+    f.indexSmoothing = float(1.5 * std::max(spacing, texel));
+    f.width = std::uint32_t(width);
+    f.height = std::uint32_t(height);
+    f.lightWidth = std::uint32_t(lw);
+    f.lightHeight = std::uint32_t(lh);
 
-    f.shading = gpu::vec4(float(scene.render.filter), float(scene.render.maxGain), 12.0f, 0.0f);
+    f.filterWidth = float(scene.render.filter);
+    f.maxGain = float(scene.render.maxGain);
+    f.bisectionSteps = 12.0f;
     setLightTransport(f, scene.render.gather ? LightTransportKind::Gather : LightTransportKind::Forward);
-    f.counts = gpu::uvec4(std::uint32_t(scene.objects.size()), std::uint32_t(lights), 0u, 0u);
+    f.objectCount = std::uint32_t(scene.objects.size());
+    f.lightCount = std::uint32_t(lights);
     // The sweep solves for the crossings (sweep.glsl, solvedCrossings) where its search holds every
     // shape's perturbations; the candidates along a ray are at most every shape's surfaces and
     // each object's box and the bounds, entered and left.
     std::uint32_t candidates = 2u * std::uint32_t(scene.objects.size()) + 2u;
     bool solvable = true, plain = true;
     for (const Object& o : scene.objects) countCrossings(o.root, candidates, solvable, plain);
-    f.shapes = gpu::uvec4(solvable ? 1u : 0u, candidates, plain ? 1u : 0u, 0u);
+    f.viewSolvesCrossings = solvable ? 1u : 0u;
+    f.crossingCandidates = candidates;
+    f.lightSolvesCrossings = plain ? 1u : 0u;
     // The lights deposit on the receivers unless the scene says not to, or the grid is too coarse
     // for the bounds (kMinDepositTexels).
     const bool deposits = scene.render.deposits && widestSection >= kMinDepositTexels * texel;
@@ -331,11 +343,11 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
 }
 
 LightTransportKind lightTransportOf(const gpu::FrameParams& frame) {
-    return frame.shading.w == float(gpu::LIGHT_GATHER) ? LightTransportKind::Gather : LightTransportKind::Forward;
+    return frame.transport == float(gpu::LIGHT_GATHER) ? LightTransportKind::Gather : LightTransportKind::Forward;
 }
 
 void setLightTransport(gpu::FrameParams& frame, LightTransportKind kind) {
-    frame.shading.w = float(kind == LightTransportKind::Gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT);
+    frame.transport = float(kind == LightTransportKind::Gather ? gpu::LIGHT_GATHER : gpu::LIGHT_SPLAT);
 }
 
 }  // namespace caustica

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <exception>
 #include <stdexcept>
 #include <string>
@@ -291,10 +292,11 @@ inline std::string checkPackedFinite(const PackedScene& p, const gpu::FrameParam
     for (auto& m : p.materials)
         if (!finite(m.absorption) || !finite(m.ior) || !finite(m.albedo) || !finite(m.schlick) || !finite(m.roughness))
             return "packed material not finite in float";
-    for (const glm::vec4* v : {&f.eye, &f.right, &f.up, &f.forward, &f.environment, &f.sweep, &f.lightGrid, &f.shading,
-                               &f.boundsMin, &f.boundsMax})
-        if (!finite(*v)) return "frame parameters not finite in float";
-    for (std::uint32_t i = 0; i < f.counts.y; ++i)
+    // Every member before the image size is a float (camera, planes, light texel, shading, bounds).
+    const auto* words = reinterpret_cast<const float*>(&f);
+    for (std::size_t i = 0; i < offsetof(gpu::FrameParams, width) / sizeof(float); ++i)
+        if (!std::isfinite(words[i])) return "frame parameters not finite in float";
+    for (std::uint32_t i = 0; i < f.lightCount; ++i)
         if (!finite(f.lights[i].direction) || !finite(f.lights[i].deposits) || !finite(f.lights[i].irradiance)) return "packed light not finite in float";
     return {};
 }
@@ -330,7 +332,7 @@ inline std::string checkFile(const std::string& path, std::string_view text, boo
     } catch (const std::exception& e) {
         return "makeFrameParams " + describe(e);
     }
-    if (frame.image.x == 0 || frame.image.y == 0 || frame.image.z == 0 || frame.image.w == 0)
+    if (frame.width == 0 || frame.height == 0 || frame.lightWidth == 0 || frame.lightHeight == 0)
         return "frame parameters with an empty image or light grid";
     if (strictFloat) return checkPackedFinite(packed, frame);
     return {};

@@ -36,7 +36,7 @@ PackedScene packScene(const Scene& scene);
 // world space, image sizes from scene.render.
 gpu::FrameParams makeFrameParams(const Scene& scene);
 
-// How the sweep carries light from plane to plane (FrameParams.shading.w for the shaders): the
+// How the sweep carries light from plane to plane (FrameParams.transport for the shaders): the
 // forward transport's light rays, or the paper's gather. The host reads and writes it only here.
 enum class LightTransportKind : std::uint8_t { Forward, Gather };
 LightTransportKind lightTransportOf(const gpu::FrameParams& frame);

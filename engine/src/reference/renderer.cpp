@@ -149,7 +149,7 @@ void checkPerturbations(const PackedScene& packed) {
 // photon on a Lambertian receiver at the bounds' distance) becomes about 2^20 units, far above
 // the rounding and far below the 64-bit sums' range.
 void launchLights(ReferenceSetup& r, double pixelArea, double distance) {
-    const std::uint32_t lights = r.frame.counts.y;
+    const std::uint32_t lights = r.frame.lightCount;
     double maxFlux = 0.0;
     for (std::uint32_t l = 0; l < lights; ++l) {
         r.params.launch[l] = launchRectangle(r.scene, glm::dvec3(r.frame.lights[l].direction));
@@ -198,11 +198,11 @@ ReferenceSetup setUp(const Scene& sceneIn, const ReferenceOptions& options, VkDe
     r.packed = packScene(r.scene);
     checkPerturbations(r.packed);
     r.frame = makeFrameParams(r.scene);
-    const std::uint32_t lights = r.frame.counts.y;
+    const std::uint32_t lights = r.frame.lightCount;
     const Scene& scene = r.scene;
 
     const double diagonal = glm::length(scene.bounds.max - scene.bounds.min);
-    const double tanHalf = r.frame.eye.w, aspect = r.frame.right.w;
+    const double tanHalf = r.frame.tanHalfFov, aspect = r.frame.aspect;
     const double pixelArea = (2.0 * tanHalf * aspect / r.width) * (2.0 * tanHalf / r.height);
     const glm::dvec3 centre = 0.5 * (scene.bounds.min + scene.bounds.max);
     const double distance = std::max(glm::length(centre - scene.camera.eye), 1e-3 * diagonal);

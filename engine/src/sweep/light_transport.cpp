@@ -122,7 +122,7 @@ public:
     void readResults(const SweepSetup& s, RenderResult& result) override {
         std::array<float, gpu::LIGHT_FLUX_HEADER> ledger{};
         ledgerReadback_->read(ledger.data(), sizeof ledger);
-        const double texelArea = double(s.frame.lightGrid.z) * double(s.frame.lightGrid.w);
+        const double texelArea = double(s.frame.lightTexel.x) * double(s.frame.lightTexel.y);
         const glm::dvec3 extent = glm::dvec3(s.frame.boundsMax) - glm::dvec3(s.frame.boundsMin);
         for (std::uint32_t l = 0; l < s.size.lights; ++l) {
             const glm::dvec3 d = glm::abs(glm::dvec3(s.frame.lights[l].direction)), e(s.frame.lights[l].irradiance);

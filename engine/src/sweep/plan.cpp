@@ -42,7 +42,7 @@ std::pair<int, int> occupiedPlanes(const gpu::FrameParams& frame, const PackedSc
         }
     }
     if (!(zmin <= zmax)) return {1, 0};  // no object inside the bounds: nothing to sweep
-    const double z0 = frame.sweep.x, dz = frame.sweep.y;
+    const double z0 = frame.firstPlaneDepth, dz = frame.planeSpacing;
     if (!(dz > 0.0)) return {1, planes - 1};
     const double front = std::floor((zmin - z0) / dz) - 1.0, back = std::ceil((zmax - z0) / dz) + 1.0;
     const int first = int(std::clamp(front, 1.0, double(planes)));
@@ -59,9 +59,9 @@ using Section = std::function<bool(double z, glm::dvec2& lo, glm::dvec2& hi)>;
 // breaks at `breaks`, which are included) and grown by `margin` texels.
 std::vector<TexelRect> texelsNear(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
                                   const Section& section, std::span<const double> breaks) {
-    const double z0 = f.sweep.x, dz = f.sweep.y, texel = f.lightGrid.z;
+    const double z0 = f.firstPlaneDepth, dz = f.planeSpacing, texel = f.lightTexel.x;
     const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
-    const auto gridW = std::int64_t(f.image.z), gridH = std::int64_t(f.image.w);
+    const auto gridW = std::int64_t(f.lightWidth), gridH = std::int64_t(f.lightHeight);
     std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
     for (int j = 0; j < planes; ++j) {
         glm::dvec2 gmin(std::numeric_limits<double>::infinity()), gmax(-std::numeric_limits<double>::infinity());
@@ -107,7 +107,7 @@ std::vector<TexelRect> texelsNearBox(const gpu::FrameParams& f, std::uint32_t li
 // the view frustum or behind the eye.
 bool boxMayBeInView(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::dvec3& hi) {
     const CameraCorners corners = frameCorners(f, lo, hi);
-    const double tx = double(f.eye.w) * double(f.right.w), ty = f.eye.w;
+    const double tx = double(f.tanHalfFov) * double(f.aspect), ty = f.tanHalfFov;
     auto allBeyond = [&](auto distance) {
         return std::all_of(corners.begin(), corners.end(), [&](const glm::dvec3& c) { return distance(c) > 0.0; });
     };
@@ -139,7 +139,7 @@ std::vector<TexelRect> refractingLightTexels(const gpu::FrameParams& f, const Pa
                                              int planes) {
     std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
     const double cosine = std::max(1e-3, double(glm::dot(glm::vec3(f.lights[light].direction), glm::vec3(f.forward))));
-    const double grow = double(f.sweep.w) + double(f.sweep.y) / cosine + double(f.lightGrid.z);
+    const double grow = double(f.indexSmoothing) + double(f.planeSpacing) / cosine + double(f.lightTexel.x);
     for (const gpu::GpuObject& o : packed.objects) {
         if (!isTransparent(packed, o)) continue;  // opaque: nothing bends
         const glm::dvec3 lo = glm::dvec3(o.boxMin) - grow, hi = glm::dvec3(o.boxMax) + grow;
@@ -161,14 +161,14 @@ std::vector<TexelRect> refractingLightTexels(const gpu::FrameParams& f, const Pa
 // refractingLightTexels of the light.
 std::vector<TexelRect> visibleLightTexels(const gpu::FrameParams& f, const PackedScene& packed, std::uint32_t light,
                                           int planes, int margin, const std::vector<TexelRect>& refracting) {
-    const TexelRect whole{0, 0, f.image.z, f.image.w};
+    const TexelRect whole{0, 0, f.lightWidth, f.lightHeight};
     std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)), whole);
-    const glm::dvec3 grow(f.sweep.w);
+    const glm::dvec3 grow(f.indexSmoothing);
     for (const gpu::GpuObject& o : packed.objects)
         if (isTransparent(packed, o) && boxMayBeInView(f, glm::dvec3(o.boxMin) - grow, glm::dvec3(o.boxMax) + grow))
             return rects;
-    const double tx = double(f.eye.w) * double(f.right.w), ty = f.eye.w;
-    const double nearest = 1e-6 * std::max(1.0, double(f.sweep.y));
+    const double tx = double(f.tanHalfFov) * double(f.aspect), ty = f.tanHalfFov;
+    const double nearest = 1e-6 * std::max(1.0, double(f.planeSpacing));
     const Section frustum = [&](double z, glm::dvec2& lo, glm::dvec2& hi) {
         if (z <= 0.0) return false;  // behind the eye
         lo = {-z * tx, -z * ty};
@@ -195,8 +195,8 @@ std::vector<TexelRect> visibleLightTexels(const gpu::FrameParams& f, const Packe
 TexelRect grow(const TexelRect& r, int margin, const gpu::FrameParams& f) {
     if (r.empty()) return r;
     auto clampTo = [](std::int64_t v, std::int64_t n) { return std::uint32_t(std::clamp<std::int64_t>(v, 0, n)); };
-    return {clampTo(std::int64_t(r.x0) - margin, f.image.z), clampTo(std::int64_t(r.y0) - margin, f.image.w),
-            clampTo(std::int64_t(r.x1) + margin, f.image.z), clampTo(std::int64_t(r.y1) + margin, f.image.w)};
+    return {clampTo(std::int64_t(r.x0) - margin, f.lightWidth), clampTo(std::int64_t(r.y0) - margin, f.lightHeight),
+            clampTo(std::int64_t(r.x1) + margin, f.lightWidth), clampTo(std::int64_t(r.y1) + margin, f.lightHeight)};
 }
 
 }  // namespace
@@ -204,17 +204,17 @@ TexelRect grow(const TexelRect& r, int margin, const gpu::FrameParams& f) {
 SweepPlan planSweep(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSkips& skips, bool splat,
                     bool deposits) {
     SweepPlan plan;
-    plan.planes = std::max(1, int(std::lround(frame.sweep.z)));
+    plan.planes = std::max(1, int(std::lround(frame.planeCount)));
     const int planes = plan.planes;
     const std::size_t n = std::size_t(planes);
     std::tie(plan.firstPlane, plan.lastPlane) =
         skips.emptyPlanes ? occupiedPlanes(frame, packed, planes) : std::pair<int, int>{1, planes - 1};
     plan.straightLight = splat && deposits && skips.straightLight;
-    const std::uint32_t lights = frame.counts.y;
+    const std::uint32_t lights = frame.lightCount;
     // The margin covers the lookups around points inside the bounds (bilinear, the filter's taps,
     // the back-trace of lightAt).
-    const int lookupMargin = 3 + int(std::ceil(std::max(0.0f, frame.shading.x)));
-    const std::vector<TexelRect> wholeGrid(n, TexelRect{0, 0, frame.image.z, frame.image.w});
+    const int lookupMargin = 3 + int(std::ceil(std::max(0.0f, frame.filterWidth)));
+    const std::vector<TexelRect> wholeGrid(n, TexelRect{0, 0, frame.lightWidth, frame.lightHeight});
     plan.lights.resize(lights);
     for (std::uint32_t l = 0; l < lights; ++l) {
         LightPlan& lp = plan.lights[l];

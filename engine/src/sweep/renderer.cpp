@@ -431,12 +431,12 @@ static Sweep planRender(const vk::Context& ctx, const Scene& scene, const Packed
     // Receivers (the first gpu::MAX_RECEIVER_SLOTS opaque objects) are lit by the flux the light
     // rays deposit on them where the deposits fit; otherwise they look the light up.
     depositsLeftOut = fitReceiverDeposits(ctx, s.size);
-    s.frame.counts.z = s.size.receiverSlots;
+    s.frame.receiverSlots = s.size.receiverSlots;
     // The view rays leave records where they need the light (not with the per-plane oracle,
     // which looks it up on its plane).
     s.perPlaneView = options.perPlaneView;
     s.size.viewRecords = s.perPlaneView ? 0u : viewRecordPool(s.frame, packed, s.size, ctx.limits().maxStorageBufferRange);
-    s.frame.counts.w = s.size.viewRecords;
+    s.frame.viewRecordPool = s.size.viewRecords;
     s.records = s.size.viewRecords > 0;
     SweepSkips skips;
     skips.emptyPlanes = options.skipEmptyPlanes;

@@ -27,12 +27,12 @@ std::string gib(std::uint64_t bytes) { return fmt::format("{:.2f} GiB", double(b
 
 SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     SweepSize s;
-    s.width = frame.image.x;
-    s.height = frame.image.y;
-    s.lightWidth = frame.image.z;
-    s.lightHeight = frame.image.w;
-    s.lights = frame.counts.y;
-    s.planes = std::uint32_t(std::max(1.0f, std::round(frame.sweep.z)));
+    s.width = frame.width;
+    s.height = frame.height;
+    s.lightWidth = frame.lightWidth;
+    s.lightHeight = frame.lightHeight;
+    s.lights = frame.lightCount;
+    s.planes = std::uint32_t(std::max(1.0f, std::round(frame.planeCount)));
     s.transport = lightTransportOf(frame);
     // Deposits with the forward transport, where the lights make them (makeFrameParams: the
     // scene's `deposits` and a grid fine enough for the bounds).
