@@ -1,13 +1,26 @@
 # The engine's compute shaders, each compiled into a header holding its SPIR-V words
-# (cmake/CausticaShaders.cmake). The shaders only the tests run live in tests/shaders.
+# (cmake/CausticaShaders.cmake), in three folders: common/ (the headers shared with C++ and the
+# GLSL both renderers include: the scene, its evaluation, shading, the crossing search), sweep/
+# (the plane sweep's light and view passes) and reference/ (the reference path tracer). A shader
+# includes the files of its own folder by their names and those of common/ through -I. The
+# shaders only the tests run live in tests/shaders.
 set(CAUSTICA_SHADER_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
-file(GLOB CAUSTICA_SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.comp)
-caustica_compile_shaders(caustica_shaders
+set(CAUSTICA_GLSL_COMMON ${CMAKE_CURRENT_SOURCE_DIR}/common)
+file(GLOB CAUSTICA_SWEEP_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.comp)
+file(GLOB CAUSTICA_REFERENCE_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/reference/*.comp)
+caustica_compile_shaders(caustica_sweep_shaders
   OUTPUT_DIR ${CAUSTICA_SHADER_DIR}/caustica/shaders
-  SOURCES ${CAUSTICA_SHADER_SOURCES}
-  INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+  SOURCES ${CAUSTICA_SWEEP_SHADERS}
+  INCLUDE_DIRS ${CAUSTICA_GLSL_COMMON})
+caustica_compile_shaders(caustica_reference_shaders
+  OUTPUT_DIR ${CAUSTICA_SHADER_DIR}/caustica/shaders
+  SOURCES ${CAUSTICA_REFERENCE_SHADERS}
+  INCLUDE_DIRS ${CAUSTICA_GLSL_COMMON})
 
+# C++ includes the shared headers by their names (<caustica_shared.h>, <reference_shared.h>, ...)
+# and the compiled shaders as <caustica/shaders/NAME.h>.
 add_library(caustica_glsl INTERFACE)
-add_dependencies(caustica_glsl caustica_shaders)
-target_include_directories(caustica_glsl INTERFACE ${CMAKE_CURRENT_SOURCE_DIR} ${CAUSTICA_SHADER_DIR})
+add_dependencies(caustica_glsl caustica_sweep_shaders caustica_reference_shaders)
+target_include_directories(caustica_glsl INTERFACE
+  ${CAUSTICA_GLSL_COMMON} ${CMAKE_CURRENT_SOURCE_DIR}/reference ${CAUSTICA_SHADER_DIR})
 target_link_libraries(caustica_glsl INTERFACE glm::glm)
