@@ -1,0 +1,142 @@
+// Part of sweep.glsl: light through the media: bending by the smoothed index field and
+// absorption over one step of the light pass (propagateThroughMedia), and a light ray traced to
+// the next plane across sharp interfaces, refracted and reflected (traceLightToPlane).
+#ifndef CAUSTICA_SWEEP_MEDIA_GLSL
+#define CAUSTICA_SWEEP_MEDIA_GLSL
+
+// Bends direction d over one step of the light pass through the smoothed index field and
+// returns the Beer-Lambert and Fresnel transmittance of the straight segment a -> b.
+// The optical direction v = n d is advanced by the integrated index gradient and renormalised
+// so that |v| = n at the end of the step: the component of n d across the gradient is kept
+// exactly, which is Snell's law for a planar interface; where no real direction keeps it, the
+// ray is reflected (total internal reflection).
+vec3 bend(vec3 d, float nStart, vec3 kick, float nEnd) {
+    float kl = length(kick);
+    if (kl < 1e-12) return d;
+    vec3 g = kick / kl;
+    float dn = dot(d, g);
+    vec3 dt = nStart * (d - dn * g) / nEnd;  // the tangential part of n d is unchanged by the kick
+    float dt2 = dot(dt, dt);
+    if (dt2 >= 1.0) return d - 2.0 * dn * g;
+    return dt + (dn >= 0.0 ? 1.0 : -1.0) * sqrt(1.0 - dt2) * g;
+}
+
+// The fraction of the light entering the last propagateThroughMedia step that was reflected at an
+// interface on the way (and so left the light sweep), per channel.
+vec3 propagationReflected;
+
+vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
+    vec3 transmittance = vec3(1.0);
+    propagationReflected = vec3(0.0);
+    float width = frame.sweep.w;
+    if (!nearTransparent(a, b, width)) return transmittance;
+    vec3 seg = b - a;
+    float len = length(seg);
+    vec3 d0 = d;
+    vec4 n0 = indexField(a, width), n1 = indexField(a + 0.5 * seg, width), n2 = indexField(b, width);
+    bool bends = HAS_REFRACTION && (n0.w != n1.w || n1.w != n2.w ||
+                 dot(n0.xyz, n0.xyz) + dot(n1.xyz, n1.xyz) + dot(n2.xyz, n2.xyz) > 0.0);
+    vec3 tau = vec3(0.0);
+    if (bends) {
+        const int steps = 8;
+        float h = len / float(steps);
+        vec3 kick = vec3(0.0);  // integral of grad n along the segment
+        for (int k = 0; k < steps; ++k) {
+            vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
+            kick += indexField(x, width).xyz * h;
+            tau += absorptionOf(classify(x)) * h;
+        }
+        d = bend(d, n0.w, kick, n2.w);
+    }
+    int oa = classify(a), ob = classify(b);
+    if (!bends && HAS_ABSORPTION) {  // without absorption tau stays 0
+        vec3 sa = absorptionOf(oa), sb = absorptionOf(ob);
+        if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
+            tau = sa * len;
+        } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
+            float lo = 0.0, hi = 1.0;
+            for (int k = 0; k < 10; ++k) {
+                float m = 0.5 * (lo + hi);
+                if (classify(a + m * seg) == oa) lo = m;
+                else hi = m;
+            }
+            float split = 0.5 * (lo + hi);
+            tau = sa * (split * len) + sb * ((1.0 - split) * len);
+        }
+    }
+    transmittance *= exp(-tau);
+    // Fresnel transmission where the segment crosses into another medium (light reflected there
+    // leaves the light sweep; at total internal reflection the bent direction carries it all).
+    if (oa != ob && !isOpaque(oa) && !isOpaque(ob)) {
+        vec3 nrm = outwardNormal(interfaceObject(oa, ob), b);
+        float r = fresnelDielectric(abs(dot(nrm, d0)), iorOf(oa), iorOf(ob));
+        if (r < 1.0) {
+            propagationReflected = transmittance * r;
+            transmittance *= 1.0 - r;
+        }
+    }
+    return transmittance;
+}
+
+const int kLightCrossings = 4;  // surfaces one light ray may cross between two planes
+
+// Moves a light ray from x (between the planes) to the plane at depth zj through the media,
+// refracting it by Snell's law at every sharp change of index on the way (the exact integral of
+// the ray equation across a step of n), reflecting it at total internal reflection, absorbing by
+// Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected part
+// is added to propagationReflected. Each straight piece is probed (probeOwner) and a crossing
+// located by bisection. Returns the transmittance; x ends on the plane, or where the ray turned
+// back against the sweep (then dot(d, forward) <= 1e-3). A ray that meets a receiver goes on
+// to the plane inside it (tracedReceiverHit says where it met it).
+// Where the last traceLightToPlane met a receiver (xyz; w the receiver object, -1: none), and
+// the transmittance up to there.
+vec4 tracedReceiverHit;
+vec3 tracedReceiverTransmittance;
+
+vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
+    vec3 transmittance = vec3(1.0);
+    propagationReflected = vec3(0.0);
+    tracedReceiverHit = vec4(0.0, 0.0, 0.0, -1.0);
+    vec3 fwd = frame.forward.xyz;
+    int medium = lightSolvesCrossings() ? classify(x + d * crossingEps()) : classify(x);
+    int bisections = int(frame.shading.z);
+    for (int crossing = 0; crossing <= kLightCrossings; ++crossing) {
+        float df = dot(d, fwd);
+        if (df <= 1e-3) return transmittance;  // turned back: the caller books it
+        float t = (zj - depthOf(x)) / df;
+        if (t <= 0.0) return transmittance;
+        vec3 a, b;
+        int objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
+        if (objectB == medium || crossing == kLightCrossings) {
+            transmittance *= exp(-absorptionOf(medium) * t);
+            x += d * t;
+            return transmittance;
+        }
+        objectB = bisectOwner(a, b, medium, objectB, bisections);
+        vec3 hit = 0.5 * (a + b);
+        transmittance *= exp(-absorptionOf(medium) * length(hit - x));
+        if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
+            tracedReceiverHit = vec4(hit, float(objectB));
+            tracedReceiverTransmittance = transmittance;
+            x += d * t;
+            return transmittance;
+        }
+        float n1 = iorOf(medium), n2 = iorOf(objectB);
+        vec3 nOut = outwardNormal(interfaceObject(medium, objectB), hit);
+        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
+        float fr = fresnelDielectric(dot(n, -d), n1, n2);
+        if (fr >= 1.0) {  // total internal reflection: the ray stays in the medium
+            d = reflect(d, n);
+            x = a;
+        } else {
+            propagationReflected += transmittance * fr;
+            transmittance *= 1.0 - fr;
+            if (n1 != n2) d = refract(d, n, n1 / n2);
+            x = b;
+            medium = objectB;
+        }
+    }
+    return transmittance;
+}
+
+#endif
