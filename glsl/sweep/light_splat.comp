@@ -67,10 +67,11 @@ void main() {
     bool media = QUEUE == LIGHT_QUEUE_MEDIA, objects = QUEUE != LIGHT_QUEUE_STRAIGHT;
     if (media && cosIn > 1e-3 && nearTransparent(a, b, 1e-4 * frame.sweep.y)) {
         b = a;
-        flux *= traceLightToPlane(b, d, planeDepth(j));
-        book(light, LIGHT_LEDGER_REFLECTED, ray.flux * propagationReflected);
-        receiverHit = tracedReceiverHit;
-        hitFlux = ray.flux * tracedReceiverTransmittance;
+        LightTrace trace = traceLightToPlane(b, d, planeDepth(j));
+        flux *= trace.transmittance;
+        book(light, LIGHT_LEDGER_REFLECTED, ray.flux * trace.reflected);
+        receiverHit = trace.receiverHit;
+        hitFlux = ray.flux * trace.receiverTransmittance;
     } else if (objects && cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.sweep.y)) {
         // Straight through empty space: the first receiver on the way, if any (outside every
         // transparent object, the ray is outside every object).

@@ -46,7 +46,7 @@ void main() {
     LightSample s = filteredLight(lightTexelCoord(q, j - 1u, light), light, j - 1u, frame.shading.x, ANY_MEDIUM);
     vec3 d = s.direction;
     float cosIn = max(dot(d, fwd), 1e-3);
-    vec3 intensity = s.intensity * propagateThroughMedia(q, p, d);
+    vec3 intensity = s.intensity * propagateThroughMedia(q, p, d).transmittance;
 
     float cosOut = dot(d, fwd);
     if (cosOut <= 1e-3) {  // turned back against the sweep: this light cannot be followed further

@@ -21,15 +21,18 @@ vec3 bend(vec3 d, float nStart, vec3 kick, float nEnd) {
     return dt + (dn >= 0.0 ? 1.0 : -1.0) * sqrt(1.0 - dt2) * g;
 }
 
-// The fraction of the light entering the last propagateThroughMedia step that was reflected at an
-// interface on the way (and so left the light sweep), per channel.
-vec3 propagationReflected;
+// What a step through the media lets through (per channel) and the fraction of the light entering
+// it that was reflected at an interface on the way (and so left the light sweep).
+struct Propagation {
+    vec3 transmittance;
+    vec3 reflected;
+};
 
-vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
+Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     vec3 transmittance = vec3(1.0);
-    propagationReflected = vec3(0.0);
+    vec3 reflected = vec3(0.0);
     float width = frame.sweep.w;
-    if (!nearTransparent(a, b, width)) return transmittance;
+    if (!nearTransparent(a, b, width)) return Propagation(transmittance, reflected);
     vec3 seg = b - a;
     float len = length(seg);
     vec3 d0 = d;
@@ -71,11 +74,11 @@ vec3 propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         vec3 nrm = outwardNormal(interfaceObject(oa, ob), b);
         float r = fresnelDielectric(abs(dot(nrm, d0)), iorOf(oa), iorOf(ob));
         if (r < 1.0) {
-            propagationReflected = transmittance * r;
+            reflected = transmittance * r;
             transmittance *= 1.0 - r;
         }
     }
-    return transmittance;
+    return Propagation(transmittance, reflected);
 }
 
 const int kLightCrossings = 4;  // surfaces one light ray may cross between two planes
@@ -83,43 +86,49 @@ const int kLightCrossings = 4;  // surfaces one light ray may cross between two 
 // Moves a light ray from x (between the planes) to the plane at depth zj through the media,
 // refracting it by Snell's law at every sharp change of index on the way (the exact integral of
 // the ray equation across a step of n), reflecting it at total internal reflection, absorbing by
-// Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected part
-// is added to propagationReflected. Each straight piece is probed (probeOwner) and a crossing
+// Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected parts
+// are summed in LightTrace.reflected. Each straight piece is probed (probeOwner) and a crossing
 // located by bisection. Returns the transmittance; x ends on the plane, or where the ray turned
 // back against the sweep (then dot(d, forward) <= 1e-3). A ray that meets a receiver goes on
-// to the plane inside it (tracedReceiverHit says where it met it).
-// Where the last traceLightToPlane met a receiver (xyz; w the receiver object, -1: none), and
-// the transmittance up to there.
-vec4 tracedReceiverHit;
-vec3 tracedReceiverTransmittance;
+// to the plane inside it (LightTrace.receiverHit says where it met it).
+struct LightTrace {
+    vec3 transmittance;
+    vec3 reflected;  // the fraction of the light reflected at the crossings on the way
+    // Where the ray met a receiver (xyz; w the receiver object, -1: none), and the
+    // transmittance up to there.
+    vec4 receiverHit;
+    vec3 receiverTransmittance;
+};
 
-vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
-    vec3 transmittance = vec3(1.0);
-    propagationReflected = vec3(0.0);
-    tracedReceiverHit = vec4(0.0, 0.0, 0.0, -1.0);
+LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
+    LightTrace r;
+    r.transmittance = vec3(1.0);
+    r.reflected = vec3(0.0);
+    r.receiverHit = vec4(0.0, 0.0, 0.0, -1.0);
+    r.receiverTransmittance = vec3(0.0);
     vec3 fwd = frame.forward.xyz;
     int medium = lightSolvesCrossings() ? classify(x + d * crossingEps()) : classify(x);
     int bisections = int(frame.shading.z);
     for (int crossing = 0; crossing <= kLightCrossings; ++crossing) {
         float df = dot(d, fwd);
-        if (df <= 1e-3) return transmittance;  // turned back: the caller books it
+        if (df <= 1e-3) return r;  // turned back: the caller books it
         float t = (zj - depthOf(x)) / df;
-        if (t <= 0.0) return transmittance;
+        if (t <= 0.0) return r;
         vec3 a, b;
         int objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
         if (objectB == medium || crossing == kLightCrossings) {
-            transmittance *= exp(-absorptionOf(medium) * t);
+            r.transmittance *= exp(-absorptionOf(medium) * t);
             x += d * t;
-            return transmittance;
+            return r;
         }
         objectB = bisectOwner(a, b, medium, objectB, bisections);
         vec3 hit = 0.5 * (a + b);
-        transmittance *= exp(-absorptionOf(medium) * length(hit - x));
+        r.transmittance *= exp(-absorptionOf(medium) * length(hit - x));
         if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
-            tracedReceiverHit = vec4(hit, float(objectB));
-            tracedReceiverTransmittance = transmittance;
+            r.receiverHit = vec4(hit, float(objectB));
+            r.receiverTransmittance = r.transmittance;
             x += d * t;
-            return transmittance;
+            return r;
         }
         float n1 = iorOf(medium), n2 = iorOf(objectB);
         vec3 nOut = outwardNormal(interfaceObject(medium, objectB), hit);
@@ -129,14 +138,14 @@ vec3 traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
             d = reflect(d, n);
             x = a;
         } else {
-            propagationReflected += transmittance * fr;
-            transmittance *= 1.0 - fr;
+            r.reflected += r.transmittance * fr;
+            r.transmittance *= 1.0 - fr;
             if (n1 != n2) d = refract(d, n, n1 / n2);
             x = b;
             medium = objectB;
         }
     }
-    return transmittance;
+    return r;
 }
 
 #endif
