@@ -104,6 +104,49 @@ float footprintRoughness(float alpha, int surface, vec3 hit, vec3 nOut, float wi
 float refractionWidening(float cosI, float cosT) { return clamp(cosT / max(cosI, 1e-3), 1.0 / 16.0, 16.0); }
 
 
+// A view ray's crossing of a surface, as view_trace.comp and view_step.comp (its per-plane form)
+// both cross it: located by bisection between the points a, b either side of it (narrowed
+// around it), the owner past it, the object whose surface it is, the analytic normal there, and
+// the absorption of `medium` from x to the hit.
+struct ViewCrossing {
+    int objectB;     // the owner past the surface
+    int surface;     // the object whose surface it is
+    vec3 hit;
+    vec3 nOut;       // the surface's outward normal
+    vec3 n;          // the normal facing the ray
+    vec3 absorbed;   // Beer-Lambert from x to the hit
+};
+ViewCrossing locateCrossing(vec3 x, vec3 d, int medium, int objectY, int bisections, inout vec3 a, inout vec3 b) {
+    ViewCrossing c;
+    c.objectB = bisectOwner(a, b, medium, objectY, bisections);
+    c.hit = 0.5 * (a + b);
+    c.absorbed = exp(-absorptionOf(medium) * length(c.hit - x));
+    c.surface = interfaceObject(medium, c.objectB);
+    c.nOut = outwardNormal(c.surface, c.hit);
+    c.n = dot(c.nOut, d) < 0.0 ? c.nOut : -c.nOut;  // facing the ray
+    return c;
+}
+
+// The ray leaves a dielectric interface (Fresnel reflectance fr, from index n1 into n2): at total
+// internal reflection it reflects and stays in the medium, from a; otherwise it refracts by
+// Snell's law into objectB, from b, its throughput weighted by the transmission and the change of
+// radiance across the interface, its beam widened by the refraction.
+void leaveInterface(ViewCrossing c, float fr, float n1, float n2, vec3 a, vec3 b, inout vec3 x, inout vec3 d,
+                    inout int medium, inout vec3 throughput, inout float widening) {
+    vec3 n = c.n;
+    if (fr >= 1.0) {  // total internal reflection: stays in the medium
+        d = reflect(d, n);
+        x = a;
+    } else {
+        throughput *= (1.0 - fr) * radianceRatio(n1, n2);
+        vec3 dIn = d;
+        d = refract(d, n, n1 / n2);
+        widening *= refractionWidening(dot(n, -dIn), dot(-n, d));
+        x = b;
+        medium = c.objectB;
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Light records (caustica_shared.h): VIEW_RECORD_VEC4S vec4s each, taken from a pool of
 // frame.counts.w (VIEW_RECORDS_PER_PIXEL per pixel, as far as one buffer holds them); each pixel

@@ -109,12 +109,10 @@ void main() {
 
         // The crossing: located by bisection between the probes either side of it.
         ++crossed;
-        int objectB = bisectOwner(a, b, medium, objectY, bisections);
-        vec3 hit = 0.5 * (a + b);
-        throughput *= exp(-absorptionOf(medium) * length(hit - x));
-        int surface = interfaceObject(medium, objectB);
-        vec3 nOut = outwardNormal(surface, hit);
-        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
+        ViewCrossing c = locateCrossing(x, d, medium, objectY, bisections, a, b);
+        throughput *= c.absorbed;
+        int objectB = c.objectB, surface = c.surface;
+        vec3 hit = c.hit, nOut = c.nOut, n = c.n;
         vec3 v = -d;
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
@@ -150,17 +148,7 @@ void main() {
             float alpha = footprintRoughness(materialSurface(materialOf(surface)).x, surface, hit, nOut, widening, dot(n, v));
             leaveRecord(records, j, a, n, medium, v, alpha, throughput, objectB);
         }
-        if (fr >= 1.0) {  // total internal reflection: stays in the medium
-            d = reflect(d, n);
-            x = a;
-        } else {
-            throughput *= (1.0 - fr) * radianceRatio(n1, n2);
-            vec3 dIn = d;
-            d = refract(d, n, n1 / n2);
-            widening *= refractionWidening(dot(n, -dIn), dot(-n, d));
-            x = b;
-            medium = objectB;
-        }
+        leaveInterface(c, fr, n1, n2, a, b, x, d, medium, throughput, widening);
     }
     // A ray that can no longer reach the next plane is finished off the sweep (rare: once, here).
     if (offSweep) {
