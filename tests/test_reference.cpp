@@ -14,7 +14,7 @@
 #include <caustica/reference.hpp>
 
 #include "optics_test.hpp"
-#include "vk_test.hpp"
+#include "render_test.hpp"
 
 using namespace caustica;
 using caustica::test::cookTorrance;
@@ -78,10 +78,11 @@ bool allFinite(const ImageRGBA& image) {
     return true;
 }
 
-class ReferenceTest : public test::VulkanTest {
+// One reference renderer for the suite (test::RenderTest).
+class ReferenceTest : public test::RenderTest {
 protected:
     ImageRGBA render(const Scene& scene, ReferenceOptions options) {
-        ReferenceRenderer reference(context());
+        ReferenceRenderer& reference = referenceRenderer();
         ImageRGBA image = reference.render(scene, options);
         stats_ = reference.lastStats();
         return image;
@@ -288,7 +289,7 @@ TEST_F(ReferenceTest, CoverageMarksPixelsSeenThroughGlass) {
     ReferenceOptions options;
     options.spp = 16;
     options.lightPass = false;
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     reference.render(scene, options);
     const ImageRGBA& coverage = reference.lastCoverage();
     ASSERT_EQ(coverage.width, 32);
@@ -315,7 +316,7 @@ TEST_F(ReferenceTest, CoverageMarksInnerFacesLitThroughGlass) {
     ReferenceOptions options;
     options.spp = 8;
     options.lightPass = false;
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     reference.render(scene, options);
     EXPECT_LT(reference.lastCoverage().at(int(centre.x), int(centre.y))[0], 0.2f);
     EXPECT_GT(reference.lastCoverage().at(0, 0)[0], 0.99f);
@@ -373,7 +374,7 @@ TEST_F(ReferenceTest, PhotonsRenderWhatIsSeenThroughGlass) {
     ReferenceOptions options;
     options.spp = 8;
     options.lightPathsPerPixel = 32;
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     // A sharp highlight (roughness 0.001): the floor alone.
     scene.materials.front().roughness = 0.001;
     const PlateExpectation sharp = plateExpectation(scene, 0.001);

@@ -17,8 +17,8 @@
 #include <caustica/renderer.hpp>
 
 #include "optics_test.hpp"
+#include "render_test.hpp"
 #include "sweep_test.hpp"
-#include "vk_test.hpp"
 
 using namespace caustica;
 using caustica::test::fresnel;
@@ -30,15 +30,15 @@ using caustica::test::Ray;
 namespace {
 
 
-class SweepPhysics : public test::VulkanTest {
+// One renderer for the suite (test::RenderTest): its pipelines are compiled once.
+class SweepPhysics : public test::RenderTest {
 protected:
     ImageRGBA render(const std::string& text) {
         Scene scene = parseScene(text, "test.scene");
         return render(scene);
     }
     ImageRGBA render(const Scene& scene) {
-        Renderer renderer(context());
-        RenderResult r = renderer.render(scene);
+        RenderResult r = renderer().render(scene);
         for (float v : r.image.pixels) EXPECT_TRUE(std::isfinite(v)) << "non-finite pixel";
         return r.image;
     }
@@ -161,8 +161,7 @@ TEST_F(SweepPhysics, DepositsThatDoNotFitAreLeftOutAndSaidSo) {
     std::string text = floorScene(30.0, 2);
     text.replace(text.find("width 64 height 48"), 18, "width 512 height 384  light_scale 4");
     const Scene scene = parseScene(text, "big-grid.scene");
-    Renderer renderer(test::sharedContext());
-    const RenderResult r = renderer.render(scene);
+    const RenderResult r = renderer().render(scene);
     const double expected = 2.0 * std::cos(glm::radians(30.0)) / kPi;
     if (r.receiverSlots == 0) {
         EXPECT_NE(r.depositsLeftOut.find("maxStorageBufferRange"), std::string::npos) << r.depositsLeftOut;

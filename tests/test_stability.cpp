@@ -20,8 +20,8 @@
 #include <caustica_shared.h>
 
 #include "optics_test.hpp"
+#include "render_test.hpp"
 #include "sweep_test.hpp"
-#include "vk_test.hpp"
 
 using namespace caustica;
 using caustica::test::kPi;
@@ -53,12 +53,12 @@ Stats stats(const ImageRGBA& img) {
 }
 
 
-class Stability : public test::VulkanTest {
+// One renderer and one reference renderer for the suite (test::RenderTest).
+class Stability : public test::RenderTest {
 protected:
     ImageRGBA render(const std::string& text) { return render(parseScene(text, "stability.scene")); }
     ImageRGBA render(const Scene& scene) {
-        Renderer renderer(context());
-        RenderResult r = renderer.render(scene);
+        RenderResult r = renderer().render(scene);
         const Stats s = stats(r.image);
         EXPECT_EQ(s.nonFinite, 0) << "non-finite values in " << scene.name;
         EXPECT_GE(s.lo, 0.0) << "negative radiance in " << scene.name;
@@ -125,13 +125,12 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 // as the light grid samples it: each texel's ray carries the light of its whole texel, so the
 // outline grows by half a texel (at light_scale 0.25 a texel is 0.13 here, against a lens 0.4
 // wide). The region (|x|, |z| <= 0.45) holds the whole outline and the light it bends.
-double checkLens(Stability&, const std::string& objects, double radius, double side, glm::dvec4 keepOut, double maxLoss,
+double checkLens(Renderer& renderer, const std::string& objects, double radius, double side, glm::dvec4 keepOut, double maxLoss,
                  const char* what, double* peakOut = nullptr, int slices = 40) {
     const Scene with = parseScene(lensScene(objects, slices), "lens.scene");
     const Scene without = parseScene(lensScene("", slices), "lens.scene");
     const double texel = makeFrameParams(with).lightGrid.z;
     const double aperture = radius > 0 ? kPi * (radius + 0.5 * texel) * (radius + 0.5 * texel) : (side + texel) * (side + texel);
-    Renderer renderer(test::sharedContext());
     const ImageRGBA a = renderer.render(with).image, b = renderer.render(without).image;
     const Stats sa = stats(a);
     EXPECT_EQ(sa.nonFinite, 0) << what;
@@ -213,13 +212,12 @@ LightLedger exactBallLedger(double n, double r, const glm::dvec3& forward) {
 // 10% and 30%: the light grid samples the disc's rim). None without the ball. A higher index
 // reflects more.
 TEST_F(Stability, LightTheSweepCannotFollowIsBooked) {
-    Renderer renderer(test::sharedContext());
     auto scene = [](const std::string& objects) {
         std::string text = lensScene(objects);
         text.replace(text.find("light_scale 0.25"), 16, "light_scale 1");
         return parseScene(text, "lens.scene");
     };
-    const RenderResult open = renderer.render(scene(""));
+    const RenderResult open = renderer().render(scene(""));
     ASSERT_EQ(open.lightLedger.size(), 1u);
     EXPECT_EQ(open.lightLedger[0].reflected, 0.0);
     EXPECT_EQ(open.lightLedger[0].turnedBack, 0.0);
@@ -228,7 +226,7 @@ TEST_F(Stability, LightTheSweepCannotFollowIsBooked) {
         const double n = k == 0 ? 1.5 : 4.0;
         const Scene with = scene(
             fmt::format("material glass {{ ior {} }}\nobject ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.2 }} }}\n", n));
-        const RenderResult r = renderer.render(with);
+        const RenderResult r = renderer().render(with);
         ASSERT_EQ(r.lightLedger.size(), 1u);
         ledger[k] = r.lightLedger[0];
         const LightLedger exact = exactBallLedger(n, 0.2, glm::normalize(with.camera.target - with.camera.eye));
@@ -250,21 +248,21 @@ TEST_F(Stability, IndexContrastBallStaysFiniteAndBounded) {
         const std::string what = fmt::format("ior {}", n);
         // Index 4 reflects 36% at normal incidence on each face and turns much of the rest
         // back by total internal reflection: nearly everything it intercepts may leave.
-        checkLens(*this, obj, 0.2, 0.0, kBallKeepOut, n > 2 ? 1.05 : 0.5, what.c_str(), nullptr, 32);
+        checkLens(renderer(), obj, 0.2, 0.0, kBallKeepOut, n > 2 ? 1.05 : 0.5, what.c_str(), nullptr, 32);
     }
 }
 
 // An air bubble inside a water ball (the inner index below its surroundings) and three nested
 // media (1.33, 1.6, 2.0).
 TEST_F(Stability, BubbleAndNestedMediaStayFiniteAndBounded) {
-    checkLens(*this, R"(
+    checkLens(renderer(), R"(
 material water { ior 1.33 }
 material air { ior 1 }
 object ball { material water  sphere { center 0 0.3 0  radius 0.2 } }
 object bubble { material air  sphere { center 0.03 0.32 0  radius 0.09 } }
 )",
               0.2, 0.0, kBallKeepOut, 0.5, "air bubble in water", nullptr, 32);
-    checkLens(*this, R"(
+    checkLens(renderer(), R"(
 material water { ior 1.33 }
 material glass { ior 1.6 }
 material diamondish { ior 2.0 }
@@ -284,7 +282,7 @@ TEST_F(Stability, TotalInternalReflectionStaysFiniteAndBounded) {
     // The prism's cross-section is the right triangle (-0.1, 0.7), (0.1, 0.7), (0.1, 0.5), cut at
     // |z| <= 0.1: light enters the flat top head on and meets the hypotenuse from inside at 45
     // degrees; reflected, it leaves sideways, against the sweep, and is dropped.
-    checkLens(*this, R"(
+    checkLens(renderer(), R"(
 material glass { ior 1.5 }
 object prism { material glass  intersect {
   plane { point 0 0.7 0  normal 0 1 0 }
@@ -294,7 +292,7 @@ object prism { material glass  intersect {
   plane { point 0 0 -0.1  normal 0 0 -1 } } }
 )",
               0.0, 0.2, glm::dvec4(0, 0.6, 0, 0.19), 1.05, "prism (light TIR)", nullptr, 32);
-    checkLens(*this, "material glass { ior 2.4 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
+    checkLens(renderer(), "material glass { ior 2.4 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
               0.2, 0.0, kBallKeepOut, 1.05, "ball 2.4 (light TIR near the rim)", nullptr, 32);
 
     // View TIR: the camera inside a glass slab (index 1.5) looks up at 70 degrees from the
@@ -506,9 +504,9 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
 // the Fresnel losses and the light turned back at the rim (measured; see docs/stability.md).
 TEST_F(Stability, FocusOnTheFloorIsFiniteAndConservesPower) {
     double peakBall = 0.0, peakPara = 0.0;
-    const double rb = checkLens(*this, "material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
+    const double rb = checkLens(renderer(), "material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
                                 0.2, 0.0, kBallKeepOut, 0.5, "ball lens, focus on the floor", &peakBall);
-    const double rp = checkLens(*this, R"(
+    const double rp = checkLens(renderer(), R"(
 material glass { ior 1.5 }
 object lens { material glass  intersect { paraboloid { vertex 0 0.5 0  axis 0 1 0  focal 0.125 }
   plane { point 0 0.58 0  normal 0 1 0 } } }
@@ -712,7 +710,7 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
     const Case cases[] = {{"slab under light at 40 degrees", slab, 0.07, 0.2}, {"ball lens focus", ball, 0.25, 0.2}};
     for (const Case& c : cases) {
         Scene scene = parseScene(c.text, "reference-convergence.scene");
-        ReferenceRenderer reference(context());
+        ReferenceRenderer& reference = referenceRenderer();
         const ImageRGBA truth = referenceImage(reference, scene);
         const ImageRGBA coverage = reference.lastCoverage();
         const double noise = compareImages(referenceImage(reference, scene, 2), truth, &coverage).rmse;
@@ -752,7 +750,7 @@ TEST_F(Stability, FocusJustAboveTheFloorIsTheLightThatMeetsIt) {
     text.replace(text.find("light_scale 0.25"), 16, "light_scale 1");
     Scene scene = parseScene(text, "focus-above-floor.scene");
     const glm::dvec4 keepOut(0, 0.35, 0, 0.21);
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     const double truth = floorFlux(scene, referenceImage(reference, scene), 0.1, keepOut).flux;
     const int counts[2] = {32, 256};
     double flux[2];
@@ -806,7 +804,7 @@ TEST_F(Stability, InnerHighlightAtAFocusStaysNearTheReference) {
     scene.render.height = 96;
     scene.render.slices = 64;
     const ImageRGBA sweep = render(scene);
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     ReferenceOptions options;
     options.spp = 16;
     options.lightPathsPerPixel = 4;
@@ -839,7 +837,7 @@ object wall { material white  plane { point 0 0 -1.1  normal 0 0 1 } }
 )",
                                    "behind-the-focus.scene");
     const ImageRGBA sweep = render(scene);
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     const ImageRGBA truth = referenceImage(reference, scene);
     const ImageRGBA coverage = reference.lastCoverage();
     const double open = 0.81915204 / kPi;  // the open wall: E cos(35 degrees) / pi
