@@ -17,6 +17,7 @@
 #include <caustica/renderer.hpp>
 
 #include "optics_test.hpp"
+#include "param_test.hpp"
 #include "render_test.hpp"
 #include "sweep_test.hpp"
 
@@ -62,22 +63,32 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
                        slices, -std::cos(a), -std::sin(a));
 }
 
+// Cases given by the light's angle from the normal, in degrees: "At30Degrees".
+std::string lightAngleName(const ::testing::TestParamInfo<double>& info) {
+    return "At" + test::numberName(info.param) + "Degrees";
+}
+
 }  // namespace
 
 // A white Lambertian floor under a directional light of irradiance E has radiance E cos(theta)/pi.
-TEST_F(SweepPhysics, LambertianFloorRadiance) {
-    for (double deg : {0.0, 30.0, 60.0}) {
-        const ImageRGBA img = render(floorScene(deg));
-        const double expected = 2.0 * std::cos(glm::radians(deg)) / kPi;
-        int checked = 0;
-        for (int y = 8; y < img.height - 8; ++y)
-            for (int x = 8; x < img.width - 8; ++x) {
-                EXPECT_NEAR(img.at(x, y)[1], expected, 0.02 * expected) << deg << " deg at " << x << "," << y;
-                ++checked;
-            }
-        EXPECT_GT(checked, 1000);
-    }
+namespace {
+class LightAngle : public SweepPhysics, public ::testing::WithParamInterface<double> {};
+}  // namespace
+
+TEST_P(LightAngle, LambertianFloorRadiance) {
+    const double deg = GetParam();
+    const ImageRGBA img = render(floorScene(deg));
+    const double expected = 2.0 * std::cos(glm::radians(deg)) / kPi;
+    int checked = 0;
+    for (int y = 8; y < img.height - 8; ++y)
+        for (int x = 8; x < img.width - 8; ++x) {
+            EXPECT_NEAR(img.at(x, y)[1], expected, 0.02 * expected) << deg << " deg at " << x << "," << y;
+            ++checked;
+        }
+    EXPECT_GT(checked, 1000);
 }
+
+INSTANTIATE_TEST_SUITE_P(SweepPhysics, LightAngle, ::testing::Values(0.0, 30.0, 60.0), lightAngleName);
 
 // An opaque white ball lit from the side, seen with its dark side: the lit side is
 // albedo E cos(theta) / pi, the side facing away from the light is dark. The light's columns
@@ -129,7 +140,12 @@ object ball { material white  sphere { center 0 0.5 0  radius 0.4 } }
 // the bounds) look the light up on the plane before them: a floor declared after nine small
 // opaque balls (out of view, their shadows too) has no slot, one declared before them has;
 // both are E cos(theta)/pi.
-TEST_F(SweepPhysics, ReceiversBeyondTheDepositSlotsAreLitToo) {
+namespace {
+class FloorOrder : public SweepPhysics, public ::testing::WithParamInterface<bool> {};
+}  // namespace
+
+TEST_P(FloorOrder, ReceiversBeyondTheDepositSlotsAreLitToo) {
+    const bool floorFirst = GetParam();
     std::string balls;
     for (int i = 0; i < 9; ++i)
         balls += fmt::format("object ball{} {{ material white  sphere {{ center {} 0.3 -1.4  radius 0.03 }} }}\n", i,
@@ -138,20 +154,23 @@ TEST_F(SweepPhysics, ReceiversBeyondTheDepositSlotsAreLitToo) {
     const std::string floor = "object floor { material white  plane { point 0 0 0  normal 0 1 0 } }\n";
     const std::string withoutFloor = base.substr(0, base.find("object floor"));
     const double expected = 2.0 * std::cos(glm::radians(30.0)) / kPi;
-    for (bool floorFirst : {true, false}) {
-        const Scene scene = parseScene(withoutFloor + (floorFirst ? floor + balls : balls + floor), "slots.scene");
-        const PackedScene packed = packScene(scene);
-        ASSERT_EQ(packed.receiverSlots, gpu::MAX_RECEIVER_SLOTS);
-        EXPECT_EQ(packed.objects[floorFirst ? 0 : 9].info.w, floorFirst ? 1u : 0u);
-        const ImageRGBA img = render(scene);
-        double worst = 0.0;
-        for (int y = 8; y < img.height - 8; ++y)
-            for (int x = 8; x < img.width - 8; ++x)
-                worst = std::max(worst, std::abs(img.at(x, y)[1] - expected) / expected);
-        std::printf("[physics] floor %s the nine balls: worst relative error %.2g\n", floorFirst ? "before" : "after", worst);
-        EXPECT_LT(worst, 0.02) << (floorFirst ? "with a slot" : "without a slot");
-    }
+    const Scene scene = parseScene(withoutFloor + (floorFirst ? floor + balls : balls + floor), "slots.scene");
+    const PackedScene packed = packScene(scene);
+    ASSERT_EQ(packed.receiverSlots, gpu::MAX_RECEIVER_SLOTS);
+    EXPECT_EQ(packed.objects[floorFirst ? 0 : 9].info.w, floorFirst ? 1u : 0u);
+    const ImageRGBA img = render(scene);
+    double worst = 0.0;
+    for (int y = 8; y < img.height - 8; ++y)
+        for (int x = 8; x < img.width - 8; ++x)
+            worst = std::max(worst, std::abs(img.at(x, y)[1] - expected) / expected);
+    std::printf("[physics] floor %s the nine balls: worst relative error %.2g\n", floorFirst ? "before" : "after", worst);
+    EXPECT_LT(worst, 0.02) << (floorFirst ? "with a slot" : "without a slot");
 }
+
+INSTANTIATE_TEST_SUITE_P(SweepPhysics, FloorOrder, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                             return std::string(info.param ? "FloorDeclaredBeforeTheBalls" : "FloorDeclaredAfterTheBalls");
+                         });
 
 // Deposits that do not fit the device are left out, the renderer says why, and the receivers look
 // the light up instead. On lavapipe (maxStorageBufferRange 128 MiB) a light grid of about 2048 x
@@ -182,9 +201,13 @@ TEST_F(SweepPhysics, DepositsThatDoNotFitAreLeftOutAndSaidSo) {
 // nothing is opaque, and hold the floor's shadow. The lookups at the floor must not take them for
 // light of its lit side (they once darkened it in bands up to a third, changing with the depth of
 // the planes against the texels). Every floor pixel: E cos 40 / pi.
-TEST_F(SweepPhysics, FloorSeenAtGrazingViewIsEvenAtACoarseLightGrid) {
-    for (double lightScale : {0.25, 0.5, 2.0}) {
-        const Scene scene = parseScene(fmt::format(R"(
+namespace {
+class LightScale : public SweepPhysics, public ::testing::WithParamInterface<double> {};
+}  // namespace
+
+TEST_P(LightScale, FloorSeenAtGrazingViewIsEvenAtACoarseLightGrid) {
+    const double lightScale = GetParam();
+    const Scene scene = parseScene(fmt::format(R"(
 render {{ width 48 height 36 slices 64  light_scale {} }}
 camera {{ eye 1.1 0.5 0  target -0.7 0 0  up 0 1 0  fov 26 }}
 light {{ direction -0.64278761 -0.76604444 0  irradiance 1 1 1 }}
@@ -192,29 +215,31 @@ bounds {{ min -1.2 -0.05 -0.6  max 1.2 1.5 0.6 }}
 material white {{ albedo 1 1 1  schlick 1 }}
 object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 )",
-                                                   lightScale),
-                                       "grazing-floor.scene");
-        const ImageRGBA img = render(scene);
-        const double expected = 0.76604444 / kPi;
-        int checked = 0;
-        double worst = 0.0;
-        for (int y = 0; y < img.height; ++y)
-            for (int x = 0; x < img.width; ++x) {
-                const Ray ray = pixelRay(scene, x, y);
-                if (ray.dir.y >= 0.0) continue;
-                const glm::dvec3 p = ray.origin - ray.dir * (ray.origin.y / ray.dir.y);
-                // Well inside the bounds (a pixel's footprint from their edges).
-                if (std::abs(p.x) > 1.1 || std::abs(p.z) > 0.5) continue;
-                const double rel = std::abs(luminance(img.at(x, y)) - expected) / expected;
-                worst = std::max(worst, rel);
-                EXPECT_LT(rel, 0.01) << "light_scale " << lightScale << " at " << x << "," << y;
-                ++checked;
-            }
-        std::printf("[physics] floor at a grazing view, light_scale %.2f: worst relative error %.2g over %d pixels\n",
-                    lightScale, worst, checked);
-        EXPECT_GT(checked, 500);
-    }
+                                               lightScale),
+                                   "grazing-floor.scene");
+    const ImageRGBA img = render(scene);
+    const double expected = 0.76604444 / kPi;
+    int checked = 0;
+    double worst = 0.0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const Ray ray = pixelRay(scene, x, y);
+            if (ray.dir.y >= 0.0) continue;
+            const glm::dvec3 p = ray.origin - ray.dir * (ray.origin.y / ray.dir.y);
+            // Well inside the bounds (a pixel's footprint from their edges).
+            if (std::abs(p.x) > 1.1 || std::abs(p.z) > 0.5) continue;
+            const double rel = std::abs(luminance(img.at(x, y)) - expected) / expected;
+            worst = std::max(worst, rel);
+            EXPECT_LT(rel, 0.01) << "light_scale " << lightScale << " at " << x << "," << y;
+            ++checked;
+        }
+    std::printf("[physics] floor at a grazing view, light_scale %.2f: worst relative error %.2g over %d pixels\n",
+                lightScale, worst, checked);
+    EXPECT_GT(checked, 500);
 }
+
+INSTANTIATE_TEST_SUITE_P(SweepPhysics, LightScale, ::testing::Values(0.25, 0.5, 2.0),
+                         [](const ::testing::TestParamInfo<double>& info) { return "LightScale" + test::numberName(info.param); });
 
 // Several lights: one light sweep each, summed. Two lights at 0 and 50 degrees give
 // (E1 cos 0 + E2 cos 50) / pi on a white Lambertian floor, per channel.
@@ -560,13 +585,17 @@ object ghost { material air  ellipsoid { center 0 0.4 0  radii 0.4 0.3 0.3
 
 // A slab of glass displaces a beam by t (tan(a) - tan(b)), sin(a) = n sin(b): the shadow of a thin
 // opaque rod above the slab lands where Snell's law puts it.
-TEST_F(SweepPhysics, SlabDisplacesLightAsSnellsLawPredicts) {
+namespace {
+class SlabLightAngle : public SweepPhysics, public ::testing::WithParamInterface<double> {};
+}  // namespace
+
+TEST_P(SlabLightAngle, SlabDisplacesLightAsSnellsLawPredicts) {
     const double n = 1.5, top = 0.4, bottom = 0.1, rodHeight = 0.8;
-    for (double deg : {20.0, 35.0, 50.0}) {
-        const double a = glm::radians(deg);
-        const double b = std::asin(std::sin(a) / n);
-        const double expected = (rodHeight - top) * std::tan(a) + (top - bottom) * std::tan(b) + bottom * std::tan(a);
-        const std::string text = fmt::format(R"(
+    const double deg = GetParam();
+    const double a = glm::radians(deg);
+    const double b = std::asin(std::sin(a) / n);
+    const double expected = (rodHeight - top) * std::tan(a) + (top - bottom) * std::tan(b) + bottom * std::tan(a);
+    const std::string text = fmt::format(R"(
 render {{ width 128 height 32 slices 40 }}
 camera {{ eye {} 3 0  target {} 0 0  up 0 0 -1  fov 12 }}
 light {{ direction {} {} 0  irradiance 1 1 1 }}
@@ -577,38 +606,39 @@ object rod {{ material white  cylinder {{ center 0 {} 0  axis 0 0 1  radius 0.02
 object slab {{ material glass  intersect {{ plane {{ point 0 {} 0  normal 0 1 0 }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
 object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 )",
-                                             expected, expected, std::sin(a), -std::cos(a), n, rodHeight, top, bottom);
-        const Scene scene = parseScene(text, "slab.scene");
-        const ImageRGBA img = render(scene);
-        // Each pixel of the middle row looks straight down through the slab: trace it to the floor.
-        const int y = img.height / 2;
-        double lit = 0.0;
-        for (int x = img.width / 8; x < img.width * 7 / 8; ++x) lit = std::max(lit, luminance(img.at(x, y)));
-        double sum = 0.0, weight = 0.0;
-        for (int x = 0; x < img.width; ++x) {
-            Ray ray = pixelRay(scene, x, y);
-            // Pixels that see the rod itself are not floor.
-            if (std::abs(ray.origin.x + hitHeight(ray, rodHeight) * ray.dir.x) < 0.03) continue;
-            // Refract through the slab's two faces (exact, like the view pass).
-            const double t1 = hitHeight(ray, top);
-            glm::dvec3 p = ray.origin + t1 * ray.dir;
-            glm::dvec3 d = glm::refract(ray.dir, glm::dvec3(0, 1, 0), 1.0 / n);
-            p += hitHeight({p, d}, bottom) * d;
-            d = glm::refract(d, glm::dvec3(0, 1, 0), n);
-            p += hitHeight({p, d}, 0.0) * d;
-            if (std::abs(p.x) > 1.1) continue;  // beyond the bounds there is no floor
-            const double dark = std::max(0.0, 1.0 - luminance(img.at(x, y)) / lit);
-            if (dark < 0.3) continue;
-            sum += dark * p.x;
-            weight += dark;
-        }
-        ASSERT_GT(weight, 0.5) << deg << " deg: no shadow found";
-        const double measured = sum / weight;
-        const double pixel = 2.0 * 3.0 * std::tan(glm::radians(6.0)) * 4.0 / img.width;  // floor width per pixel
-        EXPECT_NEAR(measured, expected, 2.0 * pixel) << deg << " deg; without refraction it would be at "
-                                                     << rodHeight * std::tan(a);
+                                         expected, expected, std::sin(a), -std::cos(a), n, rodHeight, top, bottom);
+    const Scene scene = parseScene(text, "slab.scene");
+    const ImageRGBA img = render(scene);
+    // Each pixel of the middle row looks straight down through the slab: trace it to the floor.
+    const int y = img.height / 2;
+    double lit = 0.0;
+    for (int x = img.width / 8; x < img.width * 7 / 8; ++x) lit = std::max(lit, luminance(img.at(x, y)));
+    double sum = 0.0, weight = 0.0;
+    for (int x = 0; x < img.width; ++x) {
+        Ray ray = pixelRay(scene, x, y);
+        // Pixels that see the rod itself are not floor.
+        if (std::abs(ray.origin.x + hitHeight(ray, rodHeight) * ray.dir.x) < 0.03) continue;
+        // Refract through the slab's two faces (exact, like the view pass).
+        const double t1 = hitHeight(ray, top);
+        glm::dvec3 p = ray.origin + t1 * ray.dir;
+        glm::dvec3 d = glm::refract(ray.dir, glm::dvec3(0, 1, 0), 1.0 / n);
+        p += hitHeight({p, d}, bottom) * d;
+        d = glm::refract(d, glm::dvec3(0, 1, 0), n);
+        p += hitHeight({p, d}, 0.0) * d;
+        if (std::abs(p.x) > 1.1) continue;  // beyond the bounds there is no floor
+        const double dark = std::max(0.0, 1.0 - luminance(img.at(x, y)) / lit);
+        if (dark < 0.3) continue;
+        sum += dark * p.x;
+        weight += dark;
     }
+    ASSERT_GT(weight, 0.5) << deg << " deg: no shadow found";
+    const double measured = sum / weight;
+    const double pixel = 2.0 * 3.0 * std::tan(glm::radians(6.0)) * 4.0 / img.width;  // floor width per pixel
+    EXPECT_NEAR(measured, expected, 2.0 * pixel) << deg << " deg; without refraction it would be at "
+                                                 << rodHeight * std::tan(a);
 }
+
+INSTANTIATE_TEST_SUITE_P(SweepPhysics, SlabLightAngle, ::testing::Values(20.0, 35.0, 50.0), lightAngleName);
 
 // Absorbing media darken transmitted light as exp(-sigma d) per channel.
 TEST_F(SweepPhysics, AbsorptionFollowsBeerLambert) {
@@ -636,26 +666,33 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 
 // Every sample renders at a small size, finite, with the validation layer silent, and shows
 // something other than a flat colour.
-TEST_F(SweepPhysics, SamplesRender) {
-    int rendered = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(std::string(CAUSTICA_SOURCE_DIR) + "/samples")) {
-        if (entry.path().extension() != ".scene") continue;
-        Scene scene = loadScene(entry.path().string());
-        scene.render.width = 64;
-        scene.render.height = 48;
-        scene.render.slices = 24;
-        const ImageRGBA img = render(scene);
-        double lo = 1e30, hi = -1e30;
-        for (int y = 0; y < img.height; ++y)
-            for (int x = 0; x < img.width; ++x) {
-                lo = std::min(lo, luminance(img.at(x, y)));
-                hi = std::max(hi, luminance(img.at(x, y)));
-            }
-        EXPECT_GT(hi - lo, 0.05) << entry.path();
-        ++rendered;
-    }
-    EXPECT_GE(rendered, 3);
+namespace {
+class Sample : public SweepPhysics, public ::testing::WithParamInterface<std::string> {};
+}  // namespace
+
+TEST_P(Sample, SamplesRender) {
+    const std::filesystem::path path = GetParam();
+    Scene scene = loadScene(path.string());
+    scene.render.width = 64;
+    scene.render.height = 48;
+    scene.render.slices = 24;
+    const ImageRGBA img = render(scene);
+    double lo = 1e30, hi = -1e30;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            lo = std::min(lo, luminance(img.at(x, y)));
+            hi = std::max(hi, luminance(img.at(x, y)));
+        }
+    EXPECT_GT(hi - lo, 0.05) << path;
 }
+
+namespace {
+const std::vector<std::string> kSamples = test::sceneFiles(std::string(CAUSTICA_SOURCE_DIR) + "/samples");
+}  // namespace
+
+INSTANTIATE_TEST_SUITE_P(SweepPhysics, Sample, ::testing::ValuesIn(kSamples), test::sceneFileName);
+
+TEST(SweepPhysicsSamples, AtLeastThreeAreRendered) { EXPECT_GE(kSamples.size(), 3u); }
 
 namespace {
 
