@@ -1,5 +1,11 @@
 // Names of the cases of parametrized tests (the name generators of INSTANTIATE_TEST_SUITE_P),
 // which GoogleTest takes only of letters, digits and '_'.
+//
+// A parametrized test's full name is Prefix/Fixture.Test/Case: here the prefix is the suite the
+// test belongs to, the test keeps the name it is known by, and the fixture says what the cases
+// vary (SweepPhysics/LightAngle.LambertianFloorRadiance/At30Degrees). GoogleTest keys the
+// parametrized fixtures by name across the whole binary, so each needs a name of its own, even in
+// an anonymous namespace.
 #pragma once
 
 #include <algorithm>

@@ -20,6 +20,7 @@
 #include <caustica_shared.h>
 
 #include "optics_test.hpp"
+#include "param_test.hpp"
 #include "render_test.hpp"
 #include "sweep_test.hpp"
 
@@ -241,16 +242,22 @@ TEST_F(Stability, LightTheSweepCannotFollowIsBooked) {
 
 // A glass ball (radius 0.2, centre 0.3 above the floor) of index 1.0001 .. 4: finite, no energy
 // created over the focal region, and at most the Fresnel and turned-back losses lost.
-TEST_F(Stability, IndexContrastBallStaysFiniteAndBounded) {
-    for (double n : {1.0001, 1.33, 2.4, 4.0}) {
-        const std::string obj = fmt::format(
-            "material glass {{ ior {} }}\nobject ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.2 }} }}\n", n);
-        const std::string what = fmt::format("ior {}", n);
-        // Index 4 reflects 36% at normal incidence on each face and turns much of the rest
-        // back by total internal reflection: nearly everything it intercepts may leave.
-        checkLens(renderer(), obj, 0.2, 0.0, kBallKeepOut, n > 2 ? 1.05 : 0.5, what.c_str(), nullptr, 32);
-    }
+namespace {
+class BallIndex : public Stability, public ::testing::WithParamInterface<double> {};
+}  // namespace
+
+TEST_P(BallIndex, IndexContrastBallStaysFiniteAndBounded) {
+    const double n = GetParam();
+    const std::string obj = fmt::format(
+        "material glass {{ ior {} }}\nobject ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.2 }} }}\n", n);
+    const std::string what = fmt::format("ior {}", n);
+    // Index 4 reflects 36% at normal incidence on each face and turns much of the rest
+    // back by total internal reflection: nearly everything it intercepts may leave.
+    checkLens(renderer(), obj, 0.2, 0.0, kBallKeepOut, n > 2 ? 1.05 : 0.5, what.c_str(), nullptr, 32);
 }
+
+INSTANTIATE_TEST_SUITE_P(Stability, BallIndex, ::testing::Values(1.0001, 1.33, 2.4, 4.0),
+                         [](const ::testing::TestParamInfo<double>& info) { return "Index" + test::numberName(info.param); });
 
 // An air bubble inside a water ball (the inner index below its surroundings) and three nested
 // media (1.33, 1.6, 2.0).
@@ -348,11 +355,13 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
     EXPECT_NEAR(sky, skyExpected, 0.01 * skyExpected);
 }
 
-// radiance E cos(theta)/pi. Exactly perpendicular light is refused.
-TEST_F(Stability, GrazingLightFollowsLambertOrIsRefused) {
-    auto scene = [](double deg) {
-        const double a = glm::radians(deg);
-        return fmt::format(R"(
+// --- grazing light ----------------------------------------------------------------------------
+
+namespace {
+
+std::string grazingScene(double deg) {
+    const double a = glm::radians(deg);
+    return fmt::format(R"(
 render {{ width 32 height 24 slices 16 }}
 camera {{ eye 0 3 0  target 0 0 0  up 0 0 -1  fov 30 }}
 light {{ direction {} {} 0  irradiance 2 2 2 }}
@@ -360,38 +369,65 @@ bounds {{ min -1.5 -0.1 -1.5  max 1.5 0.5 1.5 }}
 material white {{ albedo 1 1 1  schlick 1 }}
 object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 )",
-                           std::sin(a), -std::cos(a));
-    };
-    for (double deg : {0.0, 60.0, 85.0, 89.9}) {
-        const ImageRGBA img = render(scene(deg));
-        const double expected = 2.0 * std::cos(glm::radians(deg)) / kPi;
-        double worst = 0.0;
-        for (int y = 4; y < img.height - 4; ++y)
-            for (int x = 4; x < img.width - 4; ++x)
-                worst = std::max(worst, std::abs(img.at(x, y)[1] - expected) / expected);
-        std::printf("[stability] grazing %.1f deg: worst relative error %.2e\n", deg, worst);
-        EXPECT_LT(worst, 0.02) << deg << " deg";
-        EXPECT_LE(stats(img).hi, 2.0 / kPi * 1.001);
-    }
-    for (const char* dir : {"1 0 0", "0 0 1"}) {
-        try {
-            std::string text = scene(0.0);
-            text.replace(text.find("direction ") + 10, text.find(" irradiance") - text.find("direction ") - 10, dir);
-            parseScene(text, "perpendicular.scene");
-            ADD_FAILURE() << "light " << dir << " across the view was accepted";
-        } catch (const SceneError& e) {
-            EXPECT_NE(std::string(e.what()).find("light travels across the view direction"), std::string::npos) << e.what();
-        }
-    }
+                       std::sin(a), -std::cos(a));
+}
+
+class GrazingLightAngle : public Stability, public ::testing::WithParamInterface<double> {};
+
+// Light across the view direction, or towards the camera.
+struct RefusedLight {
+    const char* name;
+    const char* direction;
+    const char* file;      // the scene's file name
+    const char* says;      // in the message
+    const char* accepted;  // the failure if it is not refused
+};
+
+class RefusedLightDirection : public ::testing::TestWithParam<RefusedLight> {};
+
+}  // namespace
+
+// A floor seen straight down, lit at 0, 60, 85 and 89.9 degrees from the camera's forward axis:
+// radiance E cos(theta)/pi. Exactly perpendicular light is refused.
+TEST_P(GrazingLightAngle, GrazingLightFollowsLambertOrIsRefused) {
+    const double deg = GetParam();
+    const ImageRGBA img = render(grazingScene(deg));
+    const double expected = 2.0 * std::cos(glm::radians(deg)) / kPi;
+    double worst = 0.0;
+    for (int y = 4; y < img.height - 4; ++y)
+        for (int x = 4; x < img.width - 4; ++x)
+            worst = std::max(worst, std::abs(img.at(x, y)[1] - expected) / expected);
+    std::printf("[stability] grazing %.1f deg: worst relative error %.2e\n", deg, worst);
+    EXPECT_LT(worst, 0.02) << deg << " deg";
+    EXPECT_LE(stats(img).hi, 2.0 / kPi * 1.001);
+}
+
+INSTANTIATE_TEST_SUITE_P(Stability, GrazingLightAngle, ::testing::Values(0.0, 60.0, 85.0, 89.9),
+                         [](const ::testing::TestParamInfo<double>& info) {
+                             return "At" + test::numberName(info.param) + "Degrees";
+                         });
+
+TEST_P(RefusedLightDirection, GrazingLightFollowsLambertOrIsRefused) {
+    const RefusedLight& c = GetParam();
     try {
-        std::string text = scene(0.0);
-        text.replace(text.find("direction ") + 10, text.find(" irradiance") - text.find("direction ") - 10, "0 1 0");
-        parseScene(text, "behind.scene");
-        ADD_FAILURE() << "light towards the camera was accepted";
+        std::string text = grazingScene(0.0);
+        text.replace(text.find("direction ") + 10, text.find(" irradiance") - text.find("direction ") - 10, c.direction);
+        parseScene(text, c.file);
+        ADD_FAILURE() << c.accepted;
     } catch (const SceneError& e) {
-        EXPECT_NE(std::string(e.what()).find("light travels towards the camera"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
     }
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Stability, RefusedLightDirection,
+    ::testing::Values(RefusedLight{"AcrossTheViewAlongX", "1 0 0", "perpendicular.scene",
+                                   "light travels across the view direction", "light 1 0 0 across the view was accepted"},
+                      RefusedLight{"AcrossTheViewAlongZ", "0 0 1", "perpendicular.scene",
+                                   "light travels across the view direction", "light 0 0 1 across the view was accepted"},
+                      RefusedLight{"TowardsTheCamera", "0 1 0", "behind.scene", "light travels towards the camera",
+                                   "light towards the camera was accepted"}),
+    test::NamedCase{});
 
 // --- stiff absorption -------------------------------------------------------------------------
 
@@ -418,21 +454,31 @@ constexpr double kSlabDelta = 1.0 / 15;
 
 }  // namespace
 
-// sigma * delta from 1e-6 to 1e4: the result follows exp(-sigma d), never negative or NaN.
-TEST_F(Stability, StiffAbsorptionFollowsBeerLambert) {
+// sigma * delta from 1e-6 to 1e4: the result follows exp(-sigma d), never negative or NaN. Each
+// case gives sigma * delta per channel.
+namespace {
+class SigmaDelta : public Stability, public ::testing::WithParamInterface<glm::dvec3> {};
+}  // namespace
+
+TEST_P(SigmaDelta, StiffAbsorptionFollowsBeerLambert) {
     const double d = 0.3;
-    for (glm::dvec3 sd : {glm::dvec3(1e-6, 1e-4, 1e-2), glm::dvec3(0.1, 1.0, 3.0), glm::dvec3(10.0, 1e2, 1e4)}) {
-        const glm::dvec3 sigma = sd / kSlabDelta;
-        const ImageRGBA img = render(absorbingSlab(sigma, 0.5, 0.5 - d));
-        const float* c = img.at(img.width / 2, img.height / 2);
-        for (int k = 0; k < 3; ++k) {
-            const double expected = std::exp(-2.0 * sigma[k] * d) / kPi;
-            std::printf("[stability] sigma*delta %.0e: %.6e, expected %.6e\n", sd[k], c[k], expected);
-            EXPECT_GE(c[k], 0.0f);
-            EXPECT_NEAR(c[k], expected, 0.02 * expected + 1e-7) << "sigma*delta " << sd[k];
-        }
+    const glm::dvec3 sd = GetParam();
+    const glm::dvec3 sigma = sd / kSlabDelta;
+    const ImageRGBA img = render(absorbingSlab(sigma, 0.5, 0.5 - d));
+    const float* c = img.at(img.width / 2, img.height / 2);
+    for (int k = 0; k < 3; ++k) {
+        const double expected = std::exp(-2.0 * sigma[k] * d) / kPi;
+        std::printf("[stability] sigma*delta %.0e: %.6e, expected %.6e\n", sd[k], c[k], expected);
+        EXPECT_GE(c[k], 0.0f);
+        EXPECT_NEAR(c[k], expected, 0.02 * expected + 1e-7) << "sigma*delta " << sd[k];
     }
 }
+
+INSTANTIATE_TEST_SUITE_P(Stability, SigmaDelta,
+                         ::testing::Values(glm::dvec3(1e-6, 1e-4, 1e-2), glm::dvec3(0.1, 1.0, 3.0), glm::dvec3(10.0, 1e2, 1e4)),
+                         [](const ::testing::TestParamInfo<glm::dvec3>& info) {
+                             return "From" + test::numberName(info.param.x) + "To" + test::numberName(info.param.z);
+                         });
 
 // --- thin shells and sub-texel features -------------------------------------------------------
 
@@ -539,28 +585,32 @@ double splatBound(const Scene& scene) {
 // 1e-8 to 1e8, form factors of 1e20, a perturbation apart from its base, an object larger than
 // the bounds, the camera inside an object and inside the bounds, objects behind the camera; and
 // the grazing-light, stiff-absorption, field-of-view and 4096-plane cases as scene files.
-TEST_F(Stability, ExtremeGeometryScenesStayFiniteAndBounded) {
-    int rendered = 0;
-    for (const auto& entry :
-         std::filesystem::directory_iterator(std::string(CAUSTICA_SOURCE_DIR) + "/tests/scenes/extreme")) {
-        if (entry.path().extension() != ".scene") continue;
-        const Scene scene = loadScene(entry.path().string());
-        const ImageRGBA img = render(scene);
-        const Stats s = stats(img);
-        const double bound = splatBound(scene);
-        std::printf("[stability] %s: radiance %.3g .. %.3g (bound %.3g)\n", entry.path().filename().c_str(), s.lo, s.hi,
-                    bound);
-        EXPECT_LT(s.hi, bound) << entry.path();
-        ++rendered;
-    }
-    EXPECT_GE(rendered, 7);
+namespace {
+class ExtremeScene : public Stability, public ::testing::WithParamInterface<std::string> {};
+const std::vector<std::string> kExtremeScenes = test::sceneFiles(std::string(CAUSTICA_SOURCE_DIR) + "/tests/scenes/extreme");
+}  // namespace
+
+TEST_P(ExtremeScene, ExtremeGeometryScenesStayFiniteAndBounded) {
+    const std::filesystem::path path = GetParam();
+    const Scene scene = loadScene(path.string());
+    const ImageRGBA img = render(scene);
+    const Stats s = stats(img);
+    const double bound = splatBound(scene);
+    std::printf("[stability] %s: radiance %.3g .. %.3g (bound %.3g)\n", path.filename().c_str(), s.lo, s.hi, bound);
+    EXPECT_LT(s.hi, bound) << path;
 }
+
+INSTANTIATE_TEST_SUITE_P(Stability, ExtremeScene, ::testing::ValuesIn(kExtremeScenes), test::sceneFileName);
+
+TEST(StabilityExtremeScenes, AtLeastSevenAreRendered) { EXPECT_GE(kExtremeScenes.size(), 7u); }
 
 // --- sweep extremes ---------------------------------------------------------------------------
 
-TEST_F(Stability, SweepSettingExtremes) {
-    auto scene = [](int w, int h, int slices, double fov) {
-        return fmt::format(R"(
+namespace {
+
+// A glass ball over a floor at the given image size, planes and field of view.
+std::string settingsScene(int w, int h, int slices, double fov) {
+    return fmt::format(R"(
 render {{ width {} height {} slices {} }}
 camera {{ eye 0.3 2 1.5  target 0 0.2 0  up 0 1 0  fov {} }}
 light {{ direction 0.2 -1 -0.3  irradiance 1 1 1 }}
@@ -570,55 +620,82 @@ material glass {{ ior 1.5 }}
 object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
 object ball {{ material glass  sphere {{ center 0 0.3 0  radius 0.25 }} }}
 )",
-                           w, h, slices, fov);
-    };
-    for (int slices : {1, 2, 4096}) {
-        try {
-            const Scene s = parseScene(scene(8, 6, slices, 40), "slices.scene");
-            const ImageRGBA img = render(s);
-            std::printf("[stability] %d slices: max %.3g\n", slices, stats(img).hi);
-            EXPECT_LT(stats(img).hi, splatBound(s));
-            // One plane, at the near face of the bounds, leaves no step to look for surfaces on:
-            // only the environment (black here) is seen (docs/stability.md). Two planes, at the
-            // bounds' faces, are one step, on which the view rays' probes find the floor, at the
-            // latest where they leave the bounds through it.
-            if (slices == 1) EXPECT_EQ(stats(img).hi, 0.0) << "objects now found with one plane: update docs";
-            if (slices == 2) EXPECT_GT(stats(img).hi, 0.1) << "the floor not found between two planes";
-        } catch (const SceneError& e) {
-            std::printf("[stability] %d slices refused: %s\n", slices, e.what());
-            EXPECT_NE(std::string(e.what()).find("slices"), std::string::npos) << e.what();
-        }
-    }
-    for (double fov : {1.0, 179.0}) {
-        const Scene s = parseScene(scene(16, 12, 16, fov), "fov.scene");
+                       w, h, slices, fov);
+}
+
+class Slices : public Stability, public ::testing::WithParamInterface<int> {};
+class FieldOfView : public Stability, public ::testing::WithParamInterface<double> {};
+class HugeImage : public Stability, public ::testing::WithParamInterface<int> {};
+
+}  // namespace
+
+// The ends of the sweep's settings: 1, 2 and 4096 planes (the first two rendered, the last
+// rendered or refused), fields of view of 1 and 179 degrees, a 1 x 1 image, and 4096 x 4096 and
+// 8192 x 8192 images (refused, or fitting the device).
+TEST_P(Slices, SweepSettingExtremes) {
+    const int slices = GetParam();
+    try {
+        const Scene s = parseScene(settingsScene(8, 6, slices, 40), "slices.scene");
         const ImageRGBA img = render(s);
-        EXPECT_LT(stats(img).hi, splatBound(s)) << "fov " << fov;
-    }
-    {
-        const Scene s = parseScene(scene(1, 1, 16, 40), "pixel.scene");
-        const ImageRGBA img = render(s);
-        EXPECT_EQ(img.width, 1);
+        std::printf("[stability] %d slices: max %.3g\n", slices, stats(img).hi);
         EXPECT_LT(stats(img).hi, splatBound(s));
-    }
-    // 4096 x 4096 (and the language's limit, 8192 x 8192): refused before anything is allocated
-    // when the device cannot hold it, naming the setting to lower; otherwise it fits (it is not
-    // rendered here: too slow on a CPU device).
-    for (int size : {4096, 8192}) {
-        const Scene s = parseScene(scene(size, size, 16, 40), "huge.scene");
-        SweepSize sweep = sweepSize(makeFrameParams(s), packScene(s));
-        fitReceiverDeposits(context(), sweep);  // as the renderer does: without them where they do not fit
-        const MemoryEstimate m = estimateMemory(sweep);
-        try {
-            checkResources(context(), sweep);
-            std::printf("[stability] %dx%d fits (%.2f GiB)\n", size, size, m.totalBytes() / double(1u << 30));
-        } catch (const ResourceError& e) {
-            std::printf("[stability] %dx%d refused (%.2f GiB): %s [%s]\n", size, size, m.totalBytes() / double(1u << 30),
-                        e.what(), e.setting().c_str());
-            EXPECT_FALSE(e.setting().empty());
-            EXPECT_GT(std::string(e.what()).size(), 20u);
-        }
+        // One plane, at the near face of the bounds, leaves no step to look for surfaces on:
+        // only the environment (black here) is seen (docs/stability.md). Two planes, at the
+        // bounds' faces, are one step, on which the view rays' probes find the floor, at the
+        // latest where they leave the bounds through it.
+        if (slices == 1) EXPECT_EQ(stats(img).hi, 0.0) << "objects now found with one plane: update docs";
+        if (slices == 2) EXPECT_GT(stats(img).hi, 0.1) << "the floor not found between two planes";
+    } catch (const SceneError& e) {
+        std::printf("[stability] %d slices refused: %s\n", slices, e.what());
+        EXPECT_NE(std::string(e.what()).find("slices"), std::string::npos) << e.what();
     }
 }
+
+INSTANTIATE_TEST_SUITE_P(Stability, Slices, ::testing::Values(1, 2, 4096), [](const ::testing::TestParamInfo<int>& info) {
+    return std::to_string(info.param) + (info.param == 1 ? "Slice" : "Slices");
+});
+
+TEST_P(FieldOfView, SweepSettingExtremes) {
+    const double fov = GetParam();
+    const Scene s = parseScene(settingsScene(16, 12, 16, fov), "fov.scene");
+    const ImageRGBA img = render(s);
+    EXPECT_LT(stats(img).hi, splatBound(s)) << "fov " << fov;
+}
+
+INSTANTIATE_TEST_SUITE_P(Stability, FieldOfView, ::testing::Values(1.0, 179.0),
+                         [](const ::testing::TestParamInfo<double>& info) { return "Fov" + test::numberName(info.param); });
+
+// A 1 x 1 image.
+TEST_F(Stability, SweepSettingExtremes) {
+    const Scene s = parseScene(settingsScene(1, 1, 16, 40), "pixel.scene");
+    const ImageRGBA img = render(s);
+    EXPECT_EQ(img.width, 1);
+    EXPECT_LT(stats(img).hi, splatBound(s));
+}
+
+// 4096 x 4096 (and the language's limit, 8192 x 8192): refused before anything is allocated
+// when the device cannot hold it, naming the setting to lower; otherwise it fits (it is not
+// rendered here: too slow on a CPU device).
+TEST_P(HugeImage, SweepSettingExtremes) {
+    const int size = GetParam();
+    const Scene s = parseScene(settingsScene(size, size, 16, 40), "huge.scene");
+    SweepSize sweep = sweepSize(makeFrameParams(s), packScene(s));
+    fitReceiverDeposits(context(), sweep);  // as the renderer does: without them where they do not fit
+    const MemoryEstimate m = estimateMemory(sweep);
+    try {
+        checkResources(context(), sweep);
+        std::printf("[stability] %dx%d fits (%.2f GiB)\n", size, size, m.totalBytes() / double(1u << 30));
+    } catch (const ResourceError& e) {
+        std::printf("[stability] %dx%d refused (%.2f GiB): %s [%s]\n", size, size, m.totalBytes() / double(1u << 30),
+                    e.what(), e.setting().c_str());
+        EXPECT_FALSE(e.setting().empty());
+        EXPECT_GT(std::string(e.what()).size(), 20u);
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Stability, HugeImage, ::testing::Values(4096, 8192), [](const ::testing::TestParamInfo<int>& info) {
+    return std::to_string(info.param) + "x" + std::to_string(info.param);
+});
 
 // --- convergence in the number of planes ------------------------------------------------------
 
@@ -640,7 +717,13 @@ double meanAbsDiff(const ImageRGBA& a, const ImageRGBA& b) {
 // As the planes go 8 -> 16 -> 32 -> 64, the error against a 128-plane sweep falls or settles,
 // never grows without bound: a glass slab under light at 40 degrees shadowing a rod (Snell
 // displacement), and a glass ball focusing onto the floor. The order of convergence is printed.
-TEST_F(Stability, ErrorFallsAsPlanesGrow) {
+// Case 0 is the slab, case 1 the ball.
+namespace {
+class ConvergenceScene : public Stability, public ::testing::WithParamInterface<int> {};
+}  // namespace
+
+TEST_P(ConvergenceScene, ErrorFallsAsPlanesGrow) {
+    const int k = GetParam();
     const std::string slab = R"(
 render { width 48 height 12 slices %d }
 camera { eye 0.3 3 0  target 0.3 0 0  up 0 0 -1  fov 12 }
@@ -654,37 +737,35 @@ object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
 )";
     const std::string ball = lensScene("material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
                                        16, 32, 24);
-    for (int k = 0; k < 2; ++k) {
-        auto make = [&](int slices) {
-            Scene s = parseScene(k == 0 ? std::string(slab).replace(slab.find("%d"), 2, std::to_string(slices)) : ball,
-                                 "conv.scene");
-            s.render.slices = slices;
-            return s;
-        };
-        const ImageRGBA ref = render(make(128));
-        double errors[4];
-        int i = 0;
-        for (int slices : {8, 16, 32, 64}) errors[i++] = meanAbsDiff(render(make(slices)), ref);
-        const char* name = k == 0 ? "slab (Snell)" : "ball lens";
-        std::printf("[stability] %s, mean |error| vs 128 planes: 8 %.4g  16 %.4g  32 %.4g  64 %.4g; orders %.2f %.2f %.2f\n", name,
-                    errors[0], errors[1], errors[2], errors[3], std::log2(errors[0] / errors[1]),
-                    std::log2(errors[1] / errors[2]), std::log2(errors[2] / errors[3]));
-        EXPECT_LT(errors[3], errors[0]) << name;
-        // Settles: a shadow edge that moves by a pixel between counts may add a little, never more
-        // than 1.5x the step before or 0.01 (3% of the lit floor's radiance).
-        for (int j = 1; j < 4; ++j)
-            EXPECT_LT(errors[j], std::max(1.5 * errors[j - 1], 0.01)) << name << " grows at step " << j;
-    }
+    auto make = [&](int slices) {
+        Scene s = parseScene(k == 0 ? std::string(slab).replace(slab.find("%d"), 2, std::to_string(slices)) : ball,
+                             "conv.scene");
+        s.render.slices = slices;
+        return s;
+    };
+    const ImageRGBA ref = render(make(128));
+    double errors[4];
+    int i = 0;
+    for (int slices : {8, 16, 32, 64}) errors[i++] = meanAbsDiff(render(make(slices)), ref);
+    const char* name = k == 0 ? "slab (Snell)" : "ball lens";
+    std::printf("[stability] %s, mean |error| vs 128 planes: 8 %.4g  16 %.4g  32 %.4g  64 %.4g; orders %.2f %.2f %.2f\n", name,
+                errors[0], errors[1], errors[2], errors[3], std::log2(errors[0] / errors[1]),
+                std::log2(errors[1] / errors[2]), std::log2(errors[2] / errors[3]));
+    EXPECT_LT(errors[3], errors[0]) << name;
+    // Settles: a shadow edge that moves by a pixel between counts may add a little, never more
+    // than 1.5x the step before or 0.01 (3% of the lit floor's radiance).
+    for (int j = 1; j < 4; ++j)
+        EXPECT_LT(errors[j], std::max(1.5 * errors[j - 1], 0.01)) << name << " grows at step " << j;
 }
 
-// The same convergence against the reference renderer (docs/reference.md), over the pixels it
-// covers: a glass slab above a floor, lit at 40 degrees, with a rod above it whose shadow the slab
-// displaces (Snell), seen from under the slab; and the ball lens focusing onto the floor. As the
-// planes go 8 -> 128 the error falls or settles, never growing by more than the reference's own
-// noise (measured from a second seed) beyond half again the step before; at 64 planes the sweep is
-// within the stated distance of the reference. The errors and orders are printed.
-TEST_F(Stability, ErrorAgainstTheReferenceFallsAsPlanesGrow) {
-    const std::string slab = R"(
+INSTANTIATE_TEST_SUITE_P(Stability, ConvergenceScene, ::testing::Values(0, 1), [](const ::testing::TestParamInfo<int>& info) {
+    return std::string(info.param == 0 ? "SlabSnell" : "BallLens");
+});
+
+namespace {
+
+std::string referenceSlabScene() {
+    return R"(
 render { width 48 height 36 slices 64 }
 camera { eye 1.1 0.5 0  target -0.7 0 0  up 0 1 0  fov 26 }
 light { direction -0.64278761 -0.76604444 0  irradiance 1 1 1 }
@@ -695,47 +776,71 @@ object rod { material white  cylinder { center 0.2 1.25 0  axis 0 0 1  radius 0.
 object slab { material glass  intersect { plane { point 0 0.9 0  normal 0 1 0 }  plane { point 0 0.7 0  normal 0 -1 0 } } }
 object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
 )";
+}
+
+std::string referenceBallScene() {
     std::string ball = lensScene("material glass { ior 1.5 }\nobject ball { material glass  sphere { center 0 0.3 0  radius 0.2 } }\n",
                                  40, 48, 36);
     ball.replace(ball.find("light_scale 0.25"), 16, "light_scale 1");
-    struct Case {
-        const char* name;
-        const std::string& text;
-        double maxRmse64, maxRelError64;
-    };
-    // Bounds at 64 planes: measured 0.048 / 0.13 (slab: the shadow's penumbra and the light at the
-    // slab's edges) and 0.19 / 0.14 (ball: its focus is spread over about two texels, the
-    // reference's peak is ten times higher). Receivers that looked the light up on the plane
-    // before them had an RMSE of 0.053 and 0.27.
-    const Case cases[] = {{"slab under light at 40 degrees", slab, 0.07, 0.2}, {"ball lens focus", ball, 0.25, 0.2}};
-    for (const Case& c : cases) {
-        Scene scene = parseScene(c.text, "reference-convergence.scene");
-        ReferenceRenderer& reference = referenceRenderer();
-        const ImageRGBA truth = referenceImage(reference, scene);
-        const ImageRGBA coverage = reference.lastCoverage();
-        const double noise = compareImages(referenceImage(reference, scene, 2), truth, &coverage).rmse;
-        double rmse[5], rel[5];
-        const int counts[5] = {8, 16, 32, 64, 128};
-        for (int i = 0; i < 5; ++i) {
-            scene.render.slices = counts[i];
-            const ImageMetrics m = compareImages(render(scene), truth, &coverage);
-            ASSERT_GT(m.pixels, 1000u) << c.name;
-            rmse[i] = m.rmse;
-            rel[i] = m.meanRelError;
-        }
-        std::printf("[stability] %s, RMSE against the reference (its noise %.3g): 8 %.3g  16 %.3g  32 %.3g  64 %.3g  128 %.3g; "
-                    "mean rel. error %.3g %.3g %.3g %.3g %.3g; RMSE orders %.2f %.2f %.2f %.2f\n",
-                    c.name, noise, rmse[0], rmse[1], rmse[2], rmse[3], rmse[4], rel[0], rel[1], rel[2], rel[3], rel[4],
-                    std::log2(rmse[0] / rmse[1]), std::log2(rmse[1] / rmse[2]), std::log2(rmse[2] / rmse[3]),
-                    std::log2(rmse[3] / rmse[4]));
-        // It falls, or it has settled by 8 planes (within a quarter of the reference's noise).
-        EXPECT_LT(rmse[4], rmse[0] + 0.25 * noise) << c.name;
-        for (int i = 1; i < 5; ++i)
-            EXPECT_LT(rmse[i], 1.5 * rmse[i - 1] + noise) << c.name << " grows at " << counts[i] << " planes";
-        EXPECT_LT(rmse[3], c.maxRmse64) << c.name;
-        EXPECT_LT(rel[3], c.maxRelError64) << c.name;
-    }
+    return ball;
 }
+
+struct ReferenceConvergenceCase {
+    const char* name;  // of the test case
+    const char* what;  // in the messages
+    std::string (*text)();
+    double maxRmse64, maxRelError64;
+};
+
+class ReferenceConvergence : public Stability, public ::testing::WithParamInterface<ReferenceConvergenceCase> {};
+
+}  // namespace
+
+// The same convergence against the reference renderer (docs/reference.md), over the pixels it
+// covers: a glass slab above a floor, lit at 40 degrees, with a rod above it whose shadow the slab
+// displaces (Snell), seen from under the slab; and the ball lens focusing onto the floor. As the
+// planes go 8 -> 128 the error falls or settles, never growing by more than the reference's own
+// noise (measured from a second seed) beyond half again the step before; at 64 planes the sweep is
+// within the stated distance of the reference. The errors and orders are printed.
+TEST_P(ReferenceConvergence, ErrorAgainstTheReferenceFallsAsPlanesGrow) {
+    const ReferenceConvergenceCase& c = GetParam();
+    Scene scene = parseScene(c.text(), "reference-convergence.scene");
+    ReferenceRenderer& reference = referenceRenderer();
+    const ImageRGBA truth = referenceImage(reference, scene);
+    const ImageRGBA coverage = reference.lastCoverage();
+    const double noise = compareImages(referenceImage(reference, scene, 2), truth, &coverage).rmse;
+    double rmse[5], rel[5];
+    const int counts[5] = {8, 16, 32, 64, 128};
+    for (int i = 0; i < 5; ++i) {
+        scene.render.slices = counts[i];
+        const ImageMetrics m = compareImages(render(scene), truth, &coverage);
+        ASSERT_GT(m.pixels, 1000u) << c.what;
+        rmse[i] = m.rmse;
+        rel[i] = m.meanRelError;
+    }
+    std::printf("[stability] %s, RMSE against the reference (its noise %.3g): 8 %.3g  16 %.3g  32 %.3g  64 %.3g  128 %.3g; "
+                "mean rel. error %.3g %.3g %.3g %.3g %.3g; RMSE orders %.2f %.2f %.2f %.2f\n",
+                c.what, noise, rmse[0], rmse[1], rmse[2], rmse[3], rmse[4], rel[0], rel[1], rel[2], rel[3], rel[4],
+                std::log2(rmse[0] / rmse[1]), std::log2(rmse[1] / rmse[2]), std::log2(rmse[2] / rmse[3]),
+                std::log2(rmse[3] / rmse[4]));
+    // It falls, or it has settled by 8 planes (within a quarter of the reference's noise).
+    EXPECT_LT(rmse[4], rmse[0] + 0.25 * noise) << c.what;
+    for (int i = 1; i < 5; ++i)
+        EXPECT_LT(rmse[i], 1.5 * rmse[i - 1] + noise) << c.what << " grows at " << counts[i] << " planes";
+    EXPECT_LT(rmse[3], c.maxRmse64) << c.what;
+    EXPECT_LT(rel[3], c.maxRelError64) << c.what;
+}
+
+// Bounds at 64 planes: measured 0.048 / 0.13 (slab: the shadow's penumbra and the light at the
+// slab's edges) and 0.19 / 0.14 (ball: its focus is spread over about two texels, the
+// reference's peak is ten times higher). Receivers that looked the light up on the plane
+// before them had an RMSE of 0.053 and 0.27.
+INSTANTIATE_TEST_SUITE_P(Stability, ReferenceConvergence,
+                         ::testing::Values(ReferenceConvergenceCase{"SlabUnderLightAt40Degrees", "slab under light at 40 degrees",
+                                                                    referenceSlabScene, 0.07, 0.2},
+                                           ReferenceConvergenceCase{"BallLensFocus", "ball lens focus", referenceBallScene,
+                                                                    0.25, 0.2}),
+                         test::NamedCase{});
 
 // A focus just above the floor: a ball lens (index 1.5) whose paraxial focus lies 0.05 above it
 // (its marginal rays' nearer still), lit straight down. The light on the floor around the axis
@@ -863,20 +968,26 @@ object wall { material white  plane { point 0 0 -1.1  normal 0 0 1 } }
 }
 
 // Beer-Lambert through a slab does not depend on the planes: the light's crossing is bisected.
-TEST_F(Stability, AbsorptionIsExactAtEveryPlaneCount) {
+namespace {
+class PlaneCount : public Stability, public ::testing::WithParamInterface<int> {};
+}  // namespace
+
+TEST_P(PlaneCount, AbsorptionIsExactAtEveryPlaneCount) {
     const glm::dvec3 sigma(0.5, 2.0, 8.0);
-    for (int slices : {8, 16, 32, 64}) {
-        const ImageRGBA img = render(absorbingSlab(sigma, 0.5, 0.2, slices));
-        const float* c = img.at(img.width / 2, img.height / 2);
-        double worst = 0.0;
-        for (int k = 0; k < 3; ++k) {
-            const double expected = std::exp(-2.0 * sigma[k] * 0.3) / kPi;
-            worst = std::max(worst, std::abs(c[k] - expected) / expected);
-        }
-        std::printf("[stability] absorption, %d planes: worst relative error %.2e\n", slices, worst);
-        EXPECT_LT(worst, 0.02) << slices << " planes";
+    const int slices = GetParam();
+    const ImageRGBA img = render(absorbingSlab(sigma, 0.5, 0.2, slices));
+    const float* c = img.at(img.width / 2, img.height / 2);
+    double worst = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const double expected = std::exp(-2.0 * sigma[k] * 0.3) / kPi;
+        worst = std::max(worst, std::abs(c[k] - expected) / expected);
     }
+    std::printf("[stability] absorption, %d planes: worst relative error %.2e\n", slices, worst);
+    EXPECT_LT(worst, 0.02) << slices << " planes";
 }
+
+INSTANTIATE_TEST_SUITE_P(Stability, PlaneCount, ::testing::Values(8, 16, 32, 64),
+                         [](const ::testing::TestParamInfo<int>& info) { return std::to_string(info.param) + "Planes"; });
 
 // The paper's gather transport (`gather 1`) at the same focus: its caustic gain is bounded by
 // max_gain (64 by default), so no floor pixel exceeds max_gain E / pi.
