@@ -14,6 +14,7 @@
 #include <caustica/reference.hpp>
 
 #include "optics_test.hpp"
+#include "param_test.hpp"
 #include "render_test.hpp"
 
 using namespace caustica;
@@ -421,24 +422,28 @@ TEST_F(ReferenceTest, FixedSeedIsDeterministicAndSeedsDiffer) {
 
 // The paper's scenes (glossy floors, perturbed glass, a liquid in a vessel) at a tiny size:
 // finite, non-negative everywhere.
-TEST_F(ReferenceTest, SampleScenesAreFiniteAndNonNegative) {
-    for (const char* name : {"fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"}) {
-        Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name + ".scene");
-        ReferenceOptions options;
-        options.width = 32;
-        options.height = 24;
-        options.spp = 1;
-        options.lightPathsPerPixel = 2;
-        const ImageRGBA image = render(scene, options);
-        ASSERT_TRUE(allFinite(image)) << name;
-        double sum = 0.0;
-        for (int i = 0; i < image.width * image.height; ++i) {
-            for (int c = 0; c < 3; ++c) ASSERT_GE(image.pixels[i * 4 + c], 0.0f) << name;
-            sum += luminance(&image.pixels[i * 4]);
-        }
-        EXPECT_GT(sum, 0.0) << name;
+class SampleScene : public ReferenceTest, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(SampleScene, SampleScenesAreFiniteAndNonNegative) {
+    const char* name = GetParam();
+    Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name + ".scene");
+    ReferenceOptions options;
+    options.width = 32;
+    options.height = 24;
+    options.spp = 1;
+    options.lightPathsPerPixel = 2;
+    const ImageRGBA image = render(scene, options);
+    ASSERT_TRUE(allFinite(image)) << name;
+    double sum = 0.0;
+    for (int i = 0; i < image.width * image.height; ++i) {
+        for (int c = 0; c < 3; ++c) ASSERT_GE(image.pixels[i * 4 + c], 0.0f) << name;
+        sum += luminance(&image.pixels[i * 4]);
     }
+    EXPECT_GT(sum, 0.0) << name;
 }
+
+INSTANTIATE_TEST_SUITE_P(ReferenceTest, SampleScene, ::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return test::caseName(info.param); });
 
 TEST_F(ReferenceTest, CancelStopsAfterTheSubmissionInFlight) {
     Scene scene = parseScene(kFloorScene, "floor.scene");
