@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <fmt/format.h>
@@ -17,6 +18,7 @@
 #include <caustica/features.hpp>
 #include <caustica/renderer.hpp>
 
+#include "param_test.hpp"
 #include "vk_test.hpp"
 
 using namespace caustica;
@@ -110,18 +112,26 @@ TEST_P(SampleSpecialization, SpecializedEqualsGeneral) {
     expectSame(reference.image, specialized.image, GetParam());
 }
 
-TEST_P(SampleSpecialization, EachOptimisationAloneKeepsTheImage) {
-    const Scene scene = sample(GetParam(), 48, 36, 16);
+// The general sweep with one optimisation switched on, for each sample and each optimisation.
+namespace {
+
+const char* const kOptimisations[] = {"specialize", "skipEmptyPlanes", "skipEmptyPixels", "skipLightOutsideBounds",
+                                      "skipInvisibleLight", "skipStraightLight"};
+
+class SampleOptimisation : public Specialization,
+                           public ::testing::WithParamInterface<std::tuple<const char*, int>> {};
+
+}  // namespace
+
+TEST_P(SampleOptimisation, EachOptimisationAloneKeepsTheImage) {
+    const auto [name, which] = GetParam();
+    const Scene scene = sample(name, 48, 36, 16);
     const RenderResult reference = render(scene, general());
-    const char* names[] = {"specialize", "skipEmptyPlanes", "skipEmptyPixels", "skipLightOutsideBounds",
-                           "skipInvisibleLight", "skipStraightLight"};
-    for (int which = 0; which < 6; ++which) {
-        RenderOptions o = general();
-        bool* flags[] = {&o.specialize, &o.skipEmptyPlanes, &o.skipEmptyPixels, &o.skipLightOutsideBounds,
-                         &o.skipInvisibleLight, &o.skipStraightLight};
-        *flags[which] = true;
-        expectSame(reference.image, render(scene, o).image, fmt::format("{} with {}", GetParam(), names[which]));
-    }
+    RenderOptions o = general();
+    bool* flags[] = {&o.specialize, &o.skipEmptyPlanes, &o.skipEmptyPixels, &o.skipLightOutsideBounds,
+                     &o.skipInvisibleLight, &o.skipStraightLight};
+    *flags[which] = true;
+    expectSame(reference.image, render(scene, o).image, fmt::format("{} with {}", name, kOptimisations[which]));
 }
 
 // The view rays traced through the whole sweep in one dispatch, their light answered by records
@@ -138,20 +148,70 @@ TEST_P(SampleSpecialization, TracedViewRaysEqualThePerPlaneViewPass) {
     expectSame(oracle.image, traced.image, GetParam());
 }
 
-INSTANTIATE_TEST_SUITE_P(Samples, SampleSpecialization,
-                         ::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
-                         [](const auto& info) {
-                             std::string n = info.param;
-                             std::replace(n.begin(), n.end(), '-', '_');
-                             return n;
+// The light texels outside the bounds' cross-section with each plane are not swept: for every
+// sample a large part of the sheared grids (their union over the planes covers much more than one
+// cross-section); with the option off every texel is.
+TEST_P(SampleSpecialization, SweepsOnlyTheLightTexelsNearTheBounds) {
+    const char* name = GetParam();
+    const Scene scene = sample(name, 48, 36, 16);
+    RenderOptions o = general();
+    const RenderResult all = render(scene, o);
+    EXPECT_EQ(all.lightTexelsSwept, all.lightTexelsInGrid) << name;
+    o.skipLightOutsideBounds = true;
+    const RenderResult part = render(scene, o);
+    EXPECT_EQ(part.lightTexelsInGrid, all.lightTexelsInGrid) << name;
+    const double fraction = double(part.lightTexelsSwept) / double(part.lightTexelsInGrid);
+    std::printf("[specialization] %s: %.2f of the light texels swept\n", name, fraction);
+    EXPECT_LT(fraction, 0.8) << name;
+    EXPECT_GT(fraction, 0.05) << name;
+    // The paper's gather transport reads its neighbours on the plane before: the same image too.
+    Scene gather = scene;
+    gather.render.gather = true;
+    o.skipLightOutsideBounds = false;
+    const RenderResult gatherAll = render(gather, o);
+    o.skipLightOutsideBounds = true;
+    expectSame(gatherAll.image, render(gather, o).image, fmt::format("{} gather", name));
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, SampleSpecialization, ::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return test::caseName(info.param); });
+
+INSTANTIATE_TEST_SUITE_P(Samples, SampleOptimisation,
+                         ::testing::Combine(::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
+                                            ::testing::Range(0, 6)),
+                         [](const ::testing::TestParamInfo<std::tuple<const char*, int>>& info) {
+                             return test::caseName(std::get<0>(info.param)) + "_" + kOptimisations[std::get<1>(info.param)];
                          });
 
 // The samples leave some constants on; these scenes switch them off one at a time.
-TEST_F(Specialization, FeaturelessScenesEqualGeneral) {
-    const char* scenes[] = {
+namespace {
+
+struct FeaturelessCase {
+    const char* name;
+    int index;  // in the messages and the scene's file name
+    const char* text;
+};
+
+class FeaturelessScene : public Specialization, public ::testing::WithParamInterface<FeaturelessCase> {};
+
+}  // namespace
+
+TEST_P(FeaturelessScene, FeaturelessScenesEqualGeneral) {
+    const FeaturelessCase& c = GetParam();
+    const Scene scene = parseScene(c.text, fmt::format("featureless{}.scene", c.index));
+    const SceneFeatures f = deriveFeatures(scene);
+    EXPECT_FALSE(f.csg());
+    EXPECT_EQ(f.maxPerturbations, 0);
+    expectSame(render(scene, general()).image, render(scene, RenderOptions{}).image,
+               fmt::format("scene {}: {}", c.index, describe(f)));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Specialization, FeaturelessScene,
+    ::testing::Values(
         // Opaque only: no media, no tree, no perturbations; a sphere floating above a floor, with
         // sky around it (empty pixels) and planes in front of and behind it.
-        R"(render { width 48 height 36 slices 16 }
+        FeaturelessCase{"OpaqueOnly", 0, R"(render { width 48 height 36 slices 16 }
 camera { eye 0 1.2 3  target 0 0.4 0  fov 40 }
 light { direction -0.3 -1 -0.5  irradiance 2 2 2 }
 environment { radiance 0.1 0.2 0.3 }
@@ -159,9 +219,9 @@ bounds { min -1.5 -0.05 -1.5  max 1.5 1.2 1.5 }
 material white { albedo 0.8 0.8 0.8  schlick 0.5 }
 object ball { material white  sphere { center 0 0.5 0  radius 0.3 } }
 object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
-)",
+)"},
         // Transparent, index 1, absorbing: media without refraction.
-        R"(render { width 48 height 36 slices 16 }
+        FeaturelessCase{"AbsorbingMediumOfIndexOne", 1, R"(render { width 48 height 36 slices 16 }
 camera { eye 0 1.2 3  target 0 0.4 0  fov 40 }
 light { direction -0.3 -1 -0.5  irradiance 2 2 2 }
 bounds { min -1.5 -0.05 -1.5  max 1.5 1.2 1.5 }
@@ -169,9 +229,9 @@ material tint { ior 1  absorption 3 1 0.2 }
 material white { albedo 0.8 0.8 0.8 }
 object ball { material tint  sphere { center 0 0.5 0  radius 0.35 } }
 object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
-)",
+)"},
         // Glass without absorption, two lights.
-        R"(render { width 48 height 36 slices 16 }
+        FeaturelessCase{"ClearGlassUnderTwoLights", 2, R"(render { width 48 height 36 slices 16 }
 camera { eye 0 1.2 3  target 0 0.4 0  fov 40 }
 light { direction -0.3 -1 -0.5  irradiance 2 2 2 }
 light { direction 0.4 -1 -0.2  irradiance 1 0.5 0.5 }
@@ -181,18 +241,8 @@ material glass { ior 1.5 }
 material white { albedo 0.8 0.8 0.8 }
 object ball { material glass  ellipsoid { center 0 0.5 0  radii 0.4 0.3 0.3 } }
 object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
-)",
-    };
-    int i = 0;
-    for (const char* text : scenes) {
-        const Scene scene = parseScene(text, fmt::format("featureless{}.scene", i++));
-        const SceneFeatures f = deriveFeatures(scene);
-        EXPECT_FALSE(f.csg());
-        EXPECT_EQ(f.maxPerturbations, 0);
-        expectSame(render(scene, general()).image, render(scene, RenderOptions{}).image,
-                   fmt::format("scene {}: {}", i - 1, describe(f)));
-    }
-}
+)"}),
+    test::NamedCase{});
 
 // The floor's box is a thin slab, so the planes in front of it and the sky are skipped.
 TEST_F(Specialization, SkipsPlanesAndPixelsTheSceneCannotShow) {
@@ -206,38 +256,25 @@ TEST_F(Specialization, SkipsPlanesAndPixelsTheSceneCannotShow) {
     EXPECT_LT(skipped.dispatches, all.dispatches);
 }
 
-// The light texels outside the bounds' cross-section with each plane are not swept: for every
-// sample a large part of the sheared grids (their union over the planes covers much more than one
-// cross-section); with the option off every texel is.
-TEST_F(Specialization, SweepsOnlyTheLightTexelsNearTheBounds) {
-    for (const char* name : {"fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"}) {
-        const Scene scene = sample(name, 48, 36, 16);
-        RenderOptions o = general();
-        const RenderResult all = render(scene, o);
-        EXPECT_EQ(all.lightTexelsSwept, all.lightTexelsInGrid) << name;
-        o.skipLightOutsideBounds = true;
-        const RenderResult part = render(scene, o);
-        EXPECT_EQ(part.lightTexelsInGrid, all.lightTexelsInGrid) << name;
-        const double fraction = double(part.lightTexelsSwept) / double(part.lightTexelsInGrid);
-        std::printf("[specialization] %s: %.2f of the light texels swept\n", name, fraction);
-        EXPECT_LT(fraction, 0.8) << name;
-        EXPECT_GT(fraction, 0.05) << name;
-        // The paper's gather transport reads its neighbours on the plane before: the same image too.
-        Scene gather = scene;
-        gather.render.gather = true;
-        o.skipLightOutsideBounds = false;
-        const RenderResult gatherAll = render(gather, o);
-        o.skipLightOutsideBounds = true;
-        expectSame(gatherAll.image, render(gather, o).image, fmt::format("{} gather", name));
-    }
-}
+namespace {
+
+struct InvisibleLightCase {
+    const char* name;  // of the test case
+    const char* what;  // in the messages
+    const char* extra;  // the scene's objects besides the floor and the ball in view
+    double maxFraction;  // swept with the option, against without it
+};
+
+class InvisibleLight : public Specialization, public ::testing::WithParamInterface<InvisibleLightCase> {};
+
+}  // namespace
 
 // Light that nothing visible receives is not swept: a narrow view of a wide floor, with a ball in
 // view and one far outside it. Without refraction in view, only the texel columns that meet the
 // view frustum (or can still be refracted) are swept, and the picture is the same. A glass ball
 // above the view keeps its columns (its caustic lands in view) and every texel from the planes
 // where light may have been refracted on; one in view keeps every texel.
-TEST_F(Specialization, SkipsLightThatNothingVisibleReceives) {
+TEST_P(InvisibleLight, SkipsLightThatNothingVisibleReceives) {
     const std::string base = R"(render { width 48 height 36 slices 24 }
 camera { eye 0 1.0 2.5  target 0 0 0  fov 25 }
 light { direction -0.3 -1 -0.4  irradiance 2 2 2 }
@@ -248,32 +285,32 @@ material glass { ior 1.5 }
 object ball { material white  sphere { center 0 0.3 0  radius 0.3 } }
 object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
 )";
-    struct Case {
-        const char* name;
-        std::string extra;
-        double maxFraction;  // swept with the option, against without it
-    };
-    const Case cases[] = {
-        {"opaque ball out of view", "object far { material white  sphere { center 2 0.3 -2  radius 0.3 } }\n", 0.8},
-        // Above the view, its caustic on the floor in view.
-        {"glass ball out of view", "object lens { material glass  sphere { center 0.3 1.3 0.2  radius 0.15 } }\n", 1.0},
-        {"glass ball in view", "object near { material glass  sphere { center -0.4 0.3 0.3  radius 0.15 } }\n", 1.0},
-    };
-    for (const Case& c : cases) {
-        const Scene scene = parseScene(base + c.extra, "invisible-light.scene");
-        RenderOptions o;
-        o.skipStraightLight = false;  // every swept texel is stepped, so the counts compare
-        o.skipInvisibleLight = false;
-        const RenderResult all = render(scene, o);
-        o.skipInvisibleLight = true;
-        const RenderResult part = render(scene, o);
-        const double fraction = double(part.lightTexelsSwept) / double(all.lightTexelsSwept);
-        std::printf("[specialization] %s: %.3f of the light texels near the bounds swept\n", c.name, fraction);
-        EXPECT_LE(fraction, c.maxFraction) << c.name;
-        if (c.extra.find("near") != std::string::npos) EXPECT_EQ(part.lightTexelsSwept, all.lightTexelsSwept) << c.name;
-        expectSame(all.image, part.image, c.name);
-    }
+    const InvisibleLightCase& c = GetParam();
+    const std::string extra = c.extra;
+    const Scene scene = parseScene(base + extra, "invisible-light.scene");
+    RenderOptions o;
+    o.skipStraightLight = false;  // every swept texel is stepped, so the counts compare
+    o.skipInvisibleLight = false;
+    const RenderResult all = render(scene, o);
+    o.skipInvisibleLight = true;
+    const RenderResult part = render(scene, o);
+    const double fraction = double(part.lightTexelsSwept) / double(all.lightTexelsSwept);
+    std::printf("[specialization] %s: %.3f of the light texels near the bounds swept\n", c.what, fraction);
+    EXPECT_LE(fraction, c.maxFraction) << c.what;
+    if (extra.find("near") != std::string::npos) EXPECT_EQ(part.lightTexelsSwept, all.lightTexelsSwept) << c.what;
+    expectSame(all.image, part.image, c.what);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Specialization, InvisibleLight,
+    ::testing::Values(InvisibleLightCase{"OpaqueBallOutOfView", "opaque ball out of view",
+                                         "object far { material white  sphere { center 2 0.3 -2  radius 0.3 } }\n", 0.8},
+                      // Above the view, its caustic on the floor in view.
+                      InvisibleLightCase{"GlassBallOutOfView", "glass ball out of view",
+                                         "object lens { material glass  sphere { center 0.3 1.3 0.2  radius 0.15 } }\n", 1.0},
+                      InvisibleLightCase{"GlassBallInView", "glass ball in view",
+                                         "object near { material glass  sphere { center -0.4 0.3 0.3  radius 0.15 } }\n", 1.0}),
+    test::NamedCase{});
 
 TEST_F(Specialization, PassTimingsSplitTheSweep) {
     if (!context().timestampsSupported()) GTEST_SKIP() << "no timestamps on this queue";
