@@ -10,6 +10,8 @@
 
 #include <caustica/dsl/parser.hpp>
 
+#include "param_test.hpp"
+
 namespace {
 
 struct CliRun {
@@ -56,20 +58,24 @@ const std::string kValid = "light { direction 0 -1 -1 irradiance 1 1 1 }\nmateri
 
 }  // namespace
 
-TEST(CliCheck, EverySamplePasses) {
-    int n = 0;
-    for (auto& e : std::filesystem::directory_iterator(std::string(CAUSTICA_SOURCE_DIR) + "/samples")) {
-        if (e.path().extension() != ".scene") continue;
-        ++n;
-        CliRun r = runCaustica("check '" + e.path().string() + "'");
-        EXPECT_EQ(r.code, 0) << e.path() << "\n" << r.err;
-        EXPECT_EQ(r.out, "");
-        EXPECT_EQ(r.err, "") << e.path();
-        // And through the library.
-        EXPECT_TRUE(caustica::loadSceneFile(e.path().string()).ok()) << e.path();
-    }
-    EXPECT_GE(n, 3);
+namespace {
+const std::vector<std::string> kSamples = caustica::test::sceneFiles(std::string(CAUSTICA_SOURCE_DIR) + "/samples");
+class CheckedSample : public ::testing::TestWithParam<std::string> {};
+}  // namespace
+
+TEST_P(CheckedSample, EverySamplePasses) {
+    const std::filesystem::path path = GetParam();
+    CliRun r = runCaustica("check '" + path.string() + "'");
+    EXPECT_EQ(r.code, 0) << path << "\n" << r.err;
+    EXPECT_EQ(r.out, "");
+    EXPECT_EQ(r.err, "") << path;
+    // And through the library.
+    EXPECT_TRUE(caustica::loadSceneFile(path.string()).ok()) << path;
 }
+
+INSTANTIATE_TEST_SUITE_P(CliCheck, CheckedSample, ::testing::ValuesIn(kSamples), caustica::test::sceneFileName);
+
+TEST(CliCheckSamples, AtLeastThreeAreChecked) { EXPECT_GE(kSamples.size(), 3u); }
 
 TEST(CliCheck, SeveralFilesAtOnce) {
     CliRun r = runCaustica("check '" + sample("fig4-ellipsoid.scene") + "' '" + sample("fig6-vessel.scene") + "'");
@@ -150,17 +156,24 @@ TEST(CliFormat, PrintsCanonicalForm) {
               "object o {\n  material m\n  sphere { center 0 0 0 radius 1 }\n}\n");
 }
 
-TEST(CliFormat, OutputOfEverySampleChecksAndIsStable) {
-    for (auto& name : {"fig4-ellipsoid.scene", "fig5-perturbed.scene", "fig6-vessel.scene"}) {
-        CliRun r = runCaustica("format '" + sample(name) + "'");
-        ASSERT_EQ(r.code, 0) << name << r.err;
-        std::string path = writeFile(std::string("again-") + name, r.out);
-        CliRun again = runCaustica("format '" + path + "'");
-        EXPECT_EQ(again.code, 0);
-        EXPECT_EQ(again.out, r.out) << name;
-        EXPECT_EQ(runCaustica("check '" + path + "'").code, 0);
-    }
+namespace {
+class FormattedSample : public ::testing::TestWithParam<const char*> {};
+}  // namespace
+
+TEST_P(FormattedSample, OutputOfEverySampleChecksAndIsStable) {
+    const char* name = GetParam();
+    CliRun r = runCaustica("format '" + sample(name) + "'");
+    ASSERT_EQ(r.code, 0) << name << r.err;
+    std::string path = writeFile(std::string("again-") + name, r.out);
+    CliRun again = runCaustica("format '" + path + "'");
+    EXPECT_EQ(again.code, 0);
+    EXPECT_EQ(again.out, r.out) << name;
+    EXPECT_EQ(runCaustica("check '" + path + "'").code, 0);
 }
+
+INSTANTIATE_TEST_SUITE_P(CliFormat, FormattedSample,
+                         ::testing::Values("fig4-ellipsoid.scene", "fig5-perturbed.scene", "fig6-vessel.scene"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return caustica::test::fileCaseName(info.param); });
 
 TEST(CliFormat, InvalidSceneExitsTwoAndPrintsNothing) {
     std::string path = writeFile("badfmt.scene", "sphere { }\n");
