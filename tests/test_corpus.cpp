@@ -2,7 +2,6 @@
 // check (tests/fuzz/properties.hpp), in the normal build: a fixed pass over every saved input. Inputs
 // the fuzzers found to break a property are also named regression tests at the end of this file.
 #include <algorithm>
-#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -13,6 +12,7 @@
 
 #define CAUSTICA_PROPERTIES_PACK 1
 #include "fuzz/properties.hpp"
+#include "param_test.hpp"
 
 namespace fs = std::filesystem;
 
@@ -55,13 +55,8 @@ TEST_P(Corpus, KeepsEveryProperty) {
     EXPECT_EQ(caustica::fuzz::checkFile(path.string(), bytes), "") << path;
 }
 
-std::string testName(const ::testing::TestParamInfo<std::string>& info) {
-    std::string name;
-    for (char c : info.param) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-    return name;
-}
-
-INSTANTIATE_TEST_SUITE_P(Saved, Corpus, ::testing::ValuesIn(corpusFiles()), testName);
+INSTANTIATE_TEST_SUITE_P(Saved, Corpus, ::testing::ValuesIn(corpusFiles()),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return caustica::test::caseName(info.param); });
 
 TEST(CorpusContents, HoldsTheSamplesAndTheHandWrittenScenes) {
     const auto names = corpusFiles();
@@ -74,13 +69,17 @@ TEST(CorpusContents, HoldsTheSamplesAndTheHandWrittenScenes) {
     }
 }
 
-TEST(CorpusContents, SamplesAreValidScenes) {
-    for (auto& sample : fs::directory_iterator(fs::path(CAUSTICA_SOURCE_DIR) / "samples")) {
-        if (sample.path().extension() != ".scene") continue;
-        auto r = caustica::loadSceneFile(sample.path().string());
-        EXPECT_TRUE(r.ok()) << sample.path();
-    }
+class CorpusSample : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CorpusSample, SamplesAreValidScenes) {
+    const fs::path path = GetParam();
+    auto r = caustica::loadSceneFile(path.string());
+    EXPECT_TRUE(r.ok()) << path;
 }
+
+INSTANTIATE_TEST_SUITE_P(CorpusContents, CorpusSample,
+                         ::testing::ValuesIn(caustica::test::sceneFiles((fs::path(CAUSTICA_SOURCE_DIR) / "samples").string())),
+                         caustica::test::sceneFileName);
 
 // The property checks themselves notice what they are meant to notice.
 TEST(CorpusProperties, DiagnosticChecksRejectBadLocations) {
@@ -141,11 +140,15 @@ TEST(CorpusRegression, BoundsWithAnOverflowingExtent) {
 // Values that are finite doubles but overflow float passed validation, and the packed buffers
 // handed the shaders inf: an irradiance of 1e300, or a sphere of radius 1e-30 (1/r^2 = 1e60).
 // (Fixed in validation; every corpus file is now checked this way.)
-TEST(CorpusRegression, ValidatedScenesPackToFiniteFloats) {
-    for (const char* name : {"huge-irradiance.scene", "tiny-radius.scene"}) {
-        const fs::path path = kCorpus / name;
-        EXPECT_EQ(caustica::fuzz::checkFile(path.string(), readBytes(path), /*strictFloat=*/true), "") << name;
-    }
+class RegressionInput : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RegressionInput, ValidatedScenesPackToFiniteFloats) {
+    const char* name = GetParam();
+    const fs::path path = kCorpus / name;
+    EXPECT_EQ(caustica::fuzz::checkFile(path.string(), readBytes(path), /*strictFloat=*/true), "") << name;
 }
+
+INSTANTIATE_TEST_SUITE_P(CorpusRegression, RegressionInput, ::testing::Values("huge-irradiance.scene", "tiny-radius.scene"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return caustica::test::fileCaseName(info.param); });
 
 }  // namespace
