@@ -9,6 +9,8 @@
 #include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 
+#include "param_test.hpp"
+
 using namespace caustica;
 
 namespace {
@@ -97,19 +99,24 @@ void expectSameScene(const Scene& a, const Scene& b) {
 
 TEST(Format, SamplesExist) { EXPECT_GE(samplePaths().size(), 3u); }
 
-TEST(Format, EverySampleRoundTrips) {
-    for (auto& path : samplePaths()) {
-        SCOPED_TRACE(path);
-        std::string text = readFile(path);
-        Scene original = parseScene(text, path);
-        std::string formatted = formatSceneText(text, path);
-        Scene again = parseScene(formatted, path);
-        expectSameScene(original, again);
-        // Idempotent.
-        EXPECT_EQ(formatSceneText(formatted, path), formatted);
-        EXPECT_EQ(formatted.find('#'), std::string::npos);  // comments are dropped
-    }
+namespace {
+class RoundTrippedSample : public ::testing::TestWithParam<std::string> {};
+}  // namespace
+
+TEST_P(RoundTrippedSample, EverySampleRoundTrips) {
+    const std::string& path = GetParam();
+    SCOPED_TRACE(path);
+    std::string text = readFile(path);
+    Scene original = parseScene(text, path);
+    std::string formatted = formatSceneText(text, path);
+    Scene again = parseScene(formatted, path);
+    expectSameScene(original, again);
+    // Idempotent.
+    EXPECT_EQ(formatSceneText(formatted, path), formatted);
+    EXPECT_EQ(formatted.find('#'), std::string::npos);  // comments are dropped
 }
+
+INSTANTIATE_TEST_SUITE_P(Format, RoundTrippedSample, ::testing::ValuesIn(samplePaths()), test::sceneFileName);
 
 TEST(Format, CanonicalLayout) {
     std::string text =
@@ -136,13 +143,34 @@ TEST(Format, CanonicalLayout) {
               "}\n");
 }
 
+namespace {
+
+struct NumberCase {
+    const char* name;
+    double value;
+};
+
+class Number : public ::testing::TestWithParam<NumberCase> {};
+
+}  // namespace
+
+TEST_P(Number, NumbersRoundTripExactly) {
+    const double v = GetParam().value;
+    std::string s = formatNumber(v);
+    double back = std::strtod(s.c_str(), nullptr);
+    EXPECT_EQ(back, v) << s;
+    EXPECT_EQ(std::signbit(back), std::signbit(v)) << s;
+}
+
+INSTANTIATE_TEST_SUITE_P(Format, Number,
+                         ::testing::Values(NumberCase{"OneTenth", 0.1}, NumberCase{"OneThird", 1.0 / 3.0},
+                                           NumberCase{"SmallNegative", -2.5e-17}, NumberCase{"Avogadro", 6.02214076e23},
+                                           NumberCase{"Huge", 1e300}, NumberCase{"SmallestSubnormal", 5e-324},
+                                           NumberCase{"ExactBinaryFraction", 123456789.125},
+                                           NumberCase{"NegativeZero", -0.0}, NumberCase{"Zero", 0.0}),
+                         test::NamedCase{});
+
 TEST(Format, NumbersRoundTripExactly) {
-    for (double v : {0.1, 1.0 / 3.0, -2.5e-17, 6.02214076e23, 1e300, 5e-324, 123456789.125, -0.0, 0.0}) {
-        std::string s = formatNumber(v);
-        double back = std::strtod(s.c_str(), nullptr);
-        EXPECT_EQ(back, v) << s;
-        EXPECT_EQ(std::signbit(back), std::signbit(v)) << s;
-    }
     EXPECT_EQ(formatNumber(0.35), "0.35");
     EXPECT_EQ(formatNumber(640), "640");
     EXPECT_EQ(formatNumber(-0.25), "-0.25");
@@ -228,17 +256,34 @@ TEST(Overrides, RejectBadValuesWithTheKeyAndRange) {
     EXPECT_THROW(applyOverride(s, "width"), std::invalid_argument);
 }
 
+// `perturb` without its shape and a name keyword without its name would take the following
+// word if the formatter moved them in front of it.
+namespace {
+
+struct ItemCase {
+    const char* name;
+    const char* text;
+};
+
+class Item : public ::testing::TestWithParam<ItemCase> {};
+
+}  // namespace
+
+TEST_P(Item, ItemsThatTakeTheNextTokenStayLast) {
+    const char* text = GetParam().text;
+    SyntaxTree t = parseSyntax(text, "t.scene");
+    ASSERT_TRUE(t.ok()) << text;
+    std::string once = formatSyntax(t);
+    EXPECT_EQ(formatSyntax(parseSyntax(once, "t.scene")), once) << text;
+}
+
+INSTANTIATE_TEST_SUITE_P(Format, Item,
+                         ::testing::Values(ItemCase{"PerturbWithoutItsShape", "object o { sphere { translate 1 0 0 perturb 0.5 } }\n"},
+                                           ItemCase{"MaterialWithoutItsName", "object o { sphere { center 0 0 0 radius 1 } material }\n"},
+                                           ItemCase{"ObjectWithoutItsName", "bogus { } object\n"}),
+                         test::NamedCase{});
+
 TEST(Format, ItemsThatTakeTheNextTokenStayLast) {
-    // `perturb` without its shape and a name keyword without its name would take the following
-    // word if the formatter moved them in front of it.
-    for (const char* text : {"object o { sphere { translate 1 0 0 perturb 0.5 } }\n",
-                             "object o { sphere { center 0 0 0 radius 1 } material }\n",
-                             "bogus { } object\n"}) {
-        SyntaxTree t = parseSyntax(text, "t.scene");
-        ASSERT_TRUE(t.ok()) << text;
-        std::string once = formatSyntax(t);
-        EXPECT_EQ(formatSyntax(parseSyntax(once, "t.scene")), once) << text;
-    }
     EXPECT_EQ(formatSyntax(parseSyntax("object o { sphere { translate 1 0 0 perturb 0.5 } }", "t.scene")),
               "object o {\n  sphere { translate 1 0 0 perturb 0.5 }\n}\n");
 }
