@@ -1,6 +1,7 @@
 // Image files: EXR and PNG round trips, the sRGB encoding, atomic replacement of the target.
 #include <caustica/image.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -27,8 +28,10 @@ class ImageIoTest : public ::testing::Test {
 protected:
     void SetUp() override {
         const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir = fs::temp_directory_path() /
-              (std::string("caustica_image_io_") + info->name() + "_" + std::to_string(::getpid()));
+        // A parametrized test's name holds a '/'.
+        std::string name = info->name();
+        std::replace(name.begin(), name.end(), '/', '_');
+        dir = fs::temp_directory_path() / ("caustica_image_io_" + name + "_" + std::to_string(::getpid()));
         fs::remove_all(dir);
         fs::create_directories(dir);
     }
@@ -163,7 +166,11 @@ TEST_F(ImageIoTest, PngClampsAndZeroesNaN) {
     EXPECT_FLOAT_EQ(back.at(0, 0)[2], 0.0f);
 }
 
-TEST_F(ImageIoTest, TiffAndJpegAreReadBackLinear) {
+namespace {
+class ImageFormat : public ImageIoTest, public ::testing::WithParamInterface<const char*> {};
+}  // namespace
+
+TEST_P(ImageFormat, TiffAndJpegAreReadBackLinear) {
     ImageRGBA image(8, 8);
     for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 8; ++x) {
@@ -171,15 +178,19 @@ TEST_F(ImageIoTest, TiffAndJpegAreReadBackLinear) {
             p[0] = p[1] = p[2] = 0.5f;
             p[3] = 1.0f;
         }
-    for (const char* name : {"flat.tif", "flat.jpg"}) {
-        const std::string path = (dir / name).string();
-        writeImage(path, image);
-        ImageRGBA back = readImage(path);
-        ASSERT_EQ(back.width, 8) << name;
-        EXPECT_NEAR(back.at(3, 3)[0], 0.5f, 2.0f / 255.0f) << name;
-        EXPECT_FLOAT_EQ(back.at(3, 3)[3], 1.0f) << name;
-    }
+    const char* name = GetParam();
+    const std::string path = (dir / name).string();
+    writeImage(path, image);
+    ImageRGBA back = readImage(path);
+    ASSERT_EQ(back.width, 8) << name;
+    EXPECT_NEAR(back.at(3, 3)[0], 0.5f, 2.0f / 255.0f) << name;
+    EXPECT_FLOAT_EQ(back.at(3, 3)[3], 1.0f) << name;
 }
+
+INSTANTIATE_TEST_SUITE_P(ImageIoTest, ImageFormat, ::testing::Values("flat.tif", "flat.jpg"),
+                         [](const ::testing::TestParamInfo<const char*>& info) {
+                             return std::string(info.param) == "flat.tif" ? "Tiff" : "Jpeg";
+                         });
 
 TEST_F(ImageIoTest, CreatesMissingParentDirectories) {
     const fs::path path = dir / "a" / "b" / "c" / "image.exr";
