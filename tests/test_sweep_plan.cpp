@@ -9,6 +9,8 @@
 #include <caustica/pack.hpp>
 #include <caustica/sweep/plan.hpp>
 
+#include "param_test.hpp"
+
 using namespace caustica;
 
 namespace {
@@ -62,30 +64,36 @@ TEST(SweepPlan, StepsOnlyThePlanesAroundTheObjects) {
 // Straight light: the stepped texels only grow from plane to plane (light_straight.comp finds
 // where a ray is taken over by a binary search), hold every resolved texel, and cover a small part
 // of what the sweep steps without it; every resolved texel lies in the swept ones.
-TEST(SweepPlan, StraightLightStepsOnlyTheTexelsNearGlass) {
-    for (const char* name : {"fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"}) {
-        const Planned p = sample(name);
-        const SweepPlan straight = planSweep(p.frame, p.packed, SweepSkips{}, true, true);
-        const SweepPlan stepped = planSweep(p.frame, p.packed, SweepSkips{.straightLight = false}, true, true);
-        EXPECT_TRUE(straight.straightLight) << name;
-        EXPECT_FALSE(stepped.straightLight) << name;
-        std::uint64_t areaStraight = 0, areaStepped = 0;
-        const LightPlan& a = straight.lights[0];
-        for (std::size_t j = 1; j < a.stepped.size(); ++j) {
-            EXPECT_TRUE(inside(a.stepped[j - 1], a.stepped[j])) << name << " plane " << j;
-            EXPECT_TRUE(inside(a.resolved[j], a.stepped[j])) << name << " plane " << j;
-            EXPECT_TRUE(inside(a.resolved[j], a.swept[j])) << name << " plane " << j;
-            if (int(j) >= straight.firstPlane && int(j) <= straight.lastPlane) {
-                areaStraight += a.stepped[j].area();
-                areaStepped += stepped.lights[0].stepped[j].area();
-            }
+namespace {
+class PlannedSample : public ::testing::TestWithParam<const char*> {};
+}  // namespace
+
+TEST_P(PlannedSample, StraightLightStepsOnlyTheTexelsNearGlass) {
+    const char* name = GetParam();
+    const Planned p = sample(name);
+    const SweepPlan straight = planSweep(p.frame, p.packed, SweepSkips{}, true, true);
+    const SweepPlan stepped = planSweep(p.frame, p.packed, SweepSkips{.straightLight = false}, true, true);
+    EXPECT_TRUE(straight.straightLight) << name;
+    EXPECT_FALSE(stepped.straightLight) << name;
+    std::uint64_t areaStraight = 0, areaStepped = 0;
+    const LightPlan& a = straight.lights[0];
+    for (std::size_t j = 1; j < a.stepped.size(); ++j) {
+        EXPECT_TRUE(inside(a.stepped[j - 1], a.stepped[j])) << name << " plane " << j;
+        EXPECT_TRUE(inside(a.resolved[j], a.stepped[j])) << name << " plane " << j;
+        EXPECT_TRUE(inside(a.resolved[j], a.swept[j])) << name << " plane " << j;
+        if (int(j) >= straight.firstPlane && int(j) <= straight.lastPlane) {
+            areaStraight += a.stepped[j].area();
+            areaStepped += stepped.lights[0].stepped[j].area();
         }
-        EXPECT_LT(areaStraight, areaStepped) << name;
-        // Receivers that look the light up need every swept texel resolved: no straight light.
-        EXPECT_FALSE(planSweep(p.frame, p.packed, SweepSkips{}, true, false).straightLight) << name;
-        EXPECT_FALSE(planSweep(p.frame, p.packed, SweepSkips{}, false, true).straightLight) << name;
     }
+    EXPECT_LT(areaStraight, areaStepped) << name;
+    // Receivers that look the light up need every swept texel resolved: no straight light.
+    EXPECT_FALSE(planSweep(p.frame, p.packed, SweepSkips{}, true, false).straightLight) << name;
+    EXPECT_FALSE(planSweep(p.frame, p.packed, SweepSkips{}, false, true).straightLight) << name;
 }
+
+INSTANTIATE_TEST_SUITE_P(SweepPlan, PlannedSample, ::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return test::caseName(info.param); });
 
 // Without straight light the rays that may have been refracted by now stay stepped: the stepped
 // texels hold the swept ones of the plane and the one before (the sources), and each plane's
