@@ -9,7 +9,10 @@ target_compile_definitions(caustica_tests PRIVATE
   CAUSTICA_BINARY="$<TARGET_FILE:caustica>")
 add_dependencies(caustica_tests caustica)
 include(GoogleTest)
-gtest_discover_tests(caustica_tests DISCOVERY_TIMEOUT 60
+# NO_PRETTY_VALUES: the parametrized tests name their cases, and the ctest names are GoogleTest's
+# own (Stability/PlaneCount.AbsorptionIsExactAtEveryPlaneCount/8Planes), without each case's value
+# appended as a "# GetParam() = ..." comment.
+gtest_discover_tests(caustica_tests DISCOVERY_TIMEOUT 60 NO_PRETTY_VALUES
   PROPERTIES ENVIRONMENT "CAUSTICA_VALIDATE=1;VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT")
 
 # libFuzzer targets (clang): tests/fuzz, run by scripts/fuzz.
