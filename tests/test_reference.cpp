@@ -14,7 +14,8 @@
 #include <caustica/reference.hpp>
 
 #include "optics_test.hpp"
-#include "vk_test.hpp"
+#include "param_test.hpp"
+#include "render_test.hpp"
 
 using namespace caustica;
 using caustica::test::cookTorrance;
@@ -78,10 +79,11 @@ bool allFinite(const ImageRGBA& image) {
     return true;
 }
 
-class ReferenceTest : public test::VulkanTest {
+// One reference renderer for the suite (test::RenderTest).
+class ReferenceTest : public test::RenderTest {
 protected:
     ImageRGBA render(const Scene& scene, ReferenceOptions options) {
-        ReferenceRenderer reference(context());
+        ReferenceRenderer& reference = referenceRenderer();
         ImageRGBA image = reference.render(scene, options);
         stats_ = reference.lastStats();
         return image;
@@ -288,7 +290,7 @@ TEST_F(ReferenceTest, CoverageMarksPixelsSeenThroughGlass) {
     ReferenceOptions options;
     options.spp = 16;
     options.lightPass = false;
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     reference.render(scene, options);
     const ImageRGBA& coverage = reference.lastCoverage();
     ASSERT_EQ(coverage.width, 32);
@@ -315,7 +317,7 @@ TEST_F(ReferenceTest, CoverageMarksInnerFacesLitThroughGlass) {
     ReferenceOptions options;
     options.spp = 8;
     options.lightPass = false;
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     reference.render(scene, options);
     EXPECT_LT(reference.lastCoverage().at(int(centre.x), int(centre.y))[0], 0.2f);
     EXPECT_GT(reference.lastCoverage().at(0, 0)[0], 0.99f);
@@ -373,7 +375,7 @@ TEST_F(ReferenceTest, PhotonsRenderWhatIsSeenThroughGlass) {
     ReferenceOptions options;
     options.spp = 8;
     options.lightPathsPerPixel = 32;
-    ReferenceRenderer reference(context());
+    ReferenceRenderer& reference = referenceRenderer();
     // A sharp highlight (roughness 0.001): the floor alone.
     scene.materials.front().roughness = 0.001;
     const PlateExpectation sharp = plateExpectation(scene, 0.001);
@@ -420,24 +422,28 @@ TEST_F(ReferenceTest, FixedSeedIsDeterministicAndSeedsDiffer) {
 
 // The paper's scenes (glossy floors, perturbed glass, a liquid in a vessel) at a tiny size:
 // finite, non-negative everywhere.
-TEST_F(ReferenceTest, SampleScenesAreFiniteAndNonNegative) {
-    for (const char* name : {"fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"}) {
-        Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name + ".scene");
-        ReferenceOptions options;
-        options.width = 32;
-        options.height = 24;
-        options.spp = 1;
-        options.lightPathsPerPixel = 2;
-        const ImageRGBA image = render(scene, options);
-        ASSERT_TRUE(allFinite(image)) << name;
-        double sum = 0.0;
-        for (int i = 0; i < image.width * image.height; ++i) {
-            for (int c = 0; c < 3; ++c) ASSERT_GE(image.pixels[i * 4 + c], 0.0f) << name;
-            sum += luminance(&image.pixels[i * 4]);
-        }
-        EXPECT_GT(sum, 0.0) << name;
+class SampleScene : public ReferenceTest, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(SampleScene, SampleScenesAreFiniteAndNonNegative) {
+    const char* name = GetParam();
+    Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/" + name + ".scene");
+    ReferenceOptions options;
+    options.width = 32;
+    options.height = 24;
+    options.spp = 1;
+    options.lightPathsPerPixel = 2;
+    const ImageRGBA image = render(scene, options);
+    ASSERT_TRUE(allFinite(image)) << name;
+    double sum = 0.0;
+    for (int i = 0; i < image.width * image.height; ++i) {
+        for (int c = 0; c < 3; ++c) ASSERT_GE(image.pixels[i * 4 + c], 0.0f) << name;
+        sum += luminance(&image.pixels[i * 4]);
     }
+    EXPECT_GT(sum, 0.0) << name;
 }
+
+INSTANTIATE_TEST_SUITE_P(ReferenceTest, SampleScene, ::testing::Values("fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"),
+                         [](const ::testing::TestParamInfo<const char*>& info) { return test::caseName(info.param); });
 
 TEST_F(ReferenceTest, CancelStopsAfterTheSubmissionInFlight) {
     Scene scene = parseScene(kFloorScene, "floor.scene");
