@@ -1,4 +1,4 @@
-// The optics the renderers' shaders evaluate (glsl/scene.glsl), written out again in double
+// The optics the renderers' shaders evaluate (glsl/common/scene.glsl), written out again in double
 // precision so that tests can compute expected answers: Fresnel reflectance of a dielectric,
 // GGX with Smith-Schlick masking, and the Cook-Torrance highlight of an interface.
 #pragma once

@@ -1,4 +1,4 @@
-// The shading models of glsl/caustica_shading.h: their C++ forms (double precision) against
+// The shading models of glsl/common/caustica_shading.h: their C++ forms (double precision) against
 // known values and properties, and the shaders' forms (float, as scene.glsl includes them) run
 // on the device by tests/shaders/shading_probe.comp against the C++ ones over many inputs:
 // total internal reflection and the critical angle, grazing and normal incidence, directions

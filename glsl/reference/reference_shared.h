@@ -1,8 +1,8 @@
 // Structs and binding numbers of the reference renderer (caustica reference), shared by
-// engine/src/reference/renderer.cpp and glsl/reference_*.comp. The scene buffers keep bindings 0-5 of
-// caustica_shared.h; the reference adds its own buffers at 12-16 (its descriptor set layout is its
-// own, engine/include/caustica/bindings.hpp: kReferenceBindings, so the sweep's images 6-11 are
-// not part of it).
+// engine/src/reference/renderer.cpp and glsl/reference/reference_*.comp. The scene buffers keep
+// bindings 0-5 of caustica_shared.h; the reference adds its own buffers at 12-16 (its descriptor
+// set layout is its own, engine/include/caustica/bindings.hpp: kReferenceBindings, so the sweep's
+// images 6-11 are not part of it).
 #ifndef CAUSTICA_REFERENCE_SHARED_H
 #define CAUSTICA_REFERENCE_SHARED_H
 

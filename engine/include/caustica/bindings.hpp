@@ -1,5 +1,5 @@
 // The descriptor bindings of the sweep and of the reference renderer, one row per binding: its
-// number (glsl/caustica_shared.h, glsl/reference_shared.h, which the shaders include), what it
+// number (glsl/common/caustica_shared.h, glsl/reference/reference_shared.h, which the shaders include), what it
 // holds, the debug name of what is bound there, and the setting that sizes it. The layouts,
 // pools and sets are built from these tables (vk::DescriptorLayout), and resource errors name
 // the setting of the row.

@@ -1,5 +1,5 @@
-// CPU evaluation of the packed object trees: the functions of glsl/caustica_field.h that the
-// shaders run (glsl/scene.glsl), compiled here in double precision. Used by tests and by tools
+// CPU evaluation of the packed object trees: the functions of glsl/common/caustica_field.h that the
+// shaders run (glsl/common/scene.glsl), compiled here in double precision. Used by tests and by tools
 // that need F' off the GPU.
 #pragma once
 

@@ -1,6 +1,6 @@
 // What a validated scene uses, derived from the plain-data model (no Vulkan): per object and for
 // the whole scene. The renderer turns the whole-scene features into specialization constants
-// (glsl/caustica_shared.h, SPEC_*), so that a scene does not pay for what it cannot show: no
+// (glsl/common/caustica_shared.h, SPEC_*), so that a scene does not pay for what it cannot show: no
 // perturbation loop without perturbations, no tree program without tree operations, no index
 // gradients without a change of index, no media without transparent objects.
 #pragma once

@@ -1,5 +1,5 @@
 // Packing of a validated scene model into the std430 buffers the shaders read
-// (glsl/caustica_shared.h), and the per-frame parameters of a sweep.
+// (glsl/common/caustica_shared.h), and the per-frame parameters of a sweep.
 #pragma once
 
 #include <array>

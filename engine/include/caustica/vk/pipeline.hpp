@@ -50,7 +50,7 @@ private:
 // What one binding of a descriptor set holds (as the shaders declare it).
 enum class BindingKind : std::uint8_t { UniformBuffer, StorageBuffer, StorageImage, StorageImageArray };
 
-// One row of a layout's binding table: its number (glsl/caustica_shared.h, glsl/reference_shared.h),
+// One row of a layout's binding table: its number (glsl/common/caustica_shared.h, glsl/reference/reference_shared.h),
 // what it holds, the debug name of what is bound there, and the scene setting to change where it
 // does not fit the device (ResourceError::setting).
 struct BindingSpec {
