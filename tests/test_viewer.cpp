@@ -230,6 +230,10 @@ TEST_F(ViewSessionTest, RefinesWhileStillAndLowersWhileMoving) {
     ASSERT_TRUE(session.frame());
     EXPECT_EQ(session.quality().mode, FrameMode::Refining);
     EXPECT_EQ(session.lastResult().planes, 8);
+    // The frame's time, section by section, for the panel (where the queue has timestamps).
+    ASSERT_EQ(session.lastResult().sections.size(), 5u);
+    if (session.lastResult().gpuTimeAvailable())
+        for (const PassTime& section : session.lastResult().sections) EXPECT_GE(section.ms, 0.0) << section.name;
     ASSERT_TRUE(session.frame());
     EXPECT_EQ(session.quality().mode, FrameMode::Refined);
     EXPECT_EQ(session.lastResult().planes, 16);

@@ -145,6 +145,10 @@ void statusSection(const ViewSession& session, const vk::Context& context, std::
     ImGui::Text("window %ux%u, render %dx%d", windowWidth, windowHeight, r.image.width, r.image.height);
     if (r.gpuTimeAvailable()) ImGui::Text("frame: %.1f ms GPU, %.1f ms wall", r.gpuMs, r.wallMs);
     else ImGui::Text("frame: %.1f ms wall (no GPU timestamps)", r.wallMs);
+    for (const PassTime& section : r.sections)  // the sweep's named sections (RenderResult::sections)
+        if (section.ms >= 0.0)
+            ImGui::Text("  %s: %.1f ms, %llu dispatches", section.name.c_str(), section.ms,
+                        static_cast<unsigned long long>(section.dispatches));
     ImGui::TextWrapped("%s", session.quality().status.c_str());
     if (!session.renderError().empty())
         ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "%s", session.renderError().c_str());

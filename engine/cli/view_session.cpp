@@ -84,7 +84,9 @@ bool ViewSession::frame() {
     FrameQuality q = choose();
     Scene scene = state_.frameScene(q.width, q.height, q.slices);
     try {
-        last_ = renderer_->render(scene);
+        RenderOptions options;
+        options.passTimings = true;  // the panel shows where the frame's time goes, section by section
+        last_ = renderer_->render(scene, options);
         renderError_.clear();
     } catch (const ResourceError& e) {
         renderError_ = e.what();

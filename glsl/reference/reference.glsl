@@ -48,12 +48,12 @@ float rand() {
 // within the radius of a photon lie in at most 2 x 2 x 2 cells. Each cell's head (grid[hash]) is
 // the first point in it plus one (0: none), and grid[heads + point] links to the next.
 
-bool densityEstimation() { return ref.grid.x != 0u; }
+bool densityEstimation() { return ref.gridMask != 0u; }
 
 ivec3 gridCell(vec3 p) { return ivec3(floor(p / (2.0 * push.radius))); }
 
 uint gridHash(ivec3 c) {
-    return pcgHash(uint(c.x) ^ pcgHash(uint(c.y) ^ pcgHash(uint(c.z)))) & ref.grid.x;
+    return pcgHash(uint(c.x) ^ pcgHash(uint(c.y) ^ pcgHash(uint(c.z)))) & ref.gridMask;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -92,7 +92,7 @@ struct Event {
     vec3 normal;   // unit normal of the interface, facing the side the ray came from
 };
 
-float surfaceOffset() { return ref.trace.y; }
+float surfaceOffset() { return ref.surfaceOffset; }
 
 Event noEvent() {
     Event e;
@@ -127,7 +127,7 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
     float offset = surfaceOffset();
     vec2 slab = boxSlab(x, d, frame.boundsMin.xyz, frame.boundsMax.xyz);
     float tExit = min(slab.y, tMax);
-    float leaf = ref.trace.x;
+    float leaf = ref.searchLeaf;
     float t = 0.0;
     // Entering the bounds is the first candidate: there the ray may enter a clipped object. Every
     // candidate goes through the one classify below (one inlined copy of the object programs).
@@ -256,13 +256,13 @@ vec3 sampleReceiver(vec3 albedo, float s, vec3 n, vec3 v, out vec3 l) {
 
 // Russian roulette on the path throughput; false: the path ends.
 bool survive(inout vec3 beta, int depth) {
-    if (depth < int(ref.config.y)) return true;
+    if (depth < int(ref.rouletteDepth)) return true;
     float q = min(max(max(beta.r, beta.g), beta.b), 0.95);
     if (!(q > 0.0) || rand() >= q) return false;
     beta /= q;
     return true;
 }
 
-int eyeMedium() { return int(ref.eye.w) - 1; }
+int eyeMedium() { return int(ref.eyeObject) - 1; }
 
 #endif

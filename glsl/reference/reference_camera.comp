@@ -16,10 +16,10 @@
 // Records visible point `slot` of `pixel` and links it into its grid cell.
 void addVisiblePoint(uint pixel, uint slot, int object, vec3 p, vec3 n, vec3 v, vec3 beta, float etaSide,
                      float etaBeyond) {
-    uint point = ref.grid.y * pixel + slot;
-    visible[point] = VisiblePoint(vec4(p, float(object + 1)), vec4(n, etaSide), vec4(v, etaBeyond), vec4(beta, 0.0));
+    uint point = ref.visibleSlots * pixel + slot;
+    visible[point] = VisiblePoint(p, float(object + 1), n, etaSide, v, etaBeyond, vec4(beta, 0.0));
     uint previous = atomicExchange(grid[gridHash(gridCell(p))], point + 1u);
-    grid[ref.grid.x + 1u + point] = previous;
+    grid[ref.gridMask + 1u + point] = previous;
 }
 
 // Every ray of a path, the shadow rays included, is traced by the one call of traceEvent below:
@@ -43,7 +43,7 @@ void main() {
     vec3 radiance = vec3(0.0);
     vec3 beta = vec3(1.0);
     float offset = surfaceOffset();
-    uint flags = ref.config.z;
+    uint flags = ref.flags;
     bool lightNee = (flags & (REF_FLAG_LIGHT_TRACE_DIRECT | REF_FLAG_NO_LIGHT_NEE)) == 0u;
     uint lights = frame.lightCount;
 
@@ -148,7 +148,7 @@ void main() {
             // The lights' highlight on an interface seen from inside a medium (light that came in
             // through glass): by the photons at the first such faces (as many as there are slots).
             if (beforeFirstReceiver && medium >= 0 && lights > 0u) {
-                if (density && REF_VISIBLE_INTERFACE + innerFaces < ref.grid.y)
+                if (density && REF_VISIBLE_INTERFACE + innerFaces < ref.visibleSlots)
                     addVisiblePoint(pixel, REF_VISIBLE_INTERFACE + innerFaces++, surface, before, n, v, beta, n1, n2);
                 else
                     behindSpecular = 1.0;
@@ -165,7 +165,7 @@ void main() {
             }
         }
         ++depth;
-        if (depth >= int(ref.config.x) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
+        if (depth >= int(ref.maxDepth) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
     }
 
     cameraSum[2u * pixel] += vec4(radiance, 1.0);

@@ -55,7 +55,7 @@ bool eyeConnection(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3
     uvec2 px = min(uvec2(pix), uvec2(frame.width, frame.height) - 1u);
     vec3 f = receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, toLight) / nl;
     float cosTheta = cz / r;
-    value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.trace.w));
+    value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.pixelArea));
     if (!any(greaterThan(value, vec3(0.0)))) return false;
     base = 2u * (px.y * frame.width + px.x);
     toEye = v;
@@ -64,7 +64,7 @@ bool eyeConnection(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3
 }
 
 void splat(uint base, vec3 value, float dither) {
-    float scale = ref.trace.z;
+    float scale = ref.fixedPointScale;
     splatChannel(base, 0u, value.r * scale, dither);
     splatChannel(base, 1u, value.g * scale, dither);
     splatChannel(base, 2u, value.b * scale, dither);
@@ -80,7 +80,7 @@ void splat(uint base, vec3 value, float dither) {
 void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, uint photon) {
     float r = push.radius;
     float norm = 1.0 / (PI * r * r);
-    uint heads = ref.grid.x + 1u;
+    uint heads = ref.gridMask + 1u;
     ivec3 lo = gridCell(p - vec3(r)), hi = gridCell(p + vec3(r));
     for (int cz = lo.z; cz <= hi.z; ++cz)
         for (int cy = lo.y; cy <= hi.y; ++cy)
@@ -89,25 +89,25 @@ void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, ui
                 for (int guard = 0; link != 0u && guard < 65536; ++guard) {
                     uint point = link - 1u;
                     link = grid[heads + point];
-                    uint slot = point % ref.grid.y;
+                    uint slot = point % ref.visibleSlots;
                     if ((slot == REF_VISIBLE_RECEIVER) != (kind == REF_VISIBLE_RECEIVER)) continue;
                     VisiblePoint vp = visible[point];
-                    if (int(vp.position.w) - 1 != object) continue;
-                    vec3 w = vp.position.xyz - p;
-                    if (dot(w, w) >= r * r || dot(vp.normal.xyz, n) <= 0.5) continue;
-                    float nl = dot(vp.normal.xyz, toLight);
+                    if (int(vp.object) - 1 != object) continue;
+                    vec3 w = vp.position - p;
+                    if (dot(w, w) >= r * r || dot(vp.normal, n) <= 0.5) continue;
+                    float nl = dot(vp.normal, toLight);
                     if (nl <= 0.0) continue;
                     vec3 f;
                     if (kind == REF_VISIBLE_RECEIVER) {
                         GpuMaterial m = materialAt(materialOf(object));
-                        f = receiverBrdfCos(m.albedo.rgb, m.schlick, vp.normal.xyz, vp.view.xyz, toLight) / nl;
+                        f = receiverBrdfCos(m.albedo.rgb, m.schlick, vp.normal, vp.view, toLight) / nl;
                     } else {
                         float alpha = materialRoughness(materialOf(object));
-                        f = vec3(cookTorrance(vp.normal.xyz, vp.view.xyz, toLight, alpha, vp.normal.w, vp.view.w) / nl);
+                        f = vec3(cookTorrance(vp.normal, vp.view, toLight, alpha, vp.iorSide, vp.iorBeyond) / nl);
                     }
                     vec3 value = flux * f * vp.throughput.rgb * norm;
                     if (!any(greaterThan(value, vec3(0.0)))) continue;
-                    uint pixel = point / ref.grid.y;
+                    uint pixel = point / ref.visibleSlots;
                     float dither = float(pcgHash(photon ^ pcgHash(point ^ 0x9e3779b9u)) >> 8) * (1.0 / 16777216.0);
                     splat(2u * pixel, value, dither);
                 }
@@ -120,16 +120,16 @@ void main() {
     uint photon = push.offset + item;
     if (photon >= push.items) return;
     rngInit(photon, 1u);
-    uint lights = max(ref.config.w, 1u);
+    uint lights = max(ref.lightCount, 1u);
     uint light = photon % lights;
     ReferenceLaunch launch = ref.launch[light];
     vec3 d = frame.lights[light].direction.xyz;
-    vec3 x = launch.origin.xyz + rand() * launch.edgeU.xyz + rand() * launch.edgeV.xyz;
-    vec3 flux0 = frame.lights[light].irradiance.rgb * (launch.origin.w * float(lights));
+    vec3 x = launch.origin + rand() * launch.edgeU + rand() * launch.edgeV;
+    vec3 flux0 = frame.lights[light].irradiance.rgb * (launch.area * float(lights));
     vec3 beta = vec3(1.0);  // throughput: the photon's flux is flux0 * beta
     float offset = surfaceOffset();
     bool density = densityEstimation();
-    bool splatDirect = (ref.config.z & REF_FLAG_LIGHT_TRACE_DIRECT) != 0u;
+    bool splatDirect = (ref.flags & REF_FLAG_LIGHT_TRACE_DIRECT) != 0u;
 
     bool entering;
     if (!enterBounds(x, d, entering)) return;
@@ -191,6 +191,6 @@ void main() {
             }
         }
         ++depth;
-        if (depth >= int(ref.config.x) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
+        if (depth >= int(ref.maxDepth) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
     }
 }

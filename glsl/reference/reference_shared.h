@@ -15,14 +15,14 @@ namespace caustica::gpu {
 CAUSTICA_CONST BINDING_REF_PARAMS = 12;  // ReferenceParams
 CAUSTICA_CONST BINDING_REF_CAMERA = 13;  // vec4 x 2 per pixel: (rgb sum of camera-path radiance, samples), (samples seen through glass, 0, 0, 0)
 CAUSTICA_CONST BINDING_REF_SPLAT = 14;   // uvec4 x 2 per pixel: 64-bit fixed-point sums (lo.rgb, hi.rgb)
-CAUSTICA_CONST BINDING_REF_VISIBLE = 15; // VisiblePoint x ReferenceParams.grid.y per pixel, written by the camera pass
-CAUSTICA_CONST BINDING_REF_GRID = 16;    // uint: hash-grid heads (ReferenceParams.grid.x + 1 of them), then one link per visible point
+CAUSTICA_CONST BINDING_REF_VISIBLE = 15; // VisiblePoint x ReferenceParams.visibleSlots per pixel, written by the camera pass
+CAUSTICA_CONST BINDING_REF_GRID = 16;    // uint: hash-grid heads (ReferenceParams.gridMask + 1 of them), then one link per visible point
 
 CAUSTICA_CONST REF_WORKGROUP = 64;        // 1D workgroups: one camera path or one light path each
 CAUSTICA_CONST REF_MAX_PERTURBATIONS = 16; // per shape, held in registers by the root search (crossing.glsl)
 
 // Photon density estimation (docs/reference.md, class (c)): each camera path leaves up to
-// ReferenceParams.grid.y visible points (at most REF_MAX_VISIBLE_SLOTS, at least 2): slot 0 its
+// ReferenceParams.visibleSlots visible points (at most REF_MAX_VISIBLE_SLOTS, at least 2): slot 0 its
 // first receiver when it got there through glass or inside a medium, slots 1.. the first
 // interfaces it meets from inside a medium (for the lights' highlight of light that came in
 // through glass).
@@ -30,32 +30,47 @@ CAUSTICA_CONST REF_MAX_VISIBLE_SLOTS = 4u;
 CAUSTICA_CONST REF_VISIBLE_RECEIVER = 0u;   // the receiver's slot and kind
 CAUSTICA_CONST REF_VISIBLE_INTERFACE = 1u;  // the first interface's slot; the kind of slots 1..
 
-// ReferenceParams.config.z
+// ReferenceParams.flags
 CAUSTICA_CONST REF_FLAG_LIGHT_TRACE_DIRECT = 1u;  // light paths splat direct light too; camera paths skip NEE (tests)
 CAUSTICA_CONST REF_FLAG_NO_LIGHT_NEE = 2u;        // camera paths skip NEE to the lights (tests)
 
 // Where the photons of one directional light start: a rectangle perpendicular to the light,
 // behind the bounds, whose projection along the light covers the bounds.
 struct ReferenceLaunch {
-    vec4 origin;  // xyz corner of the rectangle; w = area (m^2)
-    vec4 edgeU;   // xyz first edge
-    vec4 edgeV;   // xyz second edge
+    vec3 origin;  // corner of the rectangle
+    float area;   // m^2
+    vec3 edgeU;   // first edge
+    float pad0;
+    vec3 edgeV;   // second edge
+    float pad1;
 };
 
 // A point where a camera path needs the light that came through glass: photons that land within
 // the pass's radius of it, on the same surface and side, add to its pixel.
 struct VisiblePoint {
-    vec4 position;    // xyz on the surface; w = object + 1 (0: no point in this slot this pass)
-    vec4 normal;      // xyz facing the camera path's side; w = index of refraction on that side
-    vec4 view;        // xyz towards the camera along the path; w = index of refraction beyond the surface
-    vec4 throughput;  // rgb of the camera path up to the point
+    vec3 position;     // on the surface
+    float object;      // object + 1 (0: no point in this slot this pass)
+    vec3 normal;       // facing the camera path's side
+    float iorSide;     // index of refraction on that side
+    vec3 view;         // towards the camera along the path
+    float iorBeyond;   // index of refraction beyond the surface
+    vec4 throughput;   // rgb of the camera path up to the point
 };
 
 struct ReferenceParams {
-    uvec4 config;  // x = max path depth, y = Russian roulette from this depth, z = flags, w = light count
-    vec4 trace;    // x = leaf width of the root search (m), y = surface offset (m), z = fixed-point scale, w = pixel area on the image plane at distance 1
-    vec4 eye;      // xyz eye; w = object the eye is in + 1 (0: outside every object)
-    uvec4 grid;    // x = hash-grid heads - 1 (a power of two minus one; 0: density estimation off), y = visible points per pixel
+    uint maxDepth;          // max path depth
+    uint rouletteDepth;     // Russian roulette from this depth
+    uint flags;             // REF_FLAG_*
+    uint lightCount;
+    float searchLeaf;       // leaf width of the root search (m)
+    float surfaceOffset;    // m
+    float fixedPointScale;  // units of the splat sums per unit of radiance
+    float pixelArea;        // on the image plane at distance 1
+    vec3 eye;
+    float eyeObject;        // the object the eye is in + 1 (0: outside every object)
+    uint gridMask;          // hash-grid heads - 1 (a power of two minus one; 0: density estimation off)
+    uint visibleSlots;      // visible points per pixel
+    uint pad0, pad1;
     ReferenceLaunch launch[MAX_LIGHTS];
 };
 
@@ -74,7 +89,9 @@ struct ReferencePush {
 static_assert(sizeof(ReferenceLaunch) == 48);
 static_assert(sizeof(VisiblePoint) == 64);
 static_assert(sizeof(ReferenceParams) == 64 + 48 * MAX_LIGHTS);
-static_assert(offsetof(ReferenceParams, launch) == 64);
+static_assert(offsetof(ReferenceParams, launch) == 64 && offsetof(ReferenceParams, eye) == 32 &&
+              offsetof(ReferenceParams, gridMask) == 48);
+static_assert(offsetof(ReferenceLaunch, area) == 12 && offsetof(VisiblePoint, iorBeyond) == 44);
 static_assert(sizeof(ReferencePush) == 32);
 }  // namespace caustica::gpu
 #endif

@@ -77,9 +77,10 @@ gpu::ReferenceLaunch launchRectangle(const Scene& scene, const glm::dvec3& direc
     const glm::dvec3 origin = lo.x * u + lo.y * v + (lo.z - margin) * d;
     gpu::ReferenceLaunch launch{};
     const double area = (hi.x - lo.x) * (hi.y - lo.y);
-    launch.origin = gpu::vec4(glm::vec3(origin), float(area));
-    launch.edgeU = gpu::vec4(glm::vec3((hi.x - lo.x) * u), 0);
-    launch.edgeV = gpu::vec4(glm::vec3((hi.y - lo.y) * v), 0);
+    launch.origin = glm::vec3(origin);
+    launch.area = float(area);
+    launch.edgeU = glm::vec3((hi.x - lo.x) * u);
+    launch.edgeV = glm::vec3((hi.y - lo.y) * v);
     return launch;
 }
 
@@ -154,7 +155,7 @@ void launchLights(ReferenceSetup& r, double pixelArea, double distance) {
     for (std::uint32_t l = 0; l < lights; ++l) {
         r.params.launch[l] = launchRectangle(r.scene, glm::dvec3(r.frame.lights[l].direction));
         const glm::dvec3 e(r.frame.lights[l].irradiance);
-        maxFlux = std::max(maxFlux, std::max({e.x, e.y, e.z}) * double(r.params.launch[l].origin.w) * lights);
+        maxFlux = std::max(maxFlux, std::max({e.x, e.y, e.z}) * double(r.params.launch[l].area) * lights);
     }
     const double typical = maxFlux / (3.14159265358979 * distance * distance * pixelArea);
     const double scale = typical > 0.0 && std::isfinite(typical) ? std::ldexp(1.0, 20) / typical : 1.0;
@@ -182,7 +183,8 @@ void sizeVisiblePoints(ReferenceSetup& r, VkDeviceSize range) {
         heads /= 2;
         r.gridBytes = VkDeviceSize(heads + slots * pixels) * sizeof(std::uint32_t);
     }
-    r.params.grid = gpu::uvec4(std::uint32_t(heads - 1), std::uint32_t(slots), 0u, 0u);
+    r.params.gridMask = std::uint32_t(heads - 1);
+    r.params.visibleSlots = std::uint32_t(slots);
     r.visibleBytes = VkDeviceSize(slots) * pixels * sizeof(gpu::VisiblePoint);
 }
 
@@ -209,11 +211,15 @@ ReferenceSetup setUp(const Scene& sceneIn, const ReferenceOptions& options, VkDe
 
     std::uint32_t flags = 0;
     if (options.lightTraceDirect) flags |= gpu::REF_FLAG_LIGHT_TRACE_DIRECT;
-    r.params.config = gpu::uvec4(std::uint32_t(options.maxDepth), std::uint32_t(std::max(options.rouletteDepth, 1)),
-                                 flags, lights);
+    r.params.maxDepth = std::uint32_t(options.maxDepth);
+    r.params.rouletteDepth = std::uint32_t(std::max(options.rouletteDepth, 1));
+    r.params.flags = flags;
+    r.params.lightCount = lights;
     launchLights(r, pixelArea, distance);
-    r.params.trace = gpu::vec4(float(options.searchLeaf * diagonal), float(options.surfaceOffset * diagonal),
-                               float(r.scale), float(pixelArea));
+    r.params.searchLeaf = float(options.searchLeaf * diagonal);
+    r.params.surfaceOffset = float(options.surfaceOffset * diagonal);
+    r.params.fixedPointScale = float(r.scale);
+    r.params.pixelArea = float(pixelArea);
     // Photon density estimation: the gather radius starts at photonRadius pixels at the bounds'
     // distance and shrinks as pass^(-1/6) (alpha = 2/3 of progressive photon mapping), so that
     // the bias vanishes while every pass still finds photons.
@@ -222,7 +228,8 @@ ReferenceSetup setUp(const Scene& sceneIn, const ReferenceOptions& options, VkDe
     r.radius0 = options.photonRadius * distance * 2.0 * tanHalf / r.height;
     sizeVisiblePoints(r, storageRange);
     const int eyeObject = classifyPoint(r.packed, scene.bounds.min, scene.bounds.max, scene.camera.eye);
-    r.params.eye = gpu::vec4(glm::vec3(scene.camera.eye), float(eyeObject + 1));
+    r.params.eye = glm::vec3(scene.camera.eye);
+    r.params.eyeObject = float(eyeObject + 1);
 
     r.cameraItems = options.cameraPass ? std::uint32_t(r.pixels) : 0u;
     r.lightItems = lightPassOn ? std::uint32_t(std::clamp(std::llround(double(r.pixels) * options.lightPathsPerPixel),
