@@ -23,59 +23,6 @@ vec3 straightLight(vec3 p, uint l, float h) {
     return tr;
 }
 
-// A view ray that can no longer reach the next plane (totally reflected inside glass, it turns
-// back toward the camera or runs along the planes) leaves the sweep: its light buffers are gone.
-// It is finished by marching it through the scene: refraction and Fresnel at interfaces as in the
-// sweep, and at the receiver it meets, the environment and the lights as they arrive straight
-// (shadowed by opaque objects, absorbed by media, not refracted); after four more total
-// reflections it takes the environment. Returns the radiance it adds, before the path's
-// throughput. Paths reflected several times inside glass are chaotic: the smallest change of
-// where they start moves where they end.
-vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
-    float h = length(frame.boundsMax.xyz - frame.boundsMin.xyz) / 256.0;
-    vec3 sum = vec3(0.0), beta = vec3(1.0);
-    int reflections = 0;
-    for (int k = 0; k < 1024; ++k) {
-        vec3 y = x + d * h;
-        if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
-        int objectY = classify(y);
-        if (objectY == medium) {
-            beta *= exp(-absorptionOf(medium) * h);
-            x = y;
-            continue;
-        }
-        vec3 a = x, b = y;
-        int objectB = bisectOwner(a, b, medium, objectY, bisections);
-        vec3 hit = 0.5 * (a + b);
-        beta *= exp(-absorptionOf(medium) * length(hit - x));
-        int surface = interfaceObject(medium, objectB);
-        vec3 nOut = outwardNormal(surface, hit);
-        vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;
-        if (isOpaque(objectB)) {
-            GpuMaterial m = materialAt(materialOf(objectB));
-            vec3 lit = m.albedo.rgb * env;
-            for (uint l = 0u; l < lightCount(); ++l)
-                lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *
-                       receiverBrdfCos(m.albedo.rgb, m.schlick, n, -d, -frame.lights[l].direction.xyz);
-            return sum + beta * lit;
-        }
-        float n1 = iorOf(medium), n2 = iorOf(objectB);
-        float fr = fresnelDielectric(dot(n, -d), n1, n2);
-        if (fr >= 1.0) {
-            if (++reflections > 4) return sum + beta * env * envInMedium(medium);
-            d = reflect(d, n);
-            x = a;
-        } else {
-            sum += beta * fr * env;
-            beta *= (1.0 - fr) * radianceRatio(n1, n2);
-            d = refract(d, n, n1 / n2);
-            x = b;
-            medium = objectB;
-        }
-    }
-    return sum + beta * env * envInMedium(medium);
-}
-
 // The roughness that a surface's highlight shows over one pixel: the lobe's alpha widened by how
 // much the normal turns across the pixel's footprint on the surface (geometric specular
 // antialiasing, after Tokuyoshi and Kaplanyan 2019). A pixel shows the mean of the highlight
@@ -145,6 +92,49 @@ void leaveInterface(ViewCrossing c, float fr, float n1, float n2, vec3 a, vec3 b
         x = b;
         medium = c.objectB;
     }
+}
+
+// A view ray that can no longer reach the next plane (totally reflected inside glass, it turns
+// back toward the camera or runs along the planes) leaves the sweep: its light buffers are gone.
+// It is finished by marching it through the scene: refraction and Fresnel at interfaces as in the
+// sweep, and at the receiver it meets, the environment and the lights as they arrive straight
+// (shadowed by opaque objects, absorbed by media, not refracted); after four more total
+// reflections it takes the environment. Returns the radiance it adds, before the path's
+// throughput. Paths reflected several times inside glass are chaotic: the smallest change of
+// where they start moves where they end.
+vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
+    float h = length(frame.boundsMax.xyz - frame.boundsMin.xyz) / 256.0;
+    vec3 sum = vec3(0.0), beta = vec3(1.0);
+    int reflections = 0;
+    for (int k = 0; k < 1024; ++k) {
+        vec3 y = x + d * h;
+        if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
+        int objectY = classify(y);
+        if (objectY == medium) {
+            beta *= exp(-absorptionOf(medium) * h);
+            x = y;
+            continue;
+        }
+        vec3 a = x, b = y;
+        ViewCrossing c = locateCrossing(x, d, medium, objectY, bisections, a, b);
+        beta *= c.absorbed;
+        vec3 n = c.n;
+        if (isOpaque(c.objectB)) {
+            GpuMaterial m = materialAt(materialOf(c.objectB));
+            vec3 lit = m.albedo.rgb * env;
+            for (uint l = 0u; l < lightCount(); ++l)
+                lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *
+                       receiverBrdfCos(m.albedo.rgb, m.schlick, n, -d, -frame.lights[l].direction.xyz);
+            return sum + beta * lit;
+        }
+        float n1 = iorOf(medium), n2 = iorOf(c.objectB);
+        float fr = fresnelDielectric(dot(n, -d), n1, n2);
+        if (fr >= 1.0 && ++reflections > 4) return sum + beta * env * envInMedium(medium);
+        if (fr < 1.0) sum += beta * fr * env;  // the reflected part sees the environment
+        float widening = 1.0;  // the finish keeps no beam footprint
+        leaveInterface(c, fr, n1, n2, a, b, x, d, medium, beta, widening);
+    }
+    return sum + beta * env * envInMedium(medium);
 }
 
 // ---------------------------------------------------------------------------------------------

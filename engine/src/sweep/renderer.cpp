@@ -478,7 +478,7 @@ void Renderer::Impl::submitSweep(const Sweep& s, const RenderOptions& options, R
             vkCmdWriteTimestamp2(rec.commands(), VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, passQueries.get(), 0);
         }
         PassRecorder pass(rec, layout.pipelineLayout(), passTimed ? passQueries.get() : VK_NULL_HANDLE,
-                          context.debugUtilsEnabled());
+                          context.debugLabelsEnabled());
         rec.bindDescriptorSet(layout.pipelineLayout(), layout.set());
         if (!started) recordStart(pass, s);
         started = true;

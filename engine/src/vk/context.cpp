@@ -384,6 +384,7 @@ void Context::createInstance(const ContextOptions& options) {
     }
     debugUtils_ = hasExtension(available, VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     if (debugUtils_) extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    debugLabels_ = debugUtils_ && (validation_ || envFlag("CAUSTICA_DEBUG_LABELS"));
     for (const std::string& name : options.instanceExtensions) {
         if (!hasExtension(available, name.c_str()))
             throw VulkanError(VK_ERROR_EXTENSION_NOT_PRESENT, "vkCreateInstance", __FILE__, __LINE__,

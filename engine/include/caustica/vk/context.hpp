@@ -101,8 +101,11 @@ public:
     // VK_EXT_shader_atomic_float's shaderBufferFloat32AtomicAdd (the forward light transport).
     bool atomicFloatAddSupported() const noexcept { return atomicFloatAdd_; }
     bool validationEnabled() const noexcept { return validation_; }
-    // VK_EXT_debug_utils: object names and command labels for debuggers.
+    // VK_EXT_debug_utils: object names for validation messages and debuggers.
     bool debugUtilsEnabled() const noexcept { return debugUtils_; }
+    // Command labels around the sweep's sections, for RenderDoc or Nsight: with validation on, or
+    // CAUSTICA_DEBUG_LABELS=1 (on CPU drivers every label is a command the driver runs).
+    bool debugLabelsEnabled() const noexcept { return debugLabels_; }
     bool synchronizationValidationEnabled() const noexcept { return syncValidation_; }
     std::vector<ValidationMessage> validationMessages() const;
     std::size_t validationMessageCount() const;
@@ -136,6 +139,7 @@ private:
     bool validation_ = false;
     bool syncValidation_ = false;
     bool debugUtils_ = false;
+    bool debugLabels_ = false;
     bool memoryBudget_ = false;
     bool atomicFloatAdd_ = false;
     VkInstance instance_ = VK_NULL_HANDLE;
