@@ -3,6 +3,8 @@
 // records only the sections it has. Tiny sizes, validation on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 #include <string>
@@ -34,6 +36,7 @@ std::map<std::string, PassTime> byName(const RenderResult& r) {
 }
 
 class SweepSections : public test::VulkanTest, public ::testing::WithParamInterface<bool> {};
+class VulkanTestForTransports : public test::VulkanTest {};
 
 }  // namespace
 
@@ -74,6 +77,26 @@ TEST_P(SweepSections, DispatchesAndTimesAddUpToTheRendersAndEachTransportHasItsS
 
 INSTANTIATE_TEST_SUITE_P(Transports, SweepSections, ::testing::Values(false, true),
                          [](const ::testing::TestParamInfo<bool>& info) { return info.param ? "Gather" : "Forward"; });
+
+// One renderer switching transports (the viewer's `gather` toggle): each transport binds its own
+// buffers again, so the forward image after a gather render is the forward image before it.
+TEST_F(VulkanTestForTransports, OneRendererSwitchesBetweenTheTransports) {
+    if (!context().atomicFloatAddSupported()) GTEST_SKIP() << "no float atomics: the forward transport cannot run";
+    Renderer renderer(context());
+    const ImageRGBA forward = renderer.render(smallSample(false)).image;
+    const ImageRGBA gather = renderer.render(smallSample(true)).image;
+    const ImageRGBA again = renderer.render(smallSample(false)).image;
+    ASSERT_EQ(forward.pixels.size(), again.pixels.size());
+    double differs = 0.0, repeat = 0.0, sum = 0.0;
+    for (std::size_t i = 0; i < forward.pixels.size(); ++i) {
+        differs = std::max(differs, double(std::abs(forward.pixels[i] - gather.pixels[i])));
+        repeat = std::max(repeat, double(std::abs(forward.pixels[i] - again.pixels[i])));
+        sum += forward.pixels[i];
+    }
+    ASSERT_GT(sum, 0.0);
+    EXPECT_GT(differs, 1e-3) << "the gather transport should not give the forward image";
+    EXPECT_LT(repeat, 1e-4) << "the forward image changed after a gather render";  // float atomics' order only
+}
 
 TEST(LightTransport, TheFrameCarriesTheTransportItWasGiven) {
     gpu::FrameParams frame{};
