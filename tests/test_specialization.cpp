@@ -19,7 +19,7 @@
 #include <caustica/renderer.hpp>
 
 #include "param_test.hpp"
-#include "vk_test.hpp"
+#include "render_test.hpp"
 
 using namespace caustica;
 
@@ -89,14 +89,11 @@ void expectSame(const ImageRGBA& reference, const ImageRGBA& image, const std::s
         << " largest pixels (largest of all " << d.maxAbs << ", peak " << d.peak << ")";
 }
 
-class Specialization : public test::VulkanTest {
+class Specialization : public test::RenderTest {
 protected:
-    // One renderer for the whole binary: its pipeline cache keeps the general and every
-    // specialized pipeline, so each is compiled once (lavapipe compiles slowly).
-    RenderResult render(const Scene& scene, const RenderOptions& options) {
-        static Renderer renderer(context());
-        return renderer.render(scene, options);
-    }
+    // The suite's renderer (render_test.hpp): its pipeline cache keeps the general and every
+    // specialized pipeline, so each is compiled once per suite (lavapipe compiles slowly).
+    RenderResult render(const Scene& scene, const RenderOptions& options) { return renderer().render(scene, options); }
 };
 
 class SampleSpecialization : public Specialization, public ::testing::WithParamInterface<const char*> {};

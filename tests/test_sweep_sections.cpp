@@ -14,7 +14,7 @@
 #include <caustica/pack.hpp>
 #include <caustica/renderer.hpp>
 
-#include "vk_test.hpp"
+#include "render_test.hpp"
 
 using namespace caustica;
 
@@ -35,15 +35,15 @@ std::map<std::string, PassTime> byName(const RenderResult& r) {
     return out;
 }
 
-class SweepSections : public test::VulkanTest, public ::testing::WithParamInterface<bool> {};
-class VulkanTestForTransports : public test::VulkanTest {};
+class SweepSections : public test::RenderTest, public ::testing::WithParamInterface<bool> {};
+class TransportSwitch : public test::RenderTest {};
 
 }  // namespace
 
 TEST_P(SweepSections, DispatchesAndTimesAddUpToTheRendersAndEachTransportHasItsSections) {
     const bool gather = GetParam();
     if (!gather && !context().atomicFloatAddSupported()) GTEST_SKIP() << "no float atomics: the forward transport cannot run";
-    Renderer renderer(context());
+    Renderer& renderer = this->renderer();
     RenderOptions options;
     options.passTimings = true;
     const RenderResult r = renderer.render(smallSample(gather), options);
@@ -80,9 +80,9 @@ INSTANTIATE_TEST_SUITE_P(Transports, SweepSections, ::testing::Values(false, tru
 
 // One renderer switching transports (the viewer's `gather` toggle): each transport binds its own
 // buffers again, so the forward image after a gather render is the forward image before it.
-TEST_F(VulkanTestForTransports, OneRendererSwitchesBetweenTheTransports) {
+TEST_F(TransportSwitch, OneRendererSwitchesBetweenTheTransports) {
     if (!context().atomicFloatAddSupported()) GTEST_SKIP() << "no float atomics: the forward transport cannot run";
-    Renderer renderer(context());
+    Renderer& renderer = this->renderer();
     const ImageRGBA forward = renderer.render(smallSample(false)).image;
     const ImageRGBA gather = renderer.render(smallSample(true)).image;
     const ImageRGBA again = renderer.render(smallSample(false)).image;

@@ -35,22 +35,17 @@ double secondsSince(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-const char* bindingName(std::uint32_t binding) {
-    for (const vk::BindingSpec& row : kReferenceBindings)
-        if (row.binding == binding) return row.name;
-    return "reference buffer";
-}
-
-// A device-local storage buffer for `binding`, named by the layout's table, holding `data`.
+// A device-local storage buffer holding `data`, bound at `binding` and named by the layout's table.
 template <class T>
-vk::Buffer makeStorage(vk::Context& context, vk::CommandStream& stream, const std::vector<T>& data,
-                       std::uint32_t binding) {
+vk::Buffer makeStorage(vk::Context& context, vk::CommandStream& stream, vk::DescriptorLayout& layout,
+                       std::uint32_t binding, const std::vector<T>& data) {
     const VkDeviceSize bytes = std::max<VkDeviceSize>(16, data.size() * sizeof(T));
     vk::Buffer buffer(context, bytes,
                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
                           VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-                      vk::MemoryUse::DeviceLocal, bindingName(binding));
+                      vk::MemoryUse::DeviceLocal, layout.spec(binding).name);
     if (!data.empty()) vk::upload(stream, buffer, data.data(), data.size() * sizeof(T));
+    layout.bind(binding, buffer);
     return buffer;
 }
 
@@ -247,22 +242,21 @@ struct ReferenceBuffers {
 ReferenceBuffers makeBuffers(vk::Context& context, vk::CommandStream& stream, vk::DescriptorLayout& layout,
                              const ReferenceSetup& r) {
     std::vector<vk::Buffer> inputs;
-    inputs.push_back(makeStorage(context, stream, std::vector<gpu::FrameParams>{r.frame}, gpu::BINDING_FRAME));
-    inputs.push_back(makeStorage(context, stream, r.packed.shapes, gpu::BINDING_SHAPES));
-    inputs.push_back(makeStorage(context, stream, r.packed.perturbations, gpu::BINDING_PERTURBATIONS));
-    inputs.push_back(makeStorage(context, stream, r.packed.nodes, gpu::BINDING_NODES));
-    inputs.push_back(makeStorage(context, stream, r.packed.objects, gpu::BINDING_OBJECTS));
-    inputs.push_back(makeStorage(context, stream, r.packed.materials, gpu::BINDING_MATERIALS));
-    inputs.push_back(makeStorage(context, stream, std::vector<gpu::ReferenceParams>{r.params}, gpu::BINDING_REF_PARAMS));
-    const std::uint32_t inputBindings[] = {gpu::BINDING_FRAME,   gpu::BINDING_SHAPES,    gpu::BINDING_PERTURBATIONS,
-                                           gpu::BINDING_NODES,   gpu::BINDING_OBJECTS,   gpu::BINDING_MATERIALS,
-                                           gpu::BINDING_REF_PARAMS};
-    for (std::size_t i = 0; i < inputs.size(); ++i) layout.bind(inputBindings[i], inputs[i]);
-
-    const VkBufferUsageFlags usage =
-        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+    auto input = [&](std::uint32_t binding, const auto& data) {
+        inputs.push_back(makeStorage(context, stream, layout, binding, data));
+    };
+    input(gpu::BINDING_FRAME, std::vector<gpu::FrameParams>{r.frame});
+    input(gpu::BINDING_SHAPES, r.packed.shapes);
+    input(gpu::BINDING_PERTURBATIONS, r.packed.perturbations);
+    input(gpu::BINDING_NODES, r.packed.nodes);
+    input(gpu::BINDING_OBJECTS, r.packed.objects);
+    input(gpu::BINDING_MATERIALS, r.packed.materials);
+    input(gpu::BINDING_REF_PARAMS, std::vector<gpu::ReferenceParams>{r.params});
+    // The sums start at zero (filled below), so they need no upload.
     auto sums = [&](std::uint32_t binding, VkDeviceSize bytes) {
-        vk::Buffer b(context, bytes, usage, vk::MemoryUse::DeviceLocal, bindingName(binding));
+        vk::Buffer b(context, bytes,
+                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                     vk::MemoryUse::DeviceLocal, layout.spec(binding).name);
         layout.bind(binding, b);
         return b;
     };
