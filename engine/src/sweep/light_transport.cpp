@@ -15,16 +15,6 @@
 
 namespace caustica {
 
-void LightTransport::ensureBuffer(SweepLayout& layout, std::optional<vk::Buffer>& buffer, std::uint32_t binding,
-                                  VkDeviceSize bytes, VkBufferUsageFlags extraUsage) {
-    if (!buffer || buffer->size() != bytes) {
-        buffer.reset();
-        buffer.emplace(context_, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | extraUsage, vk::MemoryUse::DeviceLocal,
-                       sweepBinding(binding).name);
-    }
-    layout.bind(binding, *buffer);  // the other transport may have bound its own
-}
-
 namespace {
 
 constexpr VkBufferUsageFlags kCopied = VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
@@ -46,12 +36,13 @@ public:
     LightTransportKind kind() const override { return LightTransportKind::Forward; }
 
     void prepare(SweepLayout& layout, vk::CommandStream& stream, const SweepSetup& s) override {
-        ensureBuffer(layout, flux_, gpu::BINDING_LIGHT_FLUX, lightFluxBytes(s.size), kCopied);
-        ensureBuffer(layout, raysEven_, gpu::BINDING_LIGHT_RAYS, lightRayBytes(s.size));
-        ensureBuffer(layout, raysOdd_, gpu::BINDING_LIGHT_RAYS_ODD, lightRayBytes(s.size));
-        ensureBuffer(layout, queue_, gpu::BINDING_LIGHT_QUEUE, lightQueueBytes(s.size), kCopied);
-        ensureBuffer(layout, queueDispatch_, gpu::BINDING_LIGHT_QUEUE_DISPATCH, lightQueueDispatchBytes(s.size),
-                     VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+        ensureStorageBuffer(context_, layout, flux_, gpu::BINDING_LIGHT_FLUX, lightFluxBytes(s.size), kCopied);
+        ensureStorageBuffer(context_, layout, raysEven_, gpu::BINDING_LIGHT_RAYS, lightRayBytes(s.size));
+        ensureStorageBuffer(context_, layout, raysOdd_, gpu::BINDING_LIGHT_RAYS_ODD, lightRayBytes(s.size));
+        ensureStorageBuffer(context_, layout, queue_, gpu::BINDING_LIGHT_QUEUE, lightQueueBytes(s.size), kCopied);
+        ensureStorageBuffer(context_, layout, queueDispatch_, gpu::BINDING_LIGHT_QUEUE_DISPATCH,
+                            lightQueueDispatchBytes(s.size),
+                            VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
         if (!ledgerReadback_)
             ledgerReadback_.emplace(context_, gpu::LIGHT_FLUX_HEADER * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                     vk::MemoryUse::Readback, "light ledger readback");
@@ -143,7 +134,7 @@ private:
         if (stepped.empty()) stepped.emplace_back(0u);
         const VkDeviceSize bytes = stepped.size() * sizeof(gpu::uvec4);
         if (!plan_ || plan_->size() < bytes) plan_.reset();
-        ensureBuffer(layout, plan_, gpu::BINDING_LIGHT_PLAN, plan_ ? plan_->size() : bytes,
+        ensureStorageBuffer(context_, layout, plan_, gpu::BINDING_LIGHT_PLAN, plan_ ? plan_->size() : bytes,
                      VK_BUFFER_USAGE_TRANSFER_DST_BIT);
         vk::upload(stream, *plan_, stepped.data(), bytes);
     }

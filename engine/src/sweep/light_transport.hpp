@@ -53,9 +53,6 @@ public:
     virtual void readResults(const SweepSetup&, RenderResult&) {}
 
 protected:
-    // (Re)creates `buffer` as `bytes` of device-local storage for `binding` and binds it.
-    void ensureBuffer(SweepLayout& layout, std::optional<vk::Buffer>& buffer, std::uint32_t binding, VkDeviceSize bytes,
-                      VkBufferUsageFlags extraUsage = 0);
     vk::Context& context_;
 };
 

@@ -106,17 +106,6 @@ struct Renderer::Impl {
         }
     }
 
-    // (Re)creates the device-local storage buffer of `binding` where its size is not `bytes`, and
-    // binds it.
-    void ensureBuffer(std::optional<vk::Buffer>& buffer, std::uint32_t binding, VkDeviceSize bytes,
-                      VkBufferUsageFlags extraUsage) {
-        if (buffer && buffer->size() == bytes) return;
-        buffer.reset();
-        buffer.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | extraUsage, vk::MemoryUse::DeviceLocal,
-                       sweepBinding(binding).name);
-        layout.bind(binding, *buffer);
-    }
-
     // Creates the storage image of `binding` (a 2D array where the table says so) and binds it.
     void makeImage(std::optional<vk::Image>& image, std::uint32_t binding, std::uint32_t width, std::uint32_t height,
                    std::uint32_t layers) {
@@ -136,9 +125,9 @@ struct Renderer::Impl {
         }
         constexpr VkBufferUsageFlags copied = VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
         constexpr VkBufferUsageFlags indirect = VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT;
-        ensureBuffer(viewRecords, gpu::BINDING_VIEW_RECORDS, viewRecordBytes(s), 0);
-        ensureBuffer(recordIndex, gpu::BINDING_RECORD_INDEX, recordIndexBytes(s), copied);
-        ensureBuffer(recordDispatch, gpu::BINDING_RECORD_DISPATCH, recordDispatchBytes(s), indirect);
+        ensureStorageBuffer(context, layout, viewRecords, gpu::BINDING_VIEW_RECORDS, viewRecordBytes(s), 0);
+        ensureStorageBuffer(context, layout, recordIndex, gpu::BINDING_RECORD_INDEX, recordIndexBytes(s), copied);
+        ensureStorageBuffer(context, layout, recordDispatch, gpu::BINDING_RECORD_DISPATCH, recordDispatchBytes(s), indirect);
         if (!recordReadback)
             recordReadback.emplace(context, gpu::RECORD_INDEX_HEADER * sizeof(std::uint32_t), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                    vk::MemoryUse::Readback, "view record header readback");

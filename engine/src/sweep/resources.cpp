@@ -25,6 +25,16 @@ std::string gib(std::uint64_t bytes) { return fmt::format("{:.2f} GiB", double(b
 
 }  // namespace
 
+void ensureStorageBuffer(vk::Context& context, SweepLayout& layout, std::optional<vk::Buffer>& buffer,
+                         std::uint32_t binding, VkDeviceSize bytes, VkBufferUsageFlags extraUsage) {
+    if (!buffer || buffer->size() != bytes) {
+        buffer.reset();
+        buffer.emplace(context, bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | extraUsage, vk::MemoryUse::DeviceLocal,
+                       sweepBinding(binding).name);
+    }
+    layout.bind(binding, *buffer);
+}
+
 SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     SweepSize s;
     s.width = frame.width;

@@ -7,6 +7,9 @@
 
 #include <caustica/pack.hpp>
 #include <caustica/renderer.hpp>
+#include <optional>
+
+#include <caustica/bindings.hpp>
 #include <caustica/vk/memory.hpp>
 
 namespace caustica {
@@ -24,6 +27,11 @@ VkDeviceSize recordIndexBytes(const SweepSize& s);
 VkDeviceSize lightQueueBytes(const SweepSize& s);
 VkDeviceSize lightQueueDispatchBytes(const SweepSize& s);
 VkDeviceSize recordDispatchBytes(const SweepSize& s);
+
+// (Re)creates `buffer` as `bytes` of device-local storage for the sweep's `binding` where its size
+// differs, and binds it (every time: another user of the binding may have bound its own).
+void ensureStorageBuffer(vk::Context& context, SweepLayout& layout, std::optional<vk::Buffer>& buffer,
+                         std::uint32_t binding, VkDeviceSize bytes, VkBufferUsageFlags extraUsage = 0);
 
 bool isTransparentObject(const PackedScene& packed, const gpu::GpuObject& o);
 // Whether some receiver (opaque object) looks some light up on the planes: a light without
