@@ -297,8 +297,8 @@ void printRow(const Row& row) {
                                                       : std::string());
     std::string sections;
     for (const SectionRow& sec : row.sections)
-        sections += fmt::format("{}{} {} ({} dispatches)", sections.empty() ? "" : " | ", sec.name, ms(sec.ms),
-                                sec.dispatches);
+        sections += fmt::format("{}{} {} ({} dispatch{})", sections.empty() ? "" : " | ", sec.name, ms(sec.ms),
+                                sec.dispatches, sec.dispatches == 1 ? "" : "es");
     if (!sections.empty()) fmt::print("  sections: {}\n", sections);
     if (row.probeRatio)
         fmt::print("  floor (--probe): {} ms, {:.1f} ns/pixel/plane; the sweep is {:.1f}x the floor\n", ms(row.probe),

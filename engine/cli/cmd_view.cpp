@@ -147,8 +147,8 @@ void statusSection(const ViewSession& session, const vk::Context& context, std::
     else ImGui::Text("frame: %.1f ms wall (no GPU timestamps)", r.wallMs);
     for (const PassTime& section : r.sections)  // the sweep's named sections (RenderResult::sections)
         if (section.ms >= 0.0)
-            ImGui::Text("  %s: %.1f ms, %llu dispatches", section.name.c_str(), section.ms,
-                        static_cast<unsigned long long>(section.dispatches));
+            ImGui::Text("  %s: %.1f ms, %llu dispatch%s", section.name.c_str(), section.ms,
+                        static_cast<unsigned long long>(section.dispatches), section.dispatches == 1 ? "" : "es");
     ImGui::TextWrapped("%s", session.quality().status.c_str());
     if (!session.renderError().empty())
         ImGui::TextColored(ImVec4(1, 0.4f, 0.3f, 1), "%s", session.renderError().c_str());
