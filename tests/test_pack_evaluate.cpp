@@ -203,15 +203,15 @@ TEST(FrameParams, CameraBasisDepthRangeAndLightGrid) {
         EXPECT_LE(z, f.firstPlaneDepth + f.planeSpacing * (f.planeCount - 1) + 1e-4f);
     }
     // The light's grid, sheared along the light, covers every point of the bounds on its plane.
-    const gpu::vec4 g = f.lights[0].grid;
+    const glm::vec2 origin = f.lights[0].gridOrigin, shear = f.lights[0].gridShear;
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u01(-1.0f, 1.0f);
     for (int i = 0; i < 2000; ++i) {
         const glm::vec3 p(u01(rng), u01(rng), u01(rng));
         const glm::vec3 d = p - glm::vec3(f.eye);
         const float plane = (glm::dot(d, w) - f.firstPlaneDepth) / f.planeSpacing;
-        const float gx = (glm::dot(d, r) - g.x - plane * g.z) / f.lightTexel.x;
-        const float gy = (glm::dot(d, u) - g.y - plane * g.w) / f.lightTexel.y;
+        const float gx = (glm::dot(d, r) - origin.x - plane * shear.x) / f.lightTexel.x;
+        const float gy = (glm::dot(d, u) - origin.y - plane * shear.y) / f.lightTexel.y;
         // Between two planes a point may lie up to a texel beyond the planes' cross-sections.
         ASSERT_GE(gx, -1.5f) << i;
         ASSERT_LE(gx, float(f.lightWidth) + 0.5f) << i;
@@ -222,8 +222,8 @@ TEST(FrameParams, CameraBasisDepthRangeAndLightGrid) {
     // lateral travel over one plane spacing.
     const glm::vec3 ld(f.lights[0].direction);
     const float step = f.planeSpacing / glm::dot(ld, w);
-    EXPECT_NEAR(g.z, glm::dot(ld, r) * step, 1e-5);
-    EXPECT_NEAR(g.w, glm::dot(ld, u) * step, 1e-5);
+    EXPECT_NEAR(shear.x, glm::dot(ld, r) * step, 1e-5);
+    EXPECT_NEAR(shear.y, glm::dot(ld, u) * step, 1e-5);
     EXPECT_EQ(f.planeCount, 17.0f);
     EXPECT_EQ(f.lightCount, 1u);
     EXPECT_NEAR(f.lights[0].direction.z, -std::sqrt(0.5), 1e-6);

@@ -337,7 +337,8 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
         f.lights[i].direction = glm::vec3(dirs[i]);
         f.lights[i].deposits = deposits ? 1.0f : 0.0f;
         f.lights[i].irradiance = gpu::vec4(glm::vec3(scene.lights[i].irradiance), 0);
-        f.lights[i].grid = gpu::vec4(float(gridLo[i].x), float(gridLo[i].y), float(shear[i].x), float(shear[i].y));
+        f.lights[i].gridOrigin = glm::vec2(gridLo[i]);
+        f.lights[i].gridShear = glm::vec2(shear[i]);
     }
     return f;
 }

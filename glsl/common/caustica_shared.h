@@ -191,10 +191,11 @@ struct GpuLight {
     vec3 direction;   // world space, unit, the direction of travel
     float deposits;   // 1: it deposits on receivers (render.deposits, kMinDepositTexels); 0: receivers look it up
     vec4 irradiance;  // rgb; w = 0
-    // The light's grid: texel (u, v) of plane j lies at camera-space x, y = grid.xy + (u, v) *
-    // texel + j * grid.zw. The shear grid.zw follows the light, so light that is not refracted
-    // stays on its texel from plane to plane (no resampling blur).
-    vec4 grid;
+    // The light's grid: texel (u, v) of plane j lies at camera-space x, y = gridOrigin + (u, v) *
+    // texel + j * gridShear. The shear follows the light, so light that is not refracted stays on
+    // its texel from plane to plane (no resampling blur).
+    vec2 gridOrigin;
+    vec2 gridShear;
 };
 
 struct FrameParams {
@@ -212,7 +213,7 @@ struct FrameParams {
     float planeSpacing;     // m
     float planeCount;
     float indexSmoothing;   // width of the band the index is smoothed over (m)
-    vec2 pad3;              // (each light has its own grid origin and shear: GpuLight.grid)
+    vec2 pad3;              // (each light has its own grid origin and shear: GpuLight)
     vec2 lightTexel;        // the light grid's texel size dx, dy (m)
     float filterWidth;      // the light lookups' filter (texels)
     float maxGain;          // the gather transport's bound on the caustic gain
@@ -262,7 +263,8 @@ static_assert(offsetof(GpuPerturbation, factor) == 64);
 static_assert(offsetof(GpuObject, boxMin) == 16);
 static_assert(offsetof(GpuMaterial, ior) == 12 && offsetof(GpuMaterial, albedo) == 16 &&
               offsetof(GpuMaterial, roughness) == 32);
-static_assert(offsetof(GpuLight, deposits) == 12 && offsetof(GpuLight, irradiance) == 16);
+static_assert(offsetof(GpuLight, deposits) == 12 && offsetof(GpuLight, irradiance) == 16 &&
+              offsetof(GpuLight, gridShear) == 40);
 static_assert(sizeof(GpuPerturbation) == 80);
 static_assert(sizeof(GpuNode) == 16);
 static_assert(sizeof(GpuObject) == 48);

@@ -62,7 +62,7 @@ void book(uint light, uint entry, vec3 flux) {
 vec2 straightOn(LightRay r, uint light) {
     float df = max(dot(r.dir, frame.forward.xyz), 1e-3);
     vec2 lateral = vec2(dot(r.dir, frame.right.xyz), dot(r.dir, frame.up.xyz)) * (frame.planeSpacing / df);
-    return r.pos + (lateral - frame.lights[light].grid.zw) / frame.lightTexel;
+    return r.pos + (lateral - frame.lights[light].gridShear) / frame.lightTexel;
 }
 
 // The queues of light_classify.comp: per light, plane and queue the rays counted, then per light

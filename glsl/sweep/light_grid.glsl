@@ -5,19 +5,19 @@
 #define CAUSTICA_SWEEP_LIGHT_GRID_GLSL
 
 // The point at continuous grid coordinates f of light `light`'s grid on plane j (texel centres at
-// integers; see GpuLight.grid).
+// integers; see GpuLight.gridOrigin).
 vec3 lightGridPoint(vec2 f, uint j, uint light) {
-    vec4 g = frame.lights[light].grid;
-    vec2 c = g.xy + f * frame.lightTexel + float(j) * g.zw;
+    vec2 origin = frame.lights[light].gridOrigin, shear = frame.lights[light].gridShear;
+    vec2 c = origin + f * frame.lightTexel + float(j) * shear;
     return frame.eye.xyz + c.x * frame.right.xyz + c.y * frame.up.xyz + planeDepth(j) * frame.forward.xyz;
 }
 vec3 lightTexelPoint(ivec2 t, uint j, uint light) { return lightGridPoint(vec2(t), j, light); }
 
 // Continuous grid coordinates of p on plane j (texel centres at integers).
 vec2 lightTexelCoord(vec3 p, uint j, uint light) {
-    vec4 g = frame.lights[light].grid;
+    vec2 origin = frame.lights[light].gridOrigin, shear = frame.lights[light].gridShear;
     vec3 d = p - frame.eye.xyz;
-    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - float(j) * g.zw) / frame.lightTexel;
+    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - origin - float(j) * shear) / frame.lightTexel;
 }
 
 ivec2 lightGridSize() { return ivec2(uvec2(frame.lightWidth, frame.lightHeight)); }
@@ -53,10 +53,10 @@ bool lightDeposits(uint light) { return frame.receiverSlots > 0u && frame.lights
 // direction onto plane 0 (the grid is sheared along the light, so every plane gives the same).
 // The deposits on receivers are kept by these coordinates.
 vec2 lightColumnCoord(vec3 p, uint light) {
-    vec4 g = frame.lights[light].grid;
+    vec2 origin = frame.lights[light].gridOrigin, shear = frame.lights[light].gridShear;
     vec3 d = p - frame.eye.xyz;
     float s = (depthOf(p) - frame.firstPlaneDepth) / frame.planeSpacing;
-    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - g.xy - s * g.zw) / frame.lightTexel;
+    return (vec2(dot(d, frame.right.xyz), dot(d, frame.up.xyz)) - origin - s * shear) / frame.lightTexel;
 }
 
 // Whether the box around segment a-b, grown by `margin`, meets the box of an object with a

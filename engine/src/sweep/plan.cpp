@@ -60,7 +60,7 @@ using Section = std::function<bool(double z, glm::dvec2& lo, glm::dvec2& hi)>;
 std::vector<TexelRect> texelsNear(const gpu::FrameParams& f, std::uint32_t light, int planes, int margin,
                                   const Section& section, std::span<const double> breaks) {
     const double z0 = f.firstPlaneDepth, dz = f.planeSpacing, texel = f.lightTexel.x;
-    const glm::dvec2 origin(f.lights[light].grid.x, f.lights[light].grid.y), shear(f.lights[light].grid.z, f.lights[light].grid.w);
+    const glm::dvec2 origin(f.lights[light].gridOrigin), shear(f.lights[light].gridShear);
     const auto gridW = std::int64_t(f.lightWidth), gridH = std::int64_t(f.lightHeight);
     std::vector<TexelRect> rects(std::size_t(std::max(planes, 0)));
     for (int j = 0; j < planes; ++j) {
