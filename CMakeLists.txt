@@ -9,9 +9,19 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
 
-option(CAUSTICA_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(CAUSTICA_BUILD_VIEWER "Build the interactive viewer (GLFW, Dear ImGui)" ON)
+# The libraries (caustica_dsl, caustica_engine) are always built; the program, its viewer and the
+# tests are optional. The viewer is part of the program, and the tests run the program.
+include(CMakeDependentOption)
+option(CAUSTICA_BUILD_CLI "Build the caustica program (CLI11, nlohmann-json)" ON)
+cmake_dependent_option(CAUSTICA_BUILD_VIEWER "Build the interactive viewer (GLFW, Dear ImGui); needs CAUSTICA_BUILD_CLI" ON
+                       "CAUSTICA_BUILD_CLI" OFF)
+cmake_dependent_option(CAUSTICA_BUILD_TESTS "Build the GoogleTest suite; needs CAUSTICA_BUILD_CLI" ON
+                       "CAUSTICA_BUILD_CLI" OFF)
+if(NOT CAUSTICA_BUILD_CLI)
+  message(STATUS "Caustica: CAUSTICA_BUILD_CLI is OFF: the libraries only (no program, viewer or tests)")
+endif()
 option(CAUSTICA_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(CAUSTICA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -22,7 +32,6 @@ endif()
 
 find_package(glm REQUIRED)
 find_package(fmt REQUIRED)
-find_package(CLI11 REQUIRED)
 find_package(Vulkan REQUIRED)
 # Debian's OpenImageIO CMake package points at OpenCV and PyImath files it does not depend on;
 # its pkg-config file is self-contained.
@@ -36,6 +45,12 @@ add_compile_definitions(CAUSTICA_VERSION="${PROJECT_VERSION}")
 add_subdirectory(dsl)
 add_subdirectory(glsl)
 add_subdirectory(engine)
+if(CAUSTICA_SANITIZE)
+  # Instrumented libraries need the sanitizers' runtimes in every program that links them, those
+  # built against the installed package included.
+  target_link_options(caustica_dsl INTERFACE -fsanitize=address,undefined)
+endif()
+include(${PROJECT_SOURCE_DIR}/cmake/CausticaInstall.cmake)
 
 if(CAUSTICA_BUILD_TESTS)
   enable_testing()

@@ -18,9 +18,15 @@ caustica_compile_shaders(caustica_reference_shaders
   INCLUDE_DIRS ${CAUSTICA_GLSL_COMMON})
 
 # C++ includes the shared headers by their names (<caustica_shared.h>, <reference_shared.h>, ...)
-# and the compiled shaders as <caustica/shaders/NAME.h>.
+# and the compiled shaders as <caustica/shaders/NAME.h>. Only the engine's sources include the
+# compiled shaders (they are built into the library); the engine's public headers include the
+# shared headers, which are installed into include/caustica/glsl.
 add_library(caustica_glsl INTERFACE)
 add_dependencies(caustica_glsl caustica_sweep_shaders caustica_reference_shaders)
 target_include_directories(caustica_glsl INTERFACE
-  ${CAUSTICA_GLSL_COMMON} ${CMAKE_CURRENT_SOURCE_DIR}/reference ${CAUSTICA_SHADER_DIR})
+  $<BUILD_INTERFACE:${CAUSTICA_GLSL_COMMON}> $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/reference>
+  $<BUILD_INTERFACE:${CAUSTICA_SHADER_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/caustica/glsl>)
 target_link_libraries(caustica_glsl INTERFACE glm::glm)
+set_target_properties(caustica_glsl PROPERTIES EXPORT_NAME glsl)
+add_library(Caustica::glsl ALIAS caustica_glsl)
