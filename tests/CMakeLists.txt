@@ -19,6 +19,17 @@ target_compile_definitions(caustica_tests PRIVATE
   CAUSTICA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CAUSTICA_BINARY="$<TARGET_FILE:caustica>")
 add_dependencies(caustica_tests caustica)
+# test_install.cpp installs this build and builds examples/embed against it, with the same CMake,
+# generator, configuration and compiler. The libraries and the program it installs are built
+# before the test binary (it links them, and depends on the program).
+set_property(SOURCE test_install.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  CAUSTICA_CMAKE_COMMAND="${CMAKE_COMMAND}"
+  CAUSTICA_CMAKE_GENERATOR="${CMAKE_GENERATOR}"
+  CAUSTICA_BUILD_DIR="${PROJECT_BINARY_DIR}"
+  CAUSTICA_BUILD_CONFIG="$<CONFIG>"
+  CAUSTICA_INSTALL_LIBDIR="${CMAKE_INSTALL_LIBDIR}"
+  CAUSTICA_CXX_COMPILER="${CMAKE_CXX_COMPILER}"
+  CAUSTICA_CXX_LAUNCHER="${CMAKE_CXX_COMPILER_LAUNCHER}")
 include(GoogleTest)
 # NO_PRETTY_VALUES: the parametrized tests name their cases, and the ctest names are GoogleTest's
 # own (Stability/PlaneCount.AbsorptionIsExactAtEveryPlaneCount/8Planes), without each case's value

@@ -1,4 +1,4 @@
-// Runs the `caustica` program built with the tests and captures what it prints.
+// Runs the `caustica` program built with the tests (or any command) and captures what it prints.
 #pragma once
 
 #include <cstdio>
@@ -13,9 +13,9 @@ struct RunResult {
     std::string output;  // stdout and stderr together
 };
 
-// `caustica ARGUMENTS` through the shell (arguments are passed as written).
-inline RunResult runCaustica(const std::string& arguments) {
-    const std::string command = std::string("'") + CAUSTICA_BINARY + "' " + arguments + " 2>&1";
+// A shell command line, its stdout and stderr captured together.
+inline RunResult runCommand(const std::string& commandLine) {
+    const std::string command = commandLine + " 2>&1";
     RunResult result;
     FILE* pipe = ::popen(command.c_str(), "r");
     if (!pipe) return result;
@@ -25,6 +25,11 @@ inline RunResult runCaustica(const std::string& arguments) {
     const int status = ::pclose(pipe);
     result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return result;
+}
+
+// `caustica ARGUMENTS` through the shell (arguments are passed as written).
+inline RunResult runCaustica(const std::string& arguments) {
+    return runCommand(std::string("'") + CAUSTICA_BINARY + "' " + arguments);
 }
 
 }  // namespace caustica::test
