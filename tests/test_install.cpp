@@ -2,6 +2,7 @@
 // examples/embed, a separate CMake project, configured against it (find_package(Caustica) through
 // CMAKE_PREFIX_PATH alone), built and run on a small scene. Fails when an install rule, the
 // package's config or the exported targets break, or when the installed engine cannot render.
+// And the libraries configured alone, without what only the program, the viewer and the tests need.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -108,6 +109,29 @@ TEST(Install, EmbedExampleBuildsAgainstTheInstalledPackageAndRenders) {
         EXPECT_NEAR(meanRadiance(image), printed.mean, 1e-5 + 1e-4 * printed.mean) << printed.file;
     }
     if (!HasFailure()) fs::remove_all(work);
+}
+
+// CAUSTICA_BUILD_CLI=OFF configures the libraries alone, their package's install rules without the
+// program. CLI11, nlohmann-json and GoogleTest are made unfindable (a find_package of one fails
+// the configure); GLFW and Dear ImGui would be looked for through pkg-config, whose results the
+// cache keeps.
+TEST(Install, LibrariesAloneConfigureWithoutTheProgramsDependencies) {
+    const fs::path build = fs::path(CAUSTICA_BUILD_DIR) / "install-test-libraries";
+    fs::remove_all(build);
+    const RunResult configured =
+        runCommand(quoted(CAUSTICA_CMAKE_COMMAND) + " -S " + quoted(CAUSTICA_SOURCE_DIR) + " -B " + quoted(build) +
+                   " -G '" + CAUSTICA_CMAKE_GENERATOR + "' -DCMAKE_CXX_COMPILER=" + quoted(CAUSTICA_CXX_COMPILER) +
+                   " -DCAUSTICA_BUILD_CLI=OFF -DCMAKE_DISABLE_FIND_PACKAGE_CLI11=ON"
+                   " -DCMAKE_DISABLE_FIND_PACKAGE_nlohmann_json=ON -DCMAKE_DISABLE_FIND_PACKAGE_GTest=ON");
+    ASSERT_EQ(configured.exitCode, 0) << configured.output;
+    const std::string cache = readText(build / "CMakeCache.txt");
+    EXPECT_EQ(cache.find("GLFW3"), std::string::npos) << "GLFW was looked for";
+    EXPECT_EQ(cache.find("IMGUI"), std::string::npos) << "Dear ImGui was looked for";
+    const std::string install = readText(build / "cmake_install.cmake");
+    EXPECT_NE(install.find("libcaustica_engine.a"), std::string::npos) << install;
+    EXPECT_NE(install.find("CausticaConfig.cmake"), std::string::npos) << install;
+    EXPECT_EQ(install.find("/bin/caustica"), std::string::npos) << "the program is installed without being built";
+    if (!HasFailure()) fs::remove_all(build);
 }
 
 }  // namespace
