@@ -7,7 +7,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(caustica_embed LANGUAGES CXX)
 
-find_package(Caustica 0.1 REQUIRED)
+find_package(Caustica REQUIRED)
 
 add_executable(caustica_embed main.cpp)
 # Caustica::engine brings the scene language (Caustica::dsl), the include paths, C++20 and what
