@@ -260,7 +260,7 @@ private:
 
     void camera(const SyntaxItem& item) {
         statementForm(item, false);
-        Params p(item, {{"eye", 3, -1, true}, {"target", 3, -1, true}, {"up", 3, -1, false}, {"fov", 1, -1, false}}, sink_);
+        Params p(item, detail::blockSpecs("camera"), sink_);
         for (auto& c : item.children)
             if (!p.take(c)) unknown(c, p.names(), "in 'camera'");
         p.requireAll("'camera'");
@@ -295,7 +295,7 @@ private:
 
     void light(const SyntaxItem& item) {
         statementForm(item, false);
-        Params p(item, {{"direction", 3, -1, true}, {"irradiance", 3, -1, true}, {"frame", 1, -1, false, true}}, sink_);
+        Params p(item, detail::blockSpecs("light"), sink_);
         for (auto& c : item.children)
             if (!p.take(c)) unknown(c, p.names(), "in 'light'");
         p.requireAll("'light'");
@@ -360,7 +360,7 @@ private:
 
     void environment(const SyntaxItem& item) {
         statementForm(item, false);
-        Params p(item, {{"radiance", 3, -1, true}}, sink_);
+        Params p(item, detail::blockSpecs("environment"), sink_);
         for (auto& c : item.children)
             if (!p.take(c)) unknown(c, p.names(), "in 'environment'");
         p.requireAll("'environment'");
@@ -370,7 +370,7 @@ private:
 
     void bounds(const SyntaxItem& item) {
         statementForm(item, false);
-        Params p(item, {{"min", 3, -1, true}, {"max", 3, -1, true}}, sink_);
+        Params p(item, detail::blockSpecs("bounds"), sink_);
         for (auto& c : item.children)
             if (!p.take(c)) unknown(c, p.names(), "in 'bounds'");
         p.requireAll("'bounds'");
@@ -391,8 +391,7 @@ private:
 
     void material(const SyntaxItem& item) {
         std::string name = statementForm(item, true);
-        Params p(item, {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
-                        {"albedo", 3, -1, false}, {"schlick", 1, -1, false}}, sink_);
+        Params p(item, detail::blockSpecs("material"), sink_);
         for (auto& c : item.children)
             if (!p.take(c)) unknown(c, p.names(), "in 'material'");
         Material m;
@@ -437,7 +436,7 @@ private:
         obj.name = name;
         const std::string label = name.empty() ? std::string("object") : fmt::format("object '{}'", name);
         obj.loc = item.loc;
-        Params p(item, {{"material", 1, -1, true, true}}, sink_);
+        Params p(item, detail::blockSpecs("object"), sink_);
         const SyntaxItem* shapeItem = nullptr;
         quadrics::Transform transform;
         bool transformOk = true;
@@ -487,9 +486,7 @@ private:
 
     // Applies one translate/rotate/scale item after `t`; false when it was invalid.
     bool applyTransform(const SyntaxItem& c, quadrics::Transform& t) {
-        ParamSpec spec = c.keyword == "translate" ? ParamSpec{"translate", 3, -1, false}
-                         : c.keyword == "rotate"  ? ParamSpec{"rotate", 4, -1, false}
-                                                  : ParamSpec{"scale", 1, 3, false};
+        ParamSpec spec = detail::transformSpec(c.keyword);
         // A fresh table per item: transforms may repeat.
         SyntaxItem owner;
         Params p(owner, {spec}, sink_);
@@ -564,23 +561,6 @@ private:
         if (k == "paraboloid") return ShapeKind::Paraboloid;
         if (k == "plane") return ShapeKind::Plane;
         return ShapeKind::General;
-    }
-
-    static std::vector<ParamSpec> shapeSpecs(ShapeKind kind) {
-        switch (kind) {
-            case ShapeKind::Sphere: return {{"center", 3, -1, true}, {"radius", 1, -1, true}};
-            case ShapeKind::Ellipsoid: return {{"center", 3, -1, true}, {"radii", 3, -1, true}};
-            case ShapeKind::Cylinder: return {{"center", 3, -1, true}, {"axis", 3, -1, true}, {"radius", 1, -1, true}};
-            case ShapeKind::Cone: return {{"apex", 3, -1, true}, {"axis", 3, -1, true}, {"angle", 1, -1, true}};
-            case ShapeKind::Paraboloid: return {{"vertex", 3, -1, true}, {"axis", 3, -1, true}, {"focal", 1, -1, true}};
-            case ShapeKind::Plane: return {{"point", 3, -1, true}, {"normal", 3, -1, true}};
-            case ShapeKind::General: {
-                std::vector<ParamSpec> s;
-                for (auto* k : {"xx", "yy", "zz", "xy", "yz", "xz", "x", "y", "z", "c"}) s.push_back({k, 1, -1, false});
-                return s;
-            }
-        }
-        return {};
     }
 
     // The object-space quadric of a shape item; nullopt when a value was invalid.
@@ -690,7 +670,7 @@ private:
         s.loc = item.loc;
         if (item.skipped) return s;  // the parser reported it
         statementForm(item, false);
-        Params p(item, shapeSpecs(s.kind), sink_);
+        Params p(item, detail::blockSpecs(item.keyword), sink_);
         std::vector<const SyntaxItem*> perturbs;
         bool ok = true;
         quadrics::Transform t = localTransform(item, outer, ok);
@@ -780,6 +760,44 @@ private:
 };
 
 }  // namespace
+
+namespace detail {
+
+std::vector<ParamSpec> blockSpecs(const std::string& keyword) {
+    if (keyword == "render") return renderSpecs();
+    if (keyword == "camera") return {{"eye", 3, -1, true}, {"target", 3, -1, true}, {"up", 3, -1, false}, {"fov", 1, -1, false}};
+    if (keyword == "light") return {{"direction", 3, -1, true}, {"irradiance", 3, -1, true}, {"frame", 1, -1, false, true}};
+    if (keyword == "environment") return {{"radiance", 3, -1, true}};
+    if (keyword == "bounds") return {{"min", 3, -1, true}, {"max", 3, -1, true}};
+    if (keyword == "material")
+        return {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
+                {"albedo", 3, -1, false}, {"schlick", 1, -1, false}};
+    if (keyword == "object") return {{"material", 1, -1, true, true}};
+    if (keyword == "sphere") return {{"center", 3, -1, true}, {"radius", 1, -1, true}};
+    if (keyword == "ellipsoid") return {{"center", 3, -1, true}, {"radii", 3, -1, true}};
+    if (keyword == "cylinder") return {{"center", 3, -1, true}, {"axis", 3, -1, true}, {"radius", 1, -1, true}};
+    if (keyword == "cone") return {{"apex", 3, -1, true}, {"axis", 3, -1, true}, {"angle", 1, -1, true}};
+    if (keyword == "paraboloid") return {{"vertex", 3, -1, true}, {"axis", 3, -1, true}, {"focal", 1, -1, true}};
+    if (keyword == "plane") return {{"point", 3, -1, true}, {"normal", 3, -1, true}};
+    if (keyword == "quadric") {
+        std::vector<ParamSpec> s;
+        for (auto* k : {"xx", "yy", "zz", "xy", "yz", "xz", "x", "y", "z", "c"}) s.push_back({k, 1, -1, false});
+        return s;
+    }
+    return {};
+}
+
+ParamSpec transformSpec(const std::string& keyword) {
+    if (keyword == "translate") return {"translate", 3, -1, false};
+    if (keyword == "rotate") return {"rotate", 4, -1, false};
+    return {"scale", 1, 3, false};
+}
+
+bool isShapeKeyword(const std::string& keyword) { return contains(kShapeKeywords, keyword); }
+bool isTreeKeyword(const std::string& keyword) { return contains(kTreeKeywords, keyword); }
+bool isTransformKeyword(const std::string& keyword) { return contains(kTransformKeywords, keyword); }
+
+}  // namespace detail
 
 LoadResult buildScene(const SyntaxTree& tree) {
     DiagnosticSink sink;

@@ -17,6 +17,14 @@ struct ParamSpec {
 };
 
 std::vector<ParamSpec> renderSpecs();
+// The parameters of a block: render, camera, light, environment, bounds, material, object (its
+// `material`) and every shape keyword; empty for any other keyword.
+std::vector<ParamSpec> blockSpecs(const std::string& keyword);
+// translate (3 numbers), rotate (4) or scale (1 or 3); they may repeat, unlike parameters.
+ParamSpec transformSpec(const std::string& keyword);
+bool isShapeKeyword(const std::string& keyword);
+bool isTreeKeyword(const std::string& keyword);
+bool isTransformKeyword(const std::string& keyword);
 
 // Sets render parameter `key` (one of overrideKeys()) to `value` when it is in range and returns "";
 // otherwise returns the message "'width' must be ..., got <spelling>" and leaves `r` unchanged.
