@@ -27,6 +27,7 @@
 #include <caustica/vk/context.hpp>
 
 #include "command.hpp"
+#include "command_common.hpp"
 
 namespace caustica::cli {
 
@@ -141,12 +142,10 @@ std::optional<std::vector<Size>> chooseSizes(const BenchCliOptions& options) {
 // returns false when one is invalid.
 bool loadScenes(const BenchCliOptions& options, const std::vector<std::string>& files, std::vector<Scene>& scenes) {
     for (const auto& file : files) {
-        LoadResult loaded = loadSceneFile(file);
-        for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
-        if (!loaded.ok()) return false;
-        Scene scene = std::move(*loaded.scene);
+        std::optional<Scene> loaded = loadSceneWithOverrides("bench", file, std::nullopt, std::nullopt, std::nullopt, options.sets);
+        if (!loaded) return false;
+        Scene scene = std::move(*loaded);
         try {
-            for (const auto& s : options.sets) applyOverride(scene, s);
             if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
             else if (options.quick) applyOverride(scene, "slices", std::to_string(std::min(scene.render.slices, 64)));
         } catch (const std::invalid_argument& e) {
@@ -415,7 +414,8 @@ const RegisterCommand registerBench(70, [](CLI::App& app) -> std::function<int()
                   "Also time the device's floor, a minimal kernel (an object's field and gradient and a refraction "
                   "update per pixel and plane, all planes in one dispatch), and print the sweep's ratio to it");
     sub->add_flag("--quick", options->quick, "Small sizes (96x72,160x120) and at most 64 slices, unless given");
-    sub->add_option("--set", options->sets, "Override a render setting of every scene, key=value")->take_all();
+    sub->add_option("--set", options->sets, "Override any value of every scene, PATH=VALUE (as for `caustica render`: filter=2, "
+                    "camera.fov=30, ...)")->take_all();
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
     return [sub, options]() { return sub->parsed() ? runBench(*options) : -1; };
 });

@@ -200,7 +200,8 @@ const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<i
     sub->add_option("--max-depth", options->maxDepth, "Interactions per path")
         ->check(CLI::Range(1, 1024))
         ->capture_default_str();
-    sub->add_option("--set", options->sets, "Override a render setting, key=value (width, height, ...)")->take_all();
+    sub->add_option("--set", options->sets, "Override any scene value, PATH=VALUE (as for `caustica render`: width=320, camera.fov=30, "
+                    "material.glass.ior=1.33, ...)")->take_all();
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
     sub->add_flag("--validate", options->validate,
                   "Run with the Vulkan validation layer; any message fails the command (also CAUSTICA_VALIDATE=1)");

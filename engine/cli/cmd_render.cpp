@@ -147,7 +147,9 @@ const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int(
     sub->add_option("--height", options->height, "Image height in pixels (overrides the scene)");
     sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");
     sub->add_option("--set", options->sets,
-                    "Override a render setting, key=value (width, height, slices, filter, light_scale, max_gain)")
+                    "Override any scene value, PATH=VALUE: a render key (width, slices, ...), render.KEY, camera.fov, "
+                    "camera.eye=0,2,3, light.N.KEY, environment.radiance, bounds.min, material.NAME.KEY, "
+                    "object.NAME.KEY, object.NAME.shape.N.KEY (docs/scene-language.md, \"Overrides\")")
         ->take_all();
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
     sub->add_flag("--validate", options->validate,

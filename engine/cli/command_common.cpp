@@ -1,7 +1,5 @@
 #include "command_common.hpp"
 
-#include <stdexcept>
-
 #include <fmt/format.h>
 
 #include <caustica/dsl/overrides.hpp>
@@ -11,23 +9,28 @@
 
 namespace caustica::cli {
 
+std::vector<Override> commandOverrides(std::optional<int> width, std::optional<int> height, std::optional<int> slices,
+                                       const std::vector<std::string>& sets) {
+    std::vector<Override> overrides;
+    auto option = [&](const char* key, std::optional<int> value) {
+        if (value) overrides.push_back({fmt::format("render.{}", key), std::to_string(*value), fmt::format("--{} {}", key, *value)});
+    };
+    option("width", width);
+    option("height", height);
+    option("slices", slices);
+    for (const auto& s : sets) overrides.push_back(setArgument(s));
+    return overrides;
+}
+
 std::optional<Scene> loadSceneWithOverrides(const std::string& command, const std::string& path,
                                             std::optional<int> width, std::optional<int> height,
-                                            std::optional<int> slices, const std::vector<std::string>& sets) {
-    LoadResult loaded = loadSceneFile(path);
+                                            std::optional<int> slices, const std::vector<std::string>& sets,
+                                            SyntaxTree* source) {
+    (void)command;  // the diagnostics name the file or the argument themselves
+    LoadResult loaded = loadSceneFile(path, commandOverrides(width, height, slices, sets), source);
     for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
     if (!loaded.ok()) return std::nullopt;
-    Scene scene = std::move(*loaded.scene);
-    try {
-        if (width) applyOverride(scene, "width", std::to_string(*width));
-        if (height) applyOverride(scene, "height", std::to_string(*height));
-        if (slices) applyOverride(scene, "slices", std::to_string(*slices));
-        for (const auto& s : sets) applyOverride(scene, s);
-    } catch (const std::invalid_argument& e) {
-        fmt::print(stderr, "caustica {}: error: {}\n", command, e.what());
-        return std::nullopt;
-    }
-    return scene;
+    return std::move(*loaded.scene);
 }
 
 std::unique_ptr<vk::Context> openContext(const std::string& command, const std::string& device, bool validate,

@@ -7,16 +7,26 @@
 #include <string>
 #include <vector>
 
+#include <caustica/dsl/ast.hpp>
+#include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/scene.hpp>
 #include <caustica/vk/context.hpp>
 
 namespace caustica::cli {
 
-// Loads `path`, prints its diagnostics, applies --width/--height/--slices and every --set.
+// --width, --height and --slices (as render.width, ... labelled "--width 64") and then every --set
+// (any scene path: caustica/dsl/overrides.hpp), in that order.
+std::vector<Override> commandOverrides(std::optional<int> width, std::optional<int> height, std::optional<int> slices,
+                                       const std::vector<std::string>& sets);
+
+// Loads `path` with commandOverrides(...) applied to its syntax tree before validation, and prints
+// its diagnostics (an override's errors start with the argument: `--set camera.fov=200: error: ...`).
 // Returns nothing when the scene or an override is invalid (the command exits with kExitInvalid).
+// `source`, when given, receives the syntax tree with the overrides applied (what the viewer saves).
 std::optional<Scene> loadSceneWithOverrides(const std::string& command, const std::string& path,
                                             std::optional<int> width, std::optional<int> height,
-                                            std::optional<int> slices, const std::vector<std::string>& sets);
+                                            std::optional<int> slices, const std::vector<std::string>& sets,
+                                            SyntaxTree* source = nullptr);
 
 // Opens the context on `device` (empty: automatic) and prints the device unless `quiet`. On
 // failure prints why, sets `exitCode` (kExitInvalid when the requested device does not exist)
