@@ -16,6 +16,8 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <caustica/dsl/format.hpp>
+#include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
 
@@ -85,8 +87,11 @@ TEST(ViewerWindow, HeadlessFramesWriteScreenshots) {
     EXPECT_NE(out.find("frames: 2"), std::string::npos) << out;
 
     const ImageRGBA render = readImage(shot);
-    EXPECT_EQ(render.width, 96);
+    // The panel is a column beside the image, not over it: the render is the rest of the window.
     EXPECT_EQ(render.height, 72);
+    EXPECT_GT(render.width, 0);
+    EXPECT_LT(render.width, 96);
+    EXPECT_NE(out.find(fmt::format("panel {} px wide beside the image", 96 - render.width)), std::string::npos) << out;
     // A lit floor and the dark environment: the picture is not one colour.
     double lo = 1e9, hi = -1e9;
     for (std::size_t i = 0; i < render.pixels.size(); i += 4) {
@@ -99,6 +104,28 @@ TEST(ViewerWindow, HeadlessFramesWriteScreenshots) {
     const ImageRGBA shown = readImage(window);
     EXPECT_EQ(shown.width, 96);
     EXPECT_EQ(shown.height, 72);
+    // The window's columns right of the panel show the render unscaled (--scale 1), each pixel
+    // within the 8-bit encodings' rounding.
+    if (shown.width == 96 && render.height == 72) {
+        const int left = 96 - render.width;
+        double worst = 0.0;
+        for (int y = 0; y < 72; ++y)
+            for (int x = 0; x < render.width; ++x)
+                for (int c = 0; c < 3; ++c)
+                    worst = std::max(worst, std::abs(double(shown.at(x + left, y)[c]) - double(render.at(x, y)[c])));
+        EXPECT_LT(worst, 0.03);
+    }
+
+    // A screenshot without --frames takes one frame; --set reaches the viewer's scene.
+    const std::string single = (dir / "single.png").string();
+    const std::string once = fmt::format(
+        "xvfb-run -a -s '-screen 0 320x240x24' '{}' view '{}' --width 96 --height 72 --no-refine --set slices=10 "
+        "--screenshot '{}'",
+        CAUSTICA_BINARY, samplePath("fig4-ellipsoid.scene"), single);
+    ASSERT_EQ(run(once, out), 0) << once << "\n" << out;
+    EXPECT_NE(out.find("frames: 1,"), std::string::npos) << out;
+    EXPECT_NE(out.find(", 10 slices"), std::string::npos) << out;
+    EXPECT_TRUE(fs::exists(single));
     fs::remove_all(dir);
 #endif
 }
@@ -109,7 +136,8 @@ TEST(ViewerWindow, HelpListsTheKeys) {
 #else
     std::string out;
     ASSERT_EQ(run(fmt::format("'{}' view --help", CAUSTICA_BINARY), out), 0) << out;
-    for (const char* key : {"screenshot", "reset the camera", "panel", "quit", "--frames", "--screenshot"})
+    for (const char* key : {"screenshot", "reset the camera", "panel", "quit", "--frames", "--screenshot", "Ctrl+S",
+                            "without --frames, after one frame"})
         EXPECT_NE(out.find(key), std::string::npos) << key << " missing from:\n" << out;
 #endif
 }
@@ -280,6 +308,106 @@ TEST_F(ViewSessionTest, WatchedFileReloadsAndKeepsTheLastGoodSceneOnErrors) {
     EXPECT_DOUBLE_EQ(session.state().scene().lights[0].irradiance.x, 1.0);
     EXPECT_TRUE(session.frame());
     fs::remove_all(dir);
+}
+
+// The edited scene is saved in canonical form beside the opened one, never over a file, and loads
+// back to the scene the viewer shows (the clipping plane and view settings are not part of it).
+TEST_F(ViewSessionTest, SavesTheEditedSceneSoThatItLoadsBack) {
+    const fs::path dir = scratchDir("save");
+    const fs::path file = dir / "blob.scene";
+    fs::copy_file(samplePath("fig5-perturbed.scene"), file);
+    SyntaxTree source;
+    LoadResult loaded = loadSceneFile(file.string(), {setArgument("slices=16")}, &source);
+    ASSERT_TRUE(loaded.ok());
+    ViewState state(*loaded.scene);
+    EXPECT_THROW(state.sceneText(), std::runtime_error);  // nothing to write the edits into yet
+    state.setSource(source);
+    // Unedited, the text is the file's canonical form with its override.
+    EXPECT_EQ(state.sceneText(), formatSyntax(source));
+
+    Material glass = state.scene().materials[0];
+    glass.ior = 1.31;
+    glass.absorption = {0.5, 0.25, 0.125};
+    state.apply(SetMaterial{0, glass});
+    Material floor = state.scene().materials[1];
+    floor.albedo = {0.5, 0.6, 0.7};
+    state.apply(SetMaterial{1, floor});
+    const Light& light = state.scene().lights[0];
+    state.apply(SetLight{0, light.direction, {1.5, 2.0, 2.5}, LightFrame::World});  // frame converted
+    state.apply(SetPerturbation{0, 0, 1, -0.25});
+    state.apply(SetSlices{20});
+    state.apply(Orbit{0.2, 0.1});
+    state.apply(SetClip{ClipPlane{true, {1, 0, 0}, 0.1, true}});  // not saved
+
+    ViewSession session(context(), std::move(state), file.string());
+    const std::string first = session.saveScene();
+    EXPECT_EQ(fs::path(first), dir / "blob-edited.scene");
+    const std::string second = session.saveScene();
+    EXPECT_EQ(fs::path(second), dir / "blob-edited-2.scene");
+    EXPECT_THROW(session.saveScene(file.string()), std::runtime_error);   // the opened scene
+    EXPECT_THROW(session.saveScene(first), std::runtime_error);           // an existing file
+    EXPECT_THROW(session.saveScene((dir / "no-such-dir" / "x.scene").string()), std::runtime_error);
+    const std::string typed = (dir / "typed.scene").string();
+    EXPECT_EQ(session.saveScene(typed), typed);
+
+    // The saved text is canonical: formatting it again changes nothing.
+    std::stringstream text;
+    text << std::ifstream(first).rdbuf();
+    EXPECT_EQ(formatSceneText(text.str(), first), text.str());
+    // The file itself is untouched.
+    std::stringstream original, opened;
+    original << std::ifstream(samplePath("fig5-perturbed.scene")).rdbuf();
+    opened << std::ifstream(file).rdbuf();
+    EXPECT_EQ(opened.str(), original.str());
+
+    const Scene want = session.state().editedScene();
+    const Scene got = loadScene(typed);
+    ASSERT_EQ(got.materials.size(), want.materials.size());
+    for (std::size_t i = 0; i < want.materials.size(); ++i) {
+        EXPECT_EQ(got.materials[i].ior, want.materials[i].ior);
+        EXPECT_EQ(got.materials[i].absorption, want.materials[i].absorption);
+        EXPECT_EQ(got.materials[i].albedo, want.materials[i].albedo);
+        EXPECT_EQ(got.materials[i].schlick, want.materials[i].schlick);
+        EXPECT_EQ(got.materials[i].roughness, want.materials[i].roughness);
+    }
+    EXPECT_EQ(got.materials[0].ior, 1.31);
+    ASSERT_EQ(got.lights.size(), 1u);
+    EXPECT_EQ(got.lights[0].frame, LightFrame::World);
+    EXPECT_EQ(got.lights[0].irradiance, glm::dvec3(1.5, 2.0, 2.5));
+    EXPECT_LT(glm::length(got.lights[0].direction - want.lights[0].direction), 1e-12);
+    EXPECT_LT(glm::length(got.camera.eye - want.camera.eye), 1e-12);
+    EXPECT_LT(glm::length(got.camera.target - want.camera.target), 1e-12);
+    EXPECT_EQ(got.camera.fov, want.camera.fov);
+    EXPECT_NE(got.camera.eye, loaded.scene->camera.eye);  // the orbit is saved
+    EXPECT_EQ(got.render.slices, 20);
+    EXPECT_EQ(got.render.width, want.render.width);
+    ASSERT_EQ(got.objects.size(), want.objects.size());
+    const Shape& blob = got.objects[0].root.shape;
+    ASSERT_EQ(blob.perturbations.size(), 3u);
+    EXPECT_EQ(blob.perturbations[1].factor, -0.25);
+    EXPECT_EQ(blob.perturbations[0].factor, want.objects[0].root.shape.perturbations[0].factor);
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) EXPECT_EQ(blob.q.m[i][j], want.objects[0].root.shape.q.m[i][j]);
+    // No clipping plane in the saved scene: the blob's tree is its one shape still.
+    EXPECT_EQ(got.objects[0].root.op, NodeOp::Shape);
+    fs::remove_all(dir);
+}
+
+// A scene the language would refuse is not saved: turned round, the camera faces a world light.
+TEST_F(ViewSessionTest, RefusesToSaveASceneThatWouldNotLoad) {
+    SyntaxTree source;
+    LoadResult loaded = loadSceneFile(samplePath("fig4-ellipsoid.scene"), {}, &source);
+    ASSERT_TRUE(loaded.ok());
+    ViewState state(*loaded.scene);
+    state.setSource(source);
+    state.apply(Orbit{M_PI, 0.0});
+    try {
+        state.sceneText();
+        ADD_FAILURE() << "saved a scene whose light travels towards the camera";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("would not load: light travels towards the camera"), std::string::npos)
+            << e.what();
+    }
 }
 
 }  // namespace

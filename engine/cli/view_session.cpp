@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <stdexcept>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -21,6 +23,18 @@ std::string scaleText(double s) {
 }
 
 }  // namespace
+
+std::string editedScenePath(const std::string& scenePath, const std::string& sceneName) {
+    namespace fs = std::filesystem;
+    const fs::path scene(scenePath);
+    const fs::path dir = scenePath.empty() ? fs::path() : scene.parent_path();
+    const std::string stem = scenePath.empty() ? (sceneName.empty() ? std::string("scene") : sceneName) : scene.stem().string();
+    for (int n = 1;; ++n) {
+        const fs::path candidate = dir / (n == 1 ? stem + "-edited.scene" : fmt::format("{}-edited-{}.scene", stem, n));
+        std::error_code ec;
+        if (!fs::exists(candidate, ec) && !ec) return candidate.string();
+    }
+}
 
 ViewSession::ViewSession(vk::Context& context, ViewState state, std::string path)
     : context_(&context), renderer_(std::make_unique<Renderer>(context)), state_(std::move(state)), path_(std::move(path)) {
@@ -128,11 +142,33 @@ bool ViewSession::pollFile() {
 
 void ViewSession::reload() {
     ++reloads_;
-    LoadResult loaded = loadSceneFile(path_);
+    SyntaxTree source;
+    LoadResult loaded = loadSceneFile(path_, overrides_, &source);
     diagnostics_.clear();
     for (const auto& d : loaded.diagnostics) diagnostics_.push_back(d.str());
     parseFailed_ = !loaded.ok();
-    if (loaded.ok()) state_.setScene(std::move(*loaded.scene));
+    if (loaded.ok()) {
+        state_.setScene(std::move(*loaded.scene));
+        state_.setSource(std::move(source));
+    }
+}
+
+std::string ViewSession::saveScene(const std::string& target) const {
+    namespace fs = std::filesystem;
+    const std::string text = state_.sceneText();  // throws when it would not load back
+    const std::string path = target.empty() ? editedScenePath(path_, state_.scene().name) : target;
+    std::error_code ec;
+    if (!path_.empty() && fs::equivalent(path, path_, ec))
+        throw std::runtime_error(fmt::format("will not overwrite the opened scene {}", path_));
+    if (fs::exists(path, ec)) throw std::runtime_error(fmt::format("{} exists; give another name", path));
+    const fs::path parent = fs::path(path).parent_path();
+    if (!parent.empty() && !fs::is_directory(parent, ec))
+        throw std::runtime_error(fmt::format("cannot write {}: no folder {}", path, parent.string()));
+    std::ofstream out(path, std::ios::binary);
+    out << text;
+    out.close();
+    if (!out) throw std::runtime_error(fmt::format("cannot write {}", path));
+    return path;
 }
 
 }  // namespace caustica::view

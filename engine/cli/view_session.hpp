@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <caustica/dsl/overrides.hpp>
 #include <caustica/image.hpp>
 #include <caustica/renderer.hpp>
 
@@ -26,6 +27,10 @@ struct FrameQuality {
     double scale = 1.0;         // render size relative to the viewport
     std::string status;         // e.g. "moving: resolution x0.25 (160x120), 64 of 256 slices"
 };
+
+// Where saveScene() puts the edits of the scene at `scenePath` (named `sceneName` when the path is
+// empty): the first of DIR/NAME-edited.scene, DIR/NAME-edited-2.scene, ... that does not exist.
+std::string editedScenePath(const std::string& scenePath, const std::string& sceneName);
 
 class ViewSession {
 public:
@@ -61,10 +66,18 @@ public:
     // scene stays.
     bool pollFile();
     void reload();
+    // The command line's overrides, applied again at every reload (and kept in the saved scene).
+    void setOverrides(std::vector<Override> overrides) { overrides_ = std::move(overrides); }
     const std::vector<std::string>& diagnostics() const noexcept { return diagnostics_; }
     bool parseFailed() const noexcept { return parseFailed_; }
     const std::string& path() const noexcept { return path_; }
     int reloads() const noexcept { return reloads_; }
+
+    // Saves the edited scene (ViewState::sceneText) to `target`, or when it is empty to the first of
+    // NAME-edited.scene, NAME-edited-2.scene, ... beside the watched file that does not exist yet.
+    // Never overwrites a file: not the watched scene, not any other. Returns the path written;
+    // throws std::runtime_error saying why it could not.
+    std::string saveScene(const std::string& target = {}) const;
 
 private:
     FrameQuality choose() const;
@@ -75,6 +88,7 @@ private:
     std::string path_;
     std::optional<std::filesystem::file_time_type> stamp_;
     std::uintmax_t size_ = 0;
+    std::vector<Override> overrides_;
     std::vector<std::string> diagnostics_;
     bool parseFailed_ = false;
     int reloads_ = 0;

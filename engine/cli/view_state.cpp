@@ -6,6 +6,9 @@
 
 #include <fmt/format.h>
 
+#include <caustica/dsl/format.hpp>
+#include <caustica/dsl/parser.hpp>
+
 namespace caustica::view {
 
 namespace {
@@ -63,6 +66,124 @@ Node halfSpace(const glm::dvec3& n, double d) {
     node.shape.q.m = m;
     node.shape.bounded = false;
     return node;
+}
+
+// ---- writing edited values into a syntax tree ----------------------------------------------------
+
+SyntaxValue numberValue(double v) { return {false, v, formatNumber(v), {}}; }
+
+// Replaces the values of `block`'s parameter `key` (its first occurrence), or adds it.
+void setParameter(SyntaxItem& block, const std::string& key, std::vector<SyntaxValue> values) {
+    for (SyntaxItem& c : block.children) {
+        if (c.keyword != key) continue;
+        c.args = std::move(values);
+        return;
+    }
+    SyntaxItem item;
+    item.keyword = key;
+    item.args = std::move(values);
+    block.children.push_back(std::move(item));
+}
+void setNumber(SyntaxItem& block, const std::string& key, double v) { setParameter(block, key, {numberValue(v)}); }
+void setVector(SyntaxItem& block, const std::string& key, const glm::dvec3& v) {
+    setParameter(block, key, {numberValue(v.x), numberValue(v.y), numberValue(v.z)});
+}
+
+// The first top-level statement `keyword`, added when there is none.
+SyntaxItem& statement(SyntaxTree& tree, const std::string& keyword) {
+    for (SyntaxItem& item : tree.items)
+        if (item.keyword == keyword) return item;
+    SyntaxItem item;
+    item.keyword = keyword;
+    item.hasBlock = true;
+    tree.items.push_back(std::move(item));
+    return tree.items.back();
+}
+
+std::vector<SyntaxItem*> statements(SyntaxTree& tree, const std::string& keyword) {
+    std::vector<SyntaxItem*> out;
+    for (SyntaxItem& item : tree.items)
+        if (item.keyword == keyword) out.push_back(&item);
+    return out;
+}
+
+bool isShape(const std::string& k) {
+    return k == "sphere" || k == "ellipsoid" || k == "cylinder" || k == "cone" || k == "paraboloid" || k == "plane" ||
+           k == "quadric";
+}
+bool isTree(const std::string& k) { return k == "union" || k == "intersect" || k == "subtract"; }
+
+// Shape items in depth-first order, the order of findShape.
+void collectShapes(SyntaxItem& item, std::vector<SyntaxItem*>& out) {
+    if (isShape(item.keyword)) {
+        out.push_back(&item);
+        return;
+    }
+    for (SyntaxItem& c : item.children)
+        if (isShape(c.keyword) || isTree(c.keyword)) collectShapes(c, out);
+}
+
+// Writes what differs between `edited` and `file` (the scene `tree` gives) into `tree`.
+void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
+    const RenderSettings &r = edited.render, &f = file.render;
+    if (r.slices != f.slices) setNumber(statement(tree, "render"), "slices", r.slices);
+    if (r.filter != f.filter) setNumber(statement(tree, "render"), "filter", r.filter);
+    if (r.lightScale != f.lightScale) setNumber(statement(tree, "render"), "light_scale", r.lightScale);
+
+    const Camera &c = edited.camera, &fc = file.camera;
+    if (c.eye != fc.eye || c.target != fc.target || c.up != fc.up || c.fov != fc.fov) {
+        SyntaxItem& cam = statement(tree, "camera");
+        setVector(cam, "eye", c.eye);
+        setVector(cam, "target", c.target);
+        setVector(cam, "up", c.up);
+        setNumber(cam, "fov", c.fov);
+    }
+
+    std::vector<SyntaxItem*> lights = statements(tree, "light");
+    for (std::size_t i = 0; i < edited.lights.size() && i < lights.size(); ++i) {
+        const Light &l = edited.lights[i], &fl = file.lights[i];
+        if (l.direction != fl.direction) setVector(*lights[i], "direction", l.direction);
+        if (l.irradiance != fl.irradiance) setVector(*lights[i], "irradiance", l.irradiance);
+        if (l.frame != fl.frame)
+            setParameter(*lights[i], "frame", {{true, 0.0, l.frame == LightFrame::Camera ? "camera" : "world", {}}});
+    }
+
+    std::vector<SyntaxItem*> materials = statements(tree, "material");
+    for (std::size_t i = 0; i < edited.materials.size() && i < materials.size(); ++i) {
+        const Material &m = edited.materials[i], &fm = file.materials[i];
+        SyntaxItem& item = *materials[i];
+        if (m.transparent) {
+            if (m.ior != fm.ior) setNumber(item, "ior", m.ior);
+            if (m.absorption != fm.absorption) setVector(item, "absorption", m.absorption);
+        } else {
+            if (m.albedo != fm.albedo) setVector(item, "albedo", m.albedo);
+            if (m.schlick != fm.schlick) setNumber(item, "schlick", m.schlick);
+        }
+        if (m.roughness != fm.roughness) setNumber(item, "roughness", m.roughness);
+    }
+
+    std::vector<SyntaxItem*> objects = statements(tree, "object");
+    for (std::size_t i = 0; i < edited.objects.size() && i < objects.size(); ++i) {
+        std::vector<SyntaxItem*> shapes;
+        for (SyntaxItem& child : objects[i]->children)
+            if (isShape(child.keyword) || isTree(child.keyword)) {
+                collectShapes(child, shapes);
+                break;
+            }
+        Node& editedRoot = const_cast<Node&>(edited.objects[i].root);
+        Node& fileRoot = const_cast<Node&>(file.objects[i].root);
+        for (std::size_t s = 0; s < shapes.size(); ++s) {
+            const Shape* e = findShape(editedRoot, int(s));
+            const Shape* o = findShape(fileRoot, int(s));
+            if (!e || !o) break;
+            std::vector<SyntaxItem*> perturbs;
+            for (SyntaxItem& child : shapes[s]->children)
+                if (child.keyword == "perturb") perturbs.push_back(&child);
+            for (std::size_t k = 0; k < e->perturbations.size() && k < perturbs.size(); ++k)
+                if (e->perturbations[k].factor != o->perturbations[k].factor)
+                    perturbs[k]->args = {numberValue(e->perturbations[k].factor)};
+        }
+    }
 }
 
 }  // namespace
@@ -248,6 +369,32 @@ void ViewState::apply(const Edit& edit) {
         throw;
     }
     ++revision_;
+}
+
+void ViewState::setSource(SyntaxTree source) { source_ = std::make_shared<const SyntaxTree>(std::move(source)); }
+
+Scene ViewState::editedScene() const {
+    Scene s = scene_;
+    if (cameraMoved_) s.camera = camera_.camera();
+    return s;
+}
+
+std::string ViewState::sceneText() const {
+    if (!source_) throw std::runtime_error("there is no scene file to save the edits into");
+    SyntaxTree tree = *source_;
+    LoadResult file = buildScene(tree);
+    if (!file.ok()) throw std::runtime_error("the scene's source has errors");
+    writeEdits(tree, *file.scene, editedScene());
+    std::string text = formatSyntax(tree);
+    // What is saved must load: check it as the next load will.
+    LoadResult back = parseSceneText(text, tree.filename);
+    if (!back.ok()) {
+        std::string why;
+        for (const Diagnostic& d : back.diagnostics)
+            if (d.isError()) why += (why.empty() ? "" : "; ") + d.message;
+        throw std::runtime_error("the edited scene would not load: " + why);
+    }
+    return text;
 }
 
 Scene ViewState::frameScene(int width, int height, int slices) const {

@@ -3,6 +3,7 @@
 // panel, the mouse and the tests share one code path. No window, no Vulkan.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -10,6 +11,7 @@
 
 #include <glm/glm.hpp>
 
+#include <caustica/dsl/ast.hpp>
 #include <caustica/dsl/scene.hpp>
 
 namespace caustica::view {
@@ -84,6 +86,11 @@ public:
     // current ones.
     void setScene(Scene scene, bool resetCamera = false);
 
+    // The syntax tree the scene was built from (the file with its --set overrides); what
+    // sceneText() writes the edits into. Without one, the scene cannot be saved.
+    void setSource(SyntaxTree source);
+    bool hasSource() const noexcept { return source_ != nullptr; }
+
     // Applies one edit; throws std::invalid_argument for an index out of range or a value the
     // scene language would reject (ior <= 0, negative absorption, ...); the state is unchanged then.
     void apply(const Edit& edit);
@@ -96,6 +103,15 @@ public:
     // Bumped by every edit that changes the picture (the camera included).
     std::uint64_t revision() const noexcept { return revision_; }
 
+    // The edited scene as a file would give it: scene() with the orbit camera once it was moved
+    // (up +y); without the clipping plane and the view settings, which are not part of a scene.
+    Scene editedScene() const;
+    // editedScene() as scene text in `caustica format`'s canonical form: the source with every
+    // edited value written into it (nothing else changes). Throws std::runtime_error when there is
+    // no source or the text would not load back (e.g. the camera was turned until a world light
+    // travels towards it), with the reason.
+    std::string sceneText() const;
+
     // The scene to render at `width` x `height` with `slices` planes: the edited scene with the
     // orbit camera and the clipping plane applied.
     Scene frameScene(int width, int height, int slices) const;
@@ -104,6 +120,7 @@ private:
     struct Editor;  // the visitor apply() sends an edit to
 
     Scene scene_;
+    std::shared_ptr<const SyntaxTree> source_;  // shared: every edit copies the state
     OrbitCamera camera_;
     OrbitCamera fileCamera_;
     ClipPlane clip_;
