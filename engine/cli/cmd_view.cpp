@@ -41,6 +41,8 @@ constexpr const char* kKeys =
     "  S      screenshot of the render to PNG (8-bit sRGB)\n"
     "  E      screenshot of the render to EXR (linear floats)\n"
     "  W      screenshot of the whole window, panel included, to PNG\n"
+    "  Ctrl+S save the edited scene (canonical form) to NAME-edited.scene beside the opened one\n"
+    "         (then NAME-edited-2.scene, ...), or to the path typed in the panel; never overwrites a file\n"
     "  R      reset the camera to the scene file's\n"
     "  Tab    show or hide the panel (F1 too)\n"
     "  Esc, Q quit\n"
@@ -63,10 +65,27 @@ struct ViewCliOptions {
 };
 
 // Input gathered by GLFW callbacks (chained by the ImGui backend, which is installed after them).
+struct KeyPress {
+    int key;
+    int mods;  // GLFW_MOD_CONTROL, ...
+};
 struct Input {
     double scroll = 0.0;
-    std::vector<int> keys;  // pressed this frame
+    std::vector<KeyPress> keys;  // pressed this frame
 };
+
+// The panel's "Scene" section: where to save, and whether its button was pressed.
+struct SaveBox {
+    std::array<char, 1024> path{};  // empty: NAME-edited.scene beside the opened scene
+    bool requested = false;
+};
+
+// The panel is a column at the window's left, the render beside it; its width is the user's.
+constexpr float kPanelWidth = 340.0f;
+float minPanelWidth(std::uint32_t windowWidth) { return std::min(180.0f, float(windowWidth) * 0.5f); }
+float maxPanelWidth(std::uint32_t windowWidth) {
+    return std::max(minPanelWidth(windowWidth), float(windowWidth) - 32.0f);
+}
 
 // sRGB encoding of [0, 1] through a table (the display path runs per window pixel).
 class SrgbTable {
@@ -90,18 +109,26 @@ private:
 
 double srgbDecode(double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); }
 
-// The render, scaled (nearest) to the window and tone-mapped (exposure, clamp, sRGB).
-void displayPixels(const ImageRGBA& image, std::uint32_t width, std::uint32_t height, bool bgra, double exposure,
-                   const glm::dvec3& background, std::vector<std::uint8_t>& out) {
+// The render, scaled (nearest) to the window's columns from `left` on and tone-mapped (exposure,
+// clamp, sRGB); the columns left of it, under the panel, are dark grey.
+void displayPixels(const ImageRGBA& image, std::uint32_t width, std::uint32_t height, std::uint32_t left, bool bgra,
+                   double exposure, const glm::dvec3& background, std::vector<std::uint8_t>& out) {
     static const SrgbTable srgb;
     out.assign(std::size_t(width) * height * 4, 255);
     const float e = float(exposure);
+    left = std::min(left, width > 0 ? width - 1 : 0);
+    const std::uint32_t area = width - left;
     for (std::uint32_t y = 0; y < height; ++y) {
         for (std::uint32_t x = 0; x < width; ++x) {
             std::uint8_t* p = &out[(std::size_t(y) * width + x) * 4];
+            if (x < left) {
+                p[0] = p[1] = p[2] = 24;
+                p[3] = 255;
+                continue;
+            }
             float rgb[3] = {float(background.x), float(background.y), float(background.z)};
             if (image.width > 0 && image.height > 0) {
-                const int sx = std::min(image.width - 1, int(std::uint64_t(x) * image.width / width));
+                const int sx = std::min(image.width - 1, int(std::uint64_t(x - left) * image.width / area));
                 const int sy = std::min(image.height - 1, int(std::uint64_t(y) * image.height / height));
                 const float* s = image.at(sx, sy);
                 rgb[0] = s[0], rgb[1] = s[1], rgb[2] = s[2];
@@ -253,6 +280,15 @@ void clipSection(const ViewState& state, std::vector<Edit>& edits) {
     if (changed && glm::length(c.normal) > 1e-6) edits.push_back(SetClip{c});
 }
 
+void sceneSection(const ViewSession& session, SaveBox& save) {
+    if (!ImGui::CollapsingHeader("Scene file", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    ImGui::TextWrapped("%s", session.path().empty() ? "(no file)" : session.path().c_str());
+    ImGui::SetNextItemWidth(-1);
+    ImGui::InputTextWithHint("##save-path", "path (empty: NAME-edited.scene)", save.path.data(),
+                             save.path.size());
+    if (ImGui::Button("save edited scene (Ctrl+S)")) save.requested = true;
+}
+
 void cameraSection(const ViewState& state, std::vector<Edit>& edits) {
     if (!ImGui::CollapsingHeader("Camera")) return;
     const OrbitCamera& cam = state.camera();
@@ -263,13 +299,24 @@ void cameraSection(const ViewState& state, std::vector<Edit>& edits) {
 }
 
 // The panel: reads the session, returns the edits it asks for (applied before the next render).
+// It fills the window's height at its left edge; its width (dragged at its right edge) goes to
+// `width`, 0 while it is collapsed (its title bar then sits over the image's corner).
 std::vector<Edit> buildPanel(const ViewSession& session, const vk::Context& context, std::uint32_t windowWidth,
-                             std::uint32_t windowHeight) {
+                             std::uint32_t windowHeight, float& width, SaveBox& save) {
     std::vector<Edit> edits;
     const ViewState& state = session.state();
-    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
-    ImGui::SetNextWindowSize(ImVec2(340, float(std::min<std::uint32_t>(windowHeight - 16, 620))), ImGuiCond_FirstUseEver);
-    ImGui::Begin("caustica");
+    const float h = float(windowHeight);
+    ImGui::SetNextWindowPos(ImVec2(0, 0), ImGuiCond_Always);
+    ImGui::SetNextWindowSize(ImVec2(width, h), ImGuiCond_Once);
+    ImGui::SetNextWindowSizeConstraints(ImVec2(minPanelWidth(windowWidth), h), ImVec2(maxPanelWidth(windowWidth), h));
+    const bool open = ImGui::Begin("caustica", nullptr, ImGuiWindowFlags_NoMove);
+    if (!open) {
+        width = 0.0f;
+        ImGui::End();
+        return edits;
+    }
+    width = ImGui::GetWindowWidth();
+    ImGui::PushItemWidth(-ImGui::GetFontSize() * 7.0f);  // the labels keep their room as the panel narrows
     statusSection(session, context, windowWidth, windowHeight);
     renderSection(state, edits);
     lightSection(state.scene(), edits);
@@ -277,16 +324,19 @@ std::vector<Edit> buildPanel(const ViewSession& session, const vk::Context& cont
     perturbationSection(state.scene(), edits);
     clipSection(state, edits);
     cameraSection(state, edits);
+    sceneSection(session, save);
     if (ImGui::CollapsingHeader("Keys")) ImGui::TextUnformatted(kKeys);
+    ImGui::PopItemWidth();
     ImGui::End();
     return edits;
 }
 
 // Parse errors of the watched file, shown even with the panel hidden.
-void drawDiagnostics(const ViewSession& session, std::uint32_t windowHeight, const std::string& message) {
+void drawDiagnostics(const ViewSession& session, std::uint32_t windowHeight, std::uint32_t left,
+                     const std::string& message) {
     const bool failed = session.parseFailed();
     if (!failed && message.empty()) return;
-    ImGui::SetNextWindowPos(ImVec2(8, float(windowHeight) - 8), ImGuiCond_Always, ImVec2(0, 1));
+    ImGui::SetNextWindowPos(ImVec2(float(left) + 8, float(windowHeight) - 8), ImGuiCond_Always, ImVec2(0, 1));
     ImGui::SetNextWindowBgAlpha(0.8f);
     ImGui::Begin("##messages", nullptr,
                  ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoFocusOnAppearing |
@@ -355,8 +405,8 @@ void startInput(GLFWwindow* win, Input& input) {
     glfwSetScrollCallback(win, [](GLFWwindow* w, double, double dy) {
         static_cast<Input*>(glfwGetWindowUserPointer(w))->scroll += dy;
     });
-    glfwSetKeyCallback(win, [](GLFWwindow* w, int key, int, int action, int) {
-        if (action == GLFW_PRESS) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back(key);
+    glfwSetKeyCallback(win, [](GLFWwindow* w, int key, int, int action, int mods) {
+        if (action == GLFW_PRESS) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back({key, mods});
     });
 
     IMGUI_CHECKVERSION();
@@ -375,6 +425,9 @@ public:
         : options_(options), context_(context), win_(win), input_(input), session_(session), presenter_(presenter),
           headless_(options.frames > 0), stem_(sceneName.empty() ? std::string("view") : sceneName) {
         glfwGetCursorPos(win_, &lastX_, &lastY_);
+        const std::uint32_t w = presenter_.width();
+        // At first at most 2/5 of the window, so that a small window keeps most of its width for the image.
+        panelWidth_ = std::clamp(std::min(kPanelWidth, 0.4f * float(w)), minPanelWidth(w), maxPanelWidth(w));
     }
 
     bool headless() const noexcept { return headless_; }
@@ -410,8 +463,9 @@ public:
         }
         if (!options_.windowScreenshot.empty()) fmt::print("wrote {}\n", options_.windowScreenshot);
         const RenderResult& r = session_.lastResult();
-        fmt::print("frames: {}, last {}x{}, {} slices, {:.1f} ms wall{}\n", frame_, r.image.width, r.image.height,
-                   r.planes, r.wallMs, r.gpuTimeAvailable() ? fmt::format(", {:.1f} ms GPU", r.gpuMs) : "");
+        fmt::print("frames: {}, last {}x{}, {} slices, {:.1f} ms wall{}{}\n", frame_, r.image.width, r.image.height,
+                   r.planes, r.wallMs, r.gpuTimeAvailable() ? fmt::format(", {:.1f} ms GPU", r.gpuMs) : "",
+                   imageLeft() > 0 ? fmt::format(", panel {} px wide beside the image", imageLeft()) : "");
         if (!session_.renderError().empty()) {
             fmt::print(stderr, "caustica view: error: {}\n", session_.renderError());
             return kExitInvalid;
@@ -426,6 +480,21 @@ private:
         std::fflush(stdout);
         message_ = std::move(text);
         messageUntil_ = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+    }
+
+    // The window columns the panel takes, left of the image (none while hidden or collapsed).
+    std::uint32_t imageLeft() const {
+        if (!panel_) return 0;
+        return std::min(std::uint32_t(std::lround(panelWidth_)), presenter_.width() > 16 ? presenter_.width() - 16 : 0);
+    }
+
+    // The edited scene to the panel's path or the next NAME-edited.scene; says where, or why not.
+    void saveScene() {
+        try {
+            say("saved the edited scene to " + session_.saveScene(std::string(save_.path.data())));
+        } catch (const std::exception& e) {
+            say(fmt::format("scene not saved: {}", e.what()));
+        }
     }
 
     std::string shotPath(const char* ext) {
@@ -472,7 +541,12 @@ private:
     // The keys pressed (unless ImGui had the keyboard during the last frame).
     void keys(std::vector<Edit>& edits) {
         if (!ImGui::GetIO().WantCaptureKeyboard) {
-            for (int key : input_.keys) {
+            for (const KeyPress& press : input_.keys) {
+                const int key = press.key;
+                if (key == GLFW_KEY_S && (press.mods & GLFW_MOD_CONTROL)) {
+                    saveScene();
+                    continue;
+                }
                 switch (key) {
                     case GLFW_KEY_ESCAPE:
                     case GLFW_KEY_Q: glfwSetWindowShouldClose(win_, GLFW_TRUE); break;
@@ -512,13 +586,15 @@ private:
     // Renders when the session wants to (every frame when headless) and tone-maps the render to
     // the window's pixels when it changed or the window did. Returns whether it rendered.
     bool render(bool moving) {
-        session_.setViewport(int(presenter_.width()), int(presenter_.height()));
+        const std::uint32_t left = imageLeft();
+        session_.setViewport(int(presenter_.width() - left), int(presenter_.height()));
         session_.setMoving(moving);
         if (headless_) session_.forceNextFrame();
         const bool rendered = session_.frame();
-        if (rendered || pixels_.size() != std::size_t(presenter_.width()) * presenter_.height() * 4)
-            displayPixels(session_.image(), presenter_.width(), presenter_.height(), presenter_.bgra(),
+        if (rendered || left != shownLeft_ || pixels_.size() != std::size_t(presenter_.width()) * presenter_.height() * 4)
+            displayPixels(session_.image(), presenter_.width(), presenter_.height(), left, presenter_.bgra(),
                           session_.state().settings().exposure, session_.state().scene().environment, pixels_);
+        shownLeft_ = left;
         return rendered;
     }
 
@@ -527,9 +603,14 @@ private:
         ImGui_ImplVulkan_NewFrame();
         ImGui_ImplGlfw_NewFrame();
         ImGui::NewFrame();
-        if (panel_) panelEdits_ = buildPanel(session_, context_, presenter_.width(), presenter_.height());
-        drawDiagnostics(session_, presenter_.height(), message_);
+        if (panel_)
+            panelEdits_ = buildPanel(session_, context_, presenter_.width(), presenter_.height(), panelWidth_, save_);
+        drawDiagnostics(session_, presenter_.height(), imageLeft(), message_);
         ImGui::Render();
+        if (save_.requested) {
+            save_.requested = false;
+            saveScene();
+        }
     }
 
     // Presents the frame, saving the whole window when W asked for it (or --window-screenshot, on
@@ -567,12 +648,16 @@ private:
     bool captureWindow_ = false;
     std::string capturePath_;
     std::vector<Edit> panelEdits_;
+    float panelWidth_ = kPanelWidth;  // the panel's width while open (0 while collapsed)
+    std::uint32_t shownLeft_ = 0;     // the image's left edge in pixels_
+    SaveBox save_;
 };
 
 // The session and its window's frames; returns the exit code of the frames.
 int runFrames(const ViewCliOptions& options, const std::string& sceneName, vk::Context& context, GLFWwindow* win,
               Input& input, ViewState state) {
     auto session = std::make_unique<ViewSession>(context, std::move(state), options.scene);
+    session->setOverrides(commandOverrides(std::nullopt, std::nullopt, options.slices, options.sets));
     auto presenter = std::make_unique<Presenter>(context, win);
     int exitCode = kExitOk;
     try {
@@ -589,15 +674,23 @@ int runFrames(const ViewCliOptions& options, const std::string& sceneName, vk::C
     return exitCode;
 }
 
-int runView(const ViewCliOptions& options) {
+int runView(ViewCliOptions options) {
+    // A screenshot asks for a picture: without --frames, one frame.
+    if (options.frames == 0 && (!options.screenshot.empty() || !options.windowScreenshot.empty())) options.frames = 1;
+    if (options.frames < 0) {
+        fmt::print(stderr, "caustica view: error: --frames must not be negative, got {}\n", options.frames);
+        return kExitInvalid;
+    }
+    SyntaxTree source;
     const std::optional<Scene> scene =
-        loadSceneWithOverrides("view", options.scene, std::nullopt, std::nullopt, options.slices, options.sets);
+        loadSceneWithOverrides("view", options.scene, std::nullopt, std::nullopt, options.slices, options.sets, &source);
     if (!scene) return kExitInvalid;
     if (options.width < 16 || options.height < 16 || options.width > kMaxImageSize || options.height > kMaxImageSize) {
         fmt::print(stderr, "caustica view: error: the window size must be within 16..{}\n", kMaxImageSize);
         return kExitInvalid;
     }
     ViewState state(*scene);
+    state.setSource(std::move(source));
     if (!applyViewOptions(options, state)) return kExitInvalid;
 
     std::unique_ptr<Window> window = openWindow(options);
@@ -627,14 +720,18 @@ const RegisterCommand registerView(35, [](CLI::App& app) -> std::function<int()>
     sub->add_option("--height", options->height, "Window height in pixels")->capture_default_str();
     sub->add_option("--scale", options->scale, "Render resolution relative to the window (default 0.5)");
     sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");
-    sub->add_option("--set", options->sets, "Override a render setting, key=value (as for `caustica render`)")
+    sub->add_option("--set", options->sets,
+                    "Override any scene value, PATH=VALUE (as for `caustica render`: camera.fov=30, "
+                    "material.glass.ior=1.33, ...; kept when the file reloads and in the saved scene)")
         ->take_all();
     sub->add_option("--frames", options->frames,
                     "Render this many frames, then save the screenshots and exit (for scripts and tests)");
     sub->add_option("--screenshot", options->screenshot,
-                    "With --frames: save the last frame's render (.exr linear, .png 8-bit sRGB)");
+                    "Save the last frame's render (.exr linear, .png 8-bit sRGB) and exit; without --frames, "
+                    "after one frame");
     sub->add_option("--window-screenshot", options->windowScreenshot,
-                    "With --frames: save the last frame's whole window, panel included (PNG)");
+                    "Save the last frame's whole window, panel included (PNG), and exit; without --frames, after "
+                    "one frame");
     sub->add_option("--shot-dir", options->shotDir, "Folder for the screenshots taken with S, E and W")
         ->capture_default_str();
     sub->add_flag("--no-refine", options->noRefine, "Do not refine (more slices) while the view is still");
