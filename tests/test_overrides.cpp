@@ -233,6 +233,23 @@ TEST(SceneOverrides, EveryErrorIsReported) {
     EXPECT_EQ(b.errors[0].rfind("base.scene:", 0), 0u) << b.errors[0];
 }
 
+// Whatever is typed after --set gives diagnostics, never an exception or a crash.
+TEST(SceneOverrides, OddArgumentsGiveErrorsNotCrashes) {
+    for (const char* arg : {"", "=", ".", "=1", "..=1", "camera.=1", ".fov=1", "light.999999999999.direction=0,0,1",
+                            "object.lens.shape.99999999=1", "object.lens.shape.0.perturb.=1", "object.lens.shape.0.perturb=1",
+                            "object.lens.shape.0.perturb.0.perturb.0=1", "object.floor.shape.perturb.0=1",
+                            "material.glass.ior=1,2,3,4,5,6,7,8,9", "camera.eye=,,,", "camera.eye=1e999,0,0",
+                            "camera.eye=1e31,0,0", "material.glass=1", "object.lens=1", "light=1", "light.0=1",
+                            "render.width.x=1", "object.cup.shape.1.perturb.0=1", "camera.fov=\xc3\xa9"}) {
+        Applied a;
+        ASSERT_NO_THROW(a = apply({arg})) << arg;
+        EXPECT_FALSE(a.result.ok()) << arg;
+        ASSERT_FALSE(a.errors.empty()) << arg;
+        EXPECT_NE(a.errors.back().find(std::string("--set ") + arg + ": error: "), std::string::npos)
+            << arg << " -> " << a.errors.back();
+    }
+}
+
 // ---- the commands that take --set -----------------------------------------------------------------
 
 std::string sample() { return std::string("'") + CAUSTICA_SOURCE_DIR + "/samples/fig4-ellipsoid.scene'"; }

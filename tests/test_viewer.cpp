@@ -393,6 +393,23 @@ TEST_F(ViewSessionTest, SavesTheEditedSceneSoThatItLoadsBack) {
     fs::remove_all(dir);
 }
 
+// The command line's overrides are applied again when the watched file reloads.
+TEST_F(ViewSessionTest, ReloadsKeepTheOverrides) {
+    const std::vector<Override> overrides = {setArgument("light.0.irradiance=2,2,2"), setArgument("camera.fov=30")};
+    SyntaxTree source;
+    LoadResult loaded = loadSceneFile(samplePath("fig4-ellipsoid.scene"), overrides, &source);
+    ASSERT_TRUE(loaded.ok());
+    ViewState state(*loaded.scene);
+    state.setSource(source);
+    ViewSession session(context(), std::move(state), samplePath("fig4-ellipsoid.scene"));
+    session.setOverrides(overrides);
+    session.reload();
+    ASSERT_FALSE(session.parseFailed());
+    EXPECT_EQ(session.state().scene().lights[0].irradiance, glm::dvec3(2.0));
+    EXPECT_EQ(session.state().scene().camera.fov, 30.0);
+    EXPECT_NE(session.state().sceneText().find("fov 30"), std::string::npos);
+}
+
 // A scene the language would refuse is not saved: turned round, the camera faces a world light.
 TEST_F(ViewSessionTest, RefusesToSaveASceneThatWouldNotLoad) {
     SyntaxTree source;
