@@ -795,7 +795,6 @@ ParamSpec transformSpec(const std::string& keyword) {
 
 bool isShapeKeyword(const std::string& keyword) { return contains(kShapeKeywords, keyword); }
 bool isTreeKeyword(const std::string& keyword) { return contains(kTreeKeywords, keyword); }
-bool isTransformKeyword(const std::string& keyword) { return contains(kTransformKeywords, keyword); }
 
 }  // namespace detail
 

@@ -24,7 +24,6 @@ std::vector<ParamSpec> blockSpecs(const std::string& keyword);
 ParamSpec transformSpec(const std::string& keyword);
 bool isShapeKeyword(const std::string& keyword);
 bool isTreeKeyword(const std::string& keyword);
-bool isTransformKeyword(const std::string& keyword);
 
 // Sets render parameter `key` (one of overrideKeys()) to `value` when it is in range and returns "";
 // otherwise returns the message "'width' must be ..., got <spelling>" and leaves `r` unchanged.
