@@ -108,19 +108,6 @@ struct Row {
 
 nlohmann::json toJson(const Stat& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
 
-std::vector<std::string> defaultScenes() {
-    std::vector<std::string> found;
-    for (const char* dir : {"samples", CAUSTICA_SOURCE_DIR "/samples"}) {
-        std::error_code ec;
-        if (!std::filesystem::is_directory(dir, ec)) continue;
-        for (const auto& e : std::filesystem::directory_iterator(dir))
-            if (e.path().extension() == ".scene") found.push_back(e.path().string());
-        if (!found.empty()) break;
-    }
-    std::sort(found.begin(), found.end());
-    return found;
-}
-
 std::string ms(const Stat& s) {
     if (s.median < 0.0) return "n/a";
     return fmt::format("{:.1f} [{:.1f}-{:.1f}]", s.median, s.min, s.max);
@@ -360,7 +347,7 @@ int runBench(const BenchCliOptions& options) {
         fmt::print(stderr, "caustica bench: error: --runs must be at least 1 and --warmup at least 0\n");
         return kExitInvalid;
     }
-    const std::vector<std::string> files = options.scenes.empty() ? defaultScenes() : options.scenes;
+    const std::vector<std::string> files = options.scenes.empty() ? sampleScenes() : options.scenes;
     if (files.empty()) {
         fmt::print(stderr, "caustica bench: error: no scenes given and no samples/*.scene found\n");
         return kExitInvalid;

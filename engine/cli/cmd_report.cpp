@@ -77,20 +77,6 @@ struct Settings {
 
 constexpr std::uint64_t kConvergedSeed = 1;
 
-std::string readFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("cannot read " + path);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-std::string contentHash(const std::string& bytes) {  // FNV-1a, 64 bits
-    std::uint64_t h = 1469598103934665603ull;
-    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-    return fmt::format("{:016x}", h);
-}
-
 std::optional<Size> parseSize(const std::string& text) {
     const auto x = text.find('x');
     if (x == std::string::npos) return std::nullopt;
@@ -515,15 +501,7 @@ struct Input {
 
 // The scenes given, or else samples/*.scene (here or in the source tree), sorted.
 std::vector<std::string> scenePaths(const std::vector<std::string>& given) {
-    if (!given.empty()) return given;
-    std::vector<std::string> paths;
-    fs::path dir = "samples";
-    if (!fs::is_directory(dir)) dir = fs::path(CAUSTICA_SOURCE_DIR) / "samples";
-    if (fs::is_directory(dir))
-        for (const auto& entry : fs::directory_iterator(dir))
-            if (entry.path().extension() == ".scene") paths.push_back(entry.path().string());
-    std::sort(paths.begin(), paths.end());
-    return paths;
+    return given.empty() ? sampleScenes() : given;
 }
 
 // Loads every scene (printing its diagnostics) with its name and content hash; returns kExitOk or
@@ -538,7 +516,7 @@ int loadInputs(const std::vector<std::string>& paths, std::vector<Input>& inputs
         in.scene = std::move(*loaded.scene);
         in.name = in.scene.name.empty() ? fs::path(path).stem().string() : in.scene.name;
         try {
-            in.hash = contentHash(readFile(path));
+            in.hash = contentHash(readFileBytes(path));
         } catch (const std::exception& e) {
             fmt::print(stderr, "caustica report: error: {}\n", e.what());
             return kExitFailure;

@@ -1,5 +1,11 @@
 #include "command_common.hpp"
 
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
 #include <fmt/format.h>
 
 #include <caustica/dsl/overrides.hpp>
@@ -25,16 +31,46 @@ std::vector<Override> commandOverrides(std::optional<int> width, std::optional<i
 std::optional<Scene> loadSceneWithOverrides(const std::string& command, const std::string& path,
                                             std::optional<int> width, std::optional<int> height,
                                             std::optional<int> slices, const std::vector<std::string>& sets,
-                                            SyntaxTree* source) {
+                                            SyntaxTree* source, std::string* errors) {
     (void)command;  // the diagnostics name the file or the argument themselves
     LoadResult loaded = loadSceneFile(path, commandOverrides(width, height, slices, sets), source);
-    for (const auto& d : loaded.diagnostics) fmt::print(stderr, "{}\n", d.str());
+    for (const auto& d : loaded.diagnostics) {
+        fmt::print(stderr, "{}\n", d.str());
+        if (errors) *errors += d.str() + "\n";
+    }
     if (!loaded.ok()) return std::nullopt;
     return std::move(*loaded.scene);
 }
 
+std::vector<std::string> sampleScenes() {
+    std::vector<std::string> found;
+    for (const char* dir : {"samples", CAUSTICA_SOURCE_DIR "/samples"}) {
+        std::error_code ec;
+        if (!std::filesystem::is_directory(dir, ec)) continue;
+        for (const auto& e : std::filesystem::directory_iterator(dir))
+            if (e.path().extension() == ".scene") found.push_back(e.path().string());
+        if (!found.empty()) break;
+    }
+    std::sort(found.begin(), found.end());
+    return found;
+}
+
+std::string readFileBytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot read " + path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::string contentHash(const std::string& bytes) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+    return fmt::format("{:016x}", h);
+}
+
 std::unique_ptr<vk::Context> openContext(const std::string& command, const std::string& device, bool validate,
-                                         bool quiet, int& exitCode) {
+                                         bool quiet, int& exitCode, std::string* error) {
     vk::ContextOptions options;
     options.validate = validate;
     options.device = device;
@@ -43,6 +79,7 @@ std::unique_ptr<vk::Context> openContext(const std::string& command, const std::
         context = std::make_unique<vk::Context>(options);
     } catch (const vk::DeviceSelectionError& e) {
         fmt::print(stderr, "caustica {}: error: {}\n", command, e.what());
+        if (error) *error = e.what();
         exitCode = device.empty() ? kExitFailure : kExitInvalid;
         return nullptr;
     }

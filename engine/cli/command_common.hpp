@@ -22,17 +22,27 @@ std::vector<Override> commandOverrides(std::optional<int> width, std::optional<i
 // Loads `path` with commandOverrides(...) applied to its syntax tree before validation, and prints
 // its diagnostics (an override's errors start with the argument: `--set camera.fov=200: error: ...`).
 // Returns nothing when the scene or an override is invalid (the command exits with kExitInvalid).
-// `source`, when given, receives the syntax tree with the overrides applied (what the viewer saves).
+// `source`, when given, receives the syntax tree with the overrides applied (what the viewer saves);
+// `errors`, when given, what was printed, one message a line.
 std::optional<Scene> loadSceneWithOverrides(const std::string& command, const std::string& path,
                                             std::optional<int> width, std::optional<int> height,
                                             std::optional<int> slices, const std::vector<std::string>& sets,
-                                            SyntaxTree* source = nullptr);
+                                            SyntaxTree* source = nullptr, std::string* errors = nullptr);
+
+// The sample scenes, samples/*.scene of the working directory or else of the source tree, sorted.
+std::vector<std::string> sampleScenes();
+
+// A file's bytes; throws std::runtime_error("cannot read PATH").
+std::string readFileBytes(const std::string& path);
+
+// FNV-1a (64 bits) of `bytes` as 16 hex digits: names cached results by their inputs.
+std::string contentHash(const std::string& bytes);
 
 // Opens the context on `device` (empty: automatic) and prints the device unless `quiet`. On
-// failure prints why, sets `exitCode` (kExitInvalid when the requested device does not exist)
-// and returns null.
+// failure prints why (also into `error` when given), sets `exitCode` (kExitInvalid when the
+// requested device does not exist) and returns null.
 std::unique_ptr<vk::Context> openContext(const std::string& command, const std::string& device, bool validate,
-                                         bool quiet, int& exitCode);
+                                         bool quiet, int& exitCode, std::string* error = nullptr);
 
 // kExitOk, or kExitFailure after printing every message the validation layer reported.
 int validationExitCode(const std::string& command, const vk::Context& context);
