@@ -296,6 +296,12 @@ TEST(Gallery, ShardsMergeIntoTheWholeBatch) {
     EXPECT_EQ(notGallery.exitCode, 2);
     EXPECT_NE(notGallery.output.find("no gallery here"), std::string::npos) << notGallery.output;
 
+    // A part with no scene of the batch is an empty gallery, still a part.
+    RunResult empty = runCaustica(base + " --shard 5/5 --out " + shellArg(tmp.path / "part-5-of-5"));
+    EXPECT_EQ(empty.exitCode, 0) << empty.output;
+    EXPECT_TRUE(manifest(tmp.path / "part-5-of-5").at("entries").empty());
+    EXPECT_EQ(manifest(tmp.path / "part-5-of-5").at("batch").size(), 4u);
+
     // --shard is checked.
     for (const char* bad : {"0/2", "3/2", "1/0", "2", "a/b", "1/2/3"}) {
         RunResult r = runCaustica(base + " --shard " + bad + " --out " + shellArg(tmp.path / "bad"));

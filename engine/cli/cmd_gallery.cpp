@@ -383,6 +383,12 @@ int runBatch(const GalleryCliOptions& options) {
         removeFiles(out, e);
         if (!options.quiet) fmt::print("gallery: removed {} (no longer in the batch)\n", name);
     }
+    try {
+        saveGallery(out, manifest);  // also when this part of the batch holds no scene
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "caustica gallery: error: {}\n", e.what());
+        return kExitFailure;
+    }
 
     const std::size_t failures =
         std::size_t(std::count_if(manifest.entries.begin(), manifest.entries.end(), [](const Entry& e) { return !e.ok; }));
@@ -450,9 +456,9 @@ int runMerge(const GalleryCliOptions& options) {
     const fs::path out = options.out;
     Manifest merged;
     merged.batch.assign(batch.begin(), batch.end());
+    merged.program = parts.front().program;
     for (const Manifest& m : parts)
-        if (merged.program.empty()) merged.program = m.program;
-        else if (m.program != merged.program)
+        if (m.program != merged.program)
             fmt::print(stderr, "caustica gallery: warning: the parts were rendered by different programs ({} and {})\n",
                        merged.program, m.program);
     try {
@@ -487,8 +493,7 @@ int runMerge(const GalleryCliOptions& options) {
 }
 
 int runGallery(const GalleryCliOptions& options) {
-    const int code = options.merge.empty() ? runBatch(options) : runMerge(options);
-    return code;
+    return options.merge.empty() ? runBatch(options) : runMerge(options);
 }
 
 const RegisterCommand registerGallery(35, [](CLI::App& app) -> std::function<int()> {
