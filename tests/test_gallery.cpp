@@ -610,3 +610,16 @@ TEST(GallerySlurm, TwoShardsOnALocalClusterMergeIntoOnePage) {
     EXPECT_NE(slurp(out / "slurm" / "part-2.log").find("[1/1] beta"), std::string::npos);
     EXPECT_NE(slurp(out / "slurm" / "merge.log").find("merged 2 parts"), std::string::npos);
 }
+
+TEST(Gallery, LinksToAnOddlyNamedSceneAreUrlEncoded) {
+    TempDir tmp("names");
+    const fs::path scenes = tmp.path / "scenes", out = tmp.path / "out";
+    fs::create_directories(scenes);
+    write(scenes / "sky #1?.scene", tinyScene("Odd name.", kRed));
+    RunResult run = runCaustica("gallery " + shellArg(scenes) + " --out " + shellArg(out) + " --slices 8");
+    ASSERT_EQ(run.exitCode, 0) << run.output;
+    EXPECT_TRUE(fs::is_regular_file(out / "images" / "sky #1?.png"));
+    const std::string html = card(out, "sky #1?");
+    EXPECT_NE(html.find("href=\"images/sky%20%231%3F.png\""), std::string::npos) << html;
+    EXPECT_NE(html.find("src=\"thumbs/sky%20%231%3F.png\""), std::string::npos) << html;
+}

@@ -1,6 +1,7 @@
 #include "gallery.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -204,13 +205,24 @@ details { font-size: 12px; }
 details pre { white-space: pre-wrap; word-break: break-all; background: #f7f7f5; padding: 4px; margin: 4px 0 0 0; }
 )";
 
+// A relative path as a URL: every byte but unreserved ones and '/' percent-encoded (scene names
+// may hold spaces, '#' or '?').
+std::string urlPath(std::string_view path) {
+    std::string out;
+    for (unsigned char c : path) {
+        if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~' || c == '/') out += char(c);
+        else out += fmt::format("%{:02X}", c);
+    }
+    return out;
+}
+
 std::string milliseconds(double ms) { return ms < 0.0 ? std::string("n/a") : fmt::format("{:.1f} ms", ms); }
 
 std::string card(const Entry& e) {
     std::string html = fmt::format("<div class=\"card{}\" id=\"scene-{}\">\n", e.ok ? "" : " failed", escapeHtml(e.name));
     if (e.ok)
-        html += fmt::format("<a href=\"{}\"><img src=\"{}\" alt=\"{}\"></a>\n", escapeHtml(e.image),
-                            escapeHtml(e.thumbnail), escapeHtml(e.name));
+        html += fmt::format("<a href=\"{}\"><img src=\"{}\" alt=\"{}\"></a>\n", urlPath(e.image),
+                            urlPath(e.thumbnail), escapeHtml(e.name));
     else
         html += "<div class=\"noimage\">failed</div>\n";
     html += fmt::format("<h2>{}</h2>\n<p class=\"file\">{}</p>\n", escapeHtml(e.title),
@@ -225,7 +237,7 @@ std::string card(const Entry& e) {
         html += fmt::format("<tr><td>rendered</td><td>{}</td></tr>\n", escapeHtml(e.renderedAt));
         html += "</table>\n";
         html += fmt::format("<p class=\"links\"><a href=\"{}\">PNG</a> &middot; <a href=\"{}\">EXR</a></p>\n",
-                            escapeHtml(e.image), escapeHtml(e.exr));
+                            urlPath(e.image), urlPath(e.exr));
     } else {
         html += fmt::format("<pre class=\"error\">{}</pre>\n", escapeHtml(e.error));
     }
