@@ -471,8 +471,10 @@ public:
         ::gethostname(host, sizeof host - 1);
         std::string name = host;
         name = name.substr(0, name.find('.'));
-        const int ctldPort = freePort(), dPort = freePort();
-        if (name.empty() || ctldPort < 0 || dPort < 0) return "no host name or free port";
+        const int ctldPort = freePort();
+        int dPort = freePort();
+        for (int i = 0; i < 10 && dPort == ctldPort; ++i) dPort = freePort();
+        if (name.empty() || ctldPort < 0 || dPort < 0 || dPort == ctldPort) return "no host name or free ports";
 
         const fs::path munge = dir_ / "munge", state = dir_ / "state", spool = dir_ / "spool";
         for (const fs::path& d : {munge, state, spool}) fs::create_directories(d);
