@@ -277,6 +277,50 @@ std::string timeText(const Entry& e) {
                        e.wallMs);
 }
 
+// What a render depends on besides the scene's text: the program and the options.
+std::string renderSettings(const GalleryCliOptions& options, const std::string& program) {
+    std::string settings = fmt::format("{}\nwidth={} height={} slices={} thumbnail={} device={}\n", program,
+                                       options.width ? std::to_string(*options.width) : "",
+                                       options.height ? std::to_string(*options.height) : "",
+                                       options.slices ? std::to_string(*options.slices) : "", options.thumbnailWidth,
+                                       options.device);
+    for (const std::string& s : options.sets) settings += "set " + s + "\n";
+    return settings;
+}
+
+// One scene of the batch: its earlier entry when that is up to date, else rendered now (or failed).
+Entry galleryEntry(const GalleryCliOptions& options, const fs::path& out, const Item& item, const std::string& settings,
+                   const Entry* old, Device& device, const std::string& prefix, int& rendered, int& skipped) {
+    Entry e;
+    e.name = item.name;
+    e.file = item.path;
+    std::string error;
+    const bool readable = readSceneFile(item.path, e.text, error);
+    e.title = gallery::sceneTitle(e.text, item.name);
+    e.hash = contentHash(settings + e.text);
+    if (!readable) {
+        fmt::print(stderr, "caustica gallery: error: {}\n", error);
+        return failed(std::move(e), kExitInvalid, error);
+    }
+    if (!options.force && old && old->ok && old->hash == e.hash && filesPresent(out, *old)) {
+        ++skipped;
+        if (!options.quiet) fmt::print("{}: up to date, skipped\n", prefix);
+        Entry kept = *old;
+        kept.file = item.path;
+        return kept;
+    }
+    if (!options.quiet) {
+        fmt::print("{}: rendering {}\n", prefix, item.path);
+        std::fflush(stdout);
+    }
+    e = renderEntry(options, out, std::move(e), device, prefix);
+    if (e.ok) {
+        ++rendered;
+        if (!options.quiet) fmt::print("{}: {}x{}, {} slices, {}\n", prefix, e.width, e.height, e.slices, timeText(e));
+    }
+    return e;
+}
+
 int runBatch(const GalleryCliOptions& options) {
     std::optional<Shard> shard;
     if (!options.shard.empty()) {
@@ -317,13 +361,7 @@ int runBatch(const GalleryCliOptions& options) {
     for (std::size_t i = 0; i < batch->size(); ++i)
         if (!shard || shard->holds(i)) mine.push_back(&(*batch)[i]);
 
-    // What a render depends on besides the scene's text: the program and the options.
-    std::string settings = fmt::format("{}\nwidth={} height={} slices={} thumbnail={} device={}\n", manifest.program,
-                                       options.width ? std::to_string(*options.width) : "",
-                                       options.height ? std::to_string(*options.height) : "",
-                                       options.slices ? std::to_string(*options.slices) : "", options.thumbnailWidth,
-                                       options.device);
-    for (const std::string& s : options.sets) settings += "set " + s + "\n";
+    const std::string settings = renderSettings(options, manifest.program);
 
     if (!options.quiet) {
         fmt::print("gallery: {} scene{}", mine.size(), mine.size() == 1 ? "" : "s");
@@ -338,35 +376,9 @@ int runBatch(const GalleryCliOptions& options) {
     for (std::size_t i = 0; i < mine.size(); ++i) {
         const Item& item = *mine[i];
         const std::string prefix = fmt::format("[{}/{}] {}", i + 1, mine.size(), item.name);
-        Entry e;
-        e.name = item.name;
-        e.file = item.path;
-        std::string error;
-        const bool readable = readSceneFile(item.path, e.text, error);
-        e.title = gallery::sceneTitle(e.text, item.name);
-        e.hash = contentHash(settings + e.text);
         const auto old = before.find(item.name);
-        if (!readable) {
-            fmt::print(stderr, "caustica gallery: error: {}\n", error);
-            e = failed(std::move(e), kExitInvalid, error);
-        } else if (!options.force && old != before.end() && old->second.ok && old->second.hash == e.hash &&
-                   filesPresent(out, old->second)) {
-            e = old->second;
-            e.file = item.path;
-            ++skipped;
-            if (!options.quiet) fmt::print("{}: up to date, skipped\n", prefix);
-        } else {
-            if (!options.quiet) {
-                fmt::print("{}: rendering {}\n", prefix, item.path);
-                std::fflush(stdout);
-            }
-            e = renderEntry(options, out, std::move(e), device, prefix);
-            if (e.ok) {
-                ++rendered;
-                if (!options.quiet)
-                    fmt::print("{}: {}x{}, {} slices, {}\n", prefix, e.width, e.height, e.slices, timeText(e));
-            }
-        }
+        Entry e = galleryEntry(options, out, item, settings, old == before.end() ? nullptr : &old->second, device,
+                               prefix, rendered, skipped);
         if (!e.ok && !options.quiet) fmt::print("{}: failed: {}\n", prefix, firstError(e.error));
         std::fflush(stdout);
         manifest.entries.push_back(std::move(e));
