@@ -625,3 +625,24 @@ TEST(Gallery, LinksToAnOddlyNamedSceneAreUrlEncoded) {
     EXPECT_NE(html.find("href=\"images/sky%20%231%3F.png\""), std::string::npos) << html;
     EXPECT_NE(html.find("src=\"thumbs/sky%20%231%3F.png\""), std::string::npos) << html;
 }
+
+TEST(Gallery, OverridesApplyToEveryScene) {
+    TempDir tmp("overrides");
+    const fs::path scenes = tmp.path / "scenes", out = tmp.path / "out";
+    fs::create_directories(scenes);
+    writeScenes(scenes, false);
+    // An override the scenes have no place for fails each of them, with the argument in the error.
+    RunResult bad = runCaustica("gallery " + shellArg(scenes) + " --out " + shellArg(out) + " --set material.glass.ior=1.3");
+    EXPECT_EQ(bad.exitCode, 2) << bad.output;
+    EXPECT_EQ(entries(out), (std::map<std::string, bool>{{"alpha", false}, {"beta", false}, {"gamma", false}}));
+    EXPECT_NE(card(out, "beta").find("--set material.glass.ior=1.3"), std::string::npos) << card(out, "beta");
+    // A valid one applies: the sky of every scene turned grey.
+    RunResult good = runCaustica("gallery " + shellArg(scenes) + " --out " + shellArg(out) +
+                                 " --slices 8 --set environment.radiance=0.4,0.4,0.4");
+    EXPECT_EQ(good.exitCode, 0) << good.output;
+    for (const char* name : {"alpha", "beta", "gamma"}) {
+        const auto m = mean(caustica::readImage((out / "images" / (std::string(name) + ".exr")).string()));
+        EXPECT_NEAR(m[0], m[1], 0.05) << name;
+        EXPECT_NEAR(m[1], m[2], 0.05) << name;
+    }
+}

@@ -1,5 +1,5 @@
 // `caustica gallery [SCENES or DIRS...] [--out DIR] [--width W --height H --slices N]
-//  [--set key=value]... [--shard I/N] [--thumbnail W] [--force] [--device D] [--validate] [--quiet]`
+//  [--set PATH=VALUE]... [--shard I/N] [--thumbnail W] [--force] [--device D] [--validate] [--quiet]`
 // and `caustica gallery --merge DIR... --out DIR`: renders a batch of scenes (default: every
 // samples/*.scene) into DIR: images/NAME.png and .exr, thumbs/NAME.png, the manifest
 // gallery.json and the page index.html. A scene whose text, settings and program are those of its
@@ -187,7 +187,8 @@ Entry renderEntry(const GalleryCliOptions& options, const fs::path& out, Entry e
                   const std::string& prefix) {
     std::string errors;
     std::optional<Scene> loaded =
-        loadSceneWithOverrides("gallery", e.file, options.width, options.height, options.slices, options.sets, &errors);
+        loadSceneWithOverrides("gallery", e.file, options.width, options.height, options.slices, options.sets,
+                               nullptr, &errors);
     if (!loaded) return failed(std::move(e), kExitInvalid, errors);
     const Scene& scene = *loaded;
     e.width = scene.render.width;
@@ -523,7 +524,8 @@ const RegisterCommand registerGallery(35, [](CLI::App& app) -> std::function<int
     sub->add_option("--height", options->height, "Image height in pixels (overrides the scenes)");
     sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scenes)");
     sub->add_option("--set", options->sets,
-                    "Override a render setting, key=value (width, height, slices, filter, light_scale, max_gain)")
+                    "Override any scene value, PATH=VALUE, as for `caustica render` (docs/scene-language.md, "
+                    "\"Overrides\")")
         ->take_all();
     sub->add_option("--shard", options->shard,
                     "Render part I of N of the batch (I from 1 to N): the scenes whose position, sorted by name "
