@@ -607,7 +607,7 @@ TEST(GallerySlurm, TwoShardsOnALocalClusterMergeIntoOnePage) {
     EXPECT_EQ(cards(out), (std::vector<std::string>{"alpha", "beta", "gamma"}));
     for (const char* name : {"alpha", "beta", "gamma"})
         EXPECT_TRUE(fs::is_regular_file(out / "thumbs" / (std::string(name) + ".png"))) << name;
-    // Both array tasks ran as jobs of the cluster.
+    // Both jobs of the array ran on the cluster.
     EXPECT_NE(slurp(out / "slurm" / "part-1.log").find("[1/2] alpha"), std::string::npos);
     EXPECT_NE(slurp(out / "slurm" / "part-2.log").find("[1/1] beta"), std::string::npos);
     EXPECT_NE(slurp(out / "slurm" / "merge.log").find("merged 2 parts"), std::string::npos);
