@@ -220,6 +220,16 @@ TEST(Gallery, RendersSkipsUpToDateScenesAndListsFailures) {
     EXPECT_EQ(fifth.exitCode, 0) << fifth.output;
     EXPECT_EQ(cards(out), (std::vector<std::string>{"alpha", "beta", "gamma"}));
     EXPECT_FALSE(fs::exists(out / "images" / "broken.png"));
+
+    // A batch of one scene into the full gallery: the others leave the page, not the disk, and the
+    // whole batch brings their cards back.
+    RunResult sixth = runCaustica("gallery " + shellArg(scenes / "alpha.scene") + " --out " + shellArg(out) + " --slices 8");
+    EXPECT_EQ(sixth.exitCode, 0) << sixth.output;
+    EXPECT_EQ(cards(out), (std::vector<std::string>{"alpha"}));
+    EXPECT_TRUE(fs::exists(out / "images" / "beta.png")) << sixth.output;
+    RunResult seventh = runCaustica("gallery " + shellArg(scenes) + " --out " + shellArg(out) + " --slices 8");
+    EXPECT_EQ(seventh.exitCode, 0) << seventh.output;
+    EXPECT_EQ(cards(out), (std::vector<std::string>{"alpha", "beta", "gamma"}));
 }
 
 TEST(Gallery, DeviceFailureIsListedAndExitsOne) {

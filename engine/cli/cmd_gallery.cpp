@@ -391,10 +391,16 @@ int runBatch(const GalleryCliOptions& options) {
             return kExitFailure;
         }
     }
-    // Entries of an earlier batch that this one no longer holds leave the gallery, with their files.
+    // Entries of an earlier batch that this one no longer holds leave the page. Their files go
+    // only where the scene file itself is gone: a batch of one scene into a full gallery must not
+    // delete the other renders.
     for (const auto& [name, e] : before) {
-        removeFiles(out, e);
-        if (!options.quiet) fmt::print("gallery: removed {} (no longer in the batch)\n", name);
+        std::error_code ec;
+        const bool sceneGone = !e.file.empty() && !fs::exists(e.file, ec) && !ec;
+        if (sceneGone) removeFiles(out, e);
+        if (options.quiet) continue;
+        if (sceneGone) fmt::print("gallery: removed {} (its scene file {} is gone)\n", name, e.file);
+        else fmt::print("gallery: {} left the page (not in this batch); its images stay in {}\n", name, out.string());
     }
     try {
         saveGallery(out, manifest);  // also when this part of the batch holds no scene
