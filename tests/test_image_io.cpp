@@ -329,3 +329,95 @@ TEST_F(ImageIoTest, EightBitGrayIsLinearised) {
     EXPECT_FLOAT_EQ(image.at(1, 0)[1], 1.0f);
     EXPECT_FLOAT_EQ(image.at(1, 0)[3], 1.0f);
 }
+
+namespace caustica {
+void PrintTo(const ImageFormat& format, std::ostream* out) { *out << format.extension; }
+}  // namespace caustica
+
+namespace {
+class WritableFormat : public ImageIoTest, public ::testing::WithParamInterface<caustica::ImageFormat> {};
+}  // namespace
+
+// Every extension writeImage lists is written and read back: the size, the colour (linear within
+// float rounding, 8-bit within quantisation, JPEG within its loss on a smooth image) and alpha
+// where the format has it.
+TEST_P(WritableFormat, IsWrittenAndReadBack) {
+    const caustica::ImageFormat format = GetParam();
+    constexpr int kWidth = 64, kHeight = 32;
+    const ImageRGBA image = gradient(kWidth, kHeight);
+    const fs::path path = dir / (std::string("image") + format.extension);
+    writeImage(path.string(), image);
+    EXPECT_TRUE(tempFiles(dir).empty());
+    const ImageRGBA back = readImage(path.string());
+    ASSERT_EQ(back.width, kWidth);
+    ASSERT_EQ(back.height, kHeight);
+    const bool jpeg = std::string(format.extension).find("jp") != std::string::npos;
+    const float tolerance = format.linear ? 1e-2f : jpeg ? 0.15f : 0.5f / 255.0f * 2.28f;
+    int wrong = 0;
+    double mean[3] = {0.0, 0.0, 0.0};  // of the differences
+    for (int y = 0; y < kHeight; ++y)
+        for (int x = 0; x < kWidth; ++x) {
+            for (int c = 0; c < 3; ++c) mean[c] += double(back.at(x, y)[c] - image.at(x, y)[c]) / (kWidth * kHeight);
+            for (int c = 0; c < 3; ++c)
+                if (std::abs(back.at(x, y)[c] - image.at(x, y)[c]) > tolerance && wrong++ < 5)
+                    ADD_FAILURE() << x << "," << y << " channel " << c << ": " << back.at(x, y)[c] << " for "
+                                  << image.at(x, y)[c];
+            const float alpha = format.channels == 4 ? image.at(x, y)[3] : 1.0f;
+            if (std::abs(back.at(x, y)[3] - alpha) > 1.0f / 255.0f && wrong++ < 5)
+                ADD_FAILURE() << x << "," << y << " alpha " << back.at(x, y)[3] << " for " << alpha;
+        }
+    EXPECT_EQ(wrong, 0);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], 0.0, jpeg ? 0.01 : tolerance) << "channel " << c;
+}
+
+INSTANTIATE_TEST_SUITE_P(ImageIoTest, WritableFormat, ::testing::ValuesIn(caustica::writableImageFormats()),
+                         [](const ::testing::TestParamInfo<caustica::ImageFormat>& info) {
+                             return std::string(info.param.extension + 1);
+                         });
+
+// PFM keeps linear floats beyond [0, 1] exactly, top row first as every image here is.
+TEST_F(ImageIoTest, PfmKeepsLinearFloats) {
+    ImageRGBA image(3, 2);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) image.pixels[i] = float(i) * 0.37f - 1.0f;
+    image.at(2, 1)[1] = 12345.678f;
+    const std::string path = (dir / "linear.pfm").string();
+    writeImage(path, image);
+    const ImageRGBA back = readImage(path);
+    ASSERT_EQ(back.width, 3);
+    ASSERT_EQ(back.height, 2);
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 3; ++x)
+            for (int c = 0; c < 3; ++c) EXPECT_EQ(back.at(x, y)[c], image.at(x, y)[c]) << x << "," << y << "," << c;
+}
+
+// A write that fails says which file the caller asked for, never the temporary file.
+TEST_F(ImageIoTest, FailedWriteNamesTheTargetNotTheTemporaryFile) {
+    for (const caustica::ImageFormat& format : caustica::writableImageFormats()) {
+        const std::string path = std::string("/proc/caustica-image-io-test") + format.extension;
+        try {
+            writeImage(path, gradient(4, 4));
+            ADD_FAILURE() << path << " was written";
+        } catch (const ImageIoError& e) {
+            const std::string message = e.what();
+            EXPECT_EQ(message.rfind("cannot write " + path + ": ", 0), 0u) << message;
+            EXPECT_EQ(message.find(".tmp-"), std::string::npos) << message;
+        }
+    }
+}
+
+TEST_F(ImageIoTest, UnknownExtensionSaysWhichWork) {
+    const std::string path = (dir / "image.Webp2").string();
+    try {
+        writeImage(path, gradient(4, 4));
+        FAIL() << "writeImage did not throw";
+    } catch (const ImageIoError& e) {
+        const std::string message = e.what();
+        EXPECT_EQ(message, "cannot write " + path + ": unknown image format '.Webp2', not one of " +
+                               caustica::describeWritableImageFormats());
+        for (const caustica::ImageFormat& format : caustica::writableImageFormats())
+            EXPECT_NE(message.find(format.extension), std::string::npos) << format.extension;
+    }
+    EXPECT_THROW(caustica::checkImageExtension(path), ImageIoError);
+    EXPECT_NO_THROW(caustica::checkImageExtension((dir / "image.PNG").string()));
+    EXPECT_TRUE(tempFiles(dir).empty());
+}

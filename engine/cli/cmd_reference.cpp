@@ -117,6 +117,13 @@ int runReference(const ReferenceCliOptions& options) {
     std::string output = options.output;
     if (output.empty())
         output = "out/" + (scene.name.empty() ? std::string("scene") : scene.name) + "-reference.exr";
+    try {
+        checkImageExtension(output);  // before the render, not after it
+        if (!options.coverage.empty()) checkImageExtension(options.coverage);
+    } catch (const ImageIoError& e) {
+        fmt::print(stderr, "caustica reference: error: {}\n", e.what());
+        return kExitInvalid;
+    }
 
     int openCode = kExitOk;
     std::unique_ptr<vk::Context> context = openContext("reference", options.device, options.validate, options.quiet, openCode);
@@ -176,7 +183,8 @@ const RegisterCommand registerReference(40, [](CLI::App& app) -> std::function<i
         "reference", "Render the physically based reference of a scene (path and light tracing; slow, converging)");
     sub->add_option("scene", options->scene, "Scene file")->required();
     sub->add_option("-o,--output", options->output,
-                    "Image to write: .exr keeps linear floats, .png is 8-bit sRGB (default out/<scene>-reference.exr)");
+                    "Image to write, by its extension: " + describeWritableImageFormats() +
+                        " (default out/<scene>-reference.exr)");
     sub->add_option("--coverage", options->coverage,
                     "Also write the pixels the reference covers (the fraction of samples its estimators "
                     "cover completely; a mask for `caustica compare --mask`)");

@@ -1,8 +1,8 @@
 // `caustica render SCENE [-o FILE] [--width W --height H --slices N] [--set key=value]...
 //  [--device D] [--validate] [--quiet]`: renders a scene file with the GPU plane sweep and writes
-// the image (EXR: linear floats; PNG and others: 8-bit sRGB). Exit codes: 0 rendered; 2 the scene,
-// an option or the requested size is invalid for this device; 1 the device or the file failed, or
-// validation (--validate, CAUSTICA_VALIDATE=1) reported anything.
+// the image (EXR, HDR, PFM: linear floats; PNG and the others: 8-bit sRGB). Exit codes: 0 rendered;
+// 2 the scene, an option, the output's extension or the requested size is invalid for this device;
+// 1 the device or the file failed, or validation (--validate, CAUSTICA_VALIDATE=1) reported anything.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -84,6 +84,12 @@ int runRender(const RenderCliOptions& options) {
 
     std::string output = options.output;
     if (output.empty()) output = "out/" + (scene.name.empty() ? std::string("render") : scene.name) + ".png";
+    try {
+        checkImageExtension(output);  // before the render, not after it
+    } catch (const ImageIoError& e) {
+        fmt::print(stderr, "caustica render: error: {}\n", e.what());
+        return kExitInvalid;
+    }
 
     int openCode = kExitOk;
     std::unique_ptr<vk::Context> context = openContext("render", options.device, options.validate, options.quiet, openCode);
@@ -142,7 +148,8 @@ const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int(
     CLI::App* sub = app.add_subcommand("render", "Render a scene file with the GPU plane sweep");
     sub->add_option("scene", options->scene, "Scene file")->required();
     sub->add_option("-o,--output", options->output,
-                    "Image to write: .exr keeps linear floats, .png is 8-bit sRGB (default out/<scene>.png)");
+                    "Image to write, by its extension: " + describeWritableImageFormats() +
+                        " (default out/<scene>.png)");
     sub->add_option("--width", options->width, "Image width in pixels (overrides the scene)");
     sub->add_option("--height", options->height, "Image height in pixels (overrides the scene)");
     sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");

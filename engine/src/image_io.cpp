@@ -1,11 +1,13 @@
 // Image files through OpenImageIO.
 //
-// Writing: .exr (and .hdr) keep the linear floats (32-bit float, RGBA). Every other format is
-// written as 8 bits per channel: each linear colour value is scaled by an exposure of 1, clamped to
-// [0, 1] (NaN becomes 0) and encoded with the sRGB transfer function; alpha is clamped and stored
-// linearly, unassociated. JPEG, which has no alpha, gets RGB only. The bytes go to
-// `<dir>/.<stem>.tmp-<pid>.<ext>` first and are renamed onto the target, so the final name only
-// ever holds a complete image.
+// Writing, by the extensions of writableImageFormats(): .exr, .hdr and .pfm keep the linear floats
+// (32-bit float; RGBA in EXR, RGB in the others, which have no alpha; PFM is written here, as
+// OpenImageIO writes no float PFM). The others are written as 8 bits per channel: each linear
+// colour value is scaled by an exposure of 1, clamped to [0, 1] (NaN becomes 0) and encoded with
+// the sRGB transfer function; alpha is clamped and stored linearly, unassociated. JPEG and PPM,
+// which have no alpha, get RGB only. The bytes go to `<dir>/.<stem>.tmp-<pid>.<ext>` first and are
+// renamed onto the target, so the final name only ever holds a complete image; errors name the
+// target, never the temporary file.
 //
 // Reading: any format OpenImageIO reads, as float RGBA. Integer-typed files (8 and 16 bits) are
 // taken as sRGB-encoded unless the file itself declares a linear colour space, and are linearised
@@ -13,12 +15,17 @@
 #include <caustica/image.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <system_error>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -36,7 +43,11 @@ std::string lowerExtension(const fs::path& path) {
     return ext;
 }
 
-bool isFloatFormat(const std::string& ext) { return ext == ".exr" || ext == ".hdr"; }
+const ImageFormat* formatOf(const std::string& ext) {
+    for (const ImageFormat& f : writableImageFormats())
+        if (ext == f.extension) return &f;
+    return nullptr;
+}
 
 // The sRGB transfer function (IEC 61966-2-1), linear [0, 1] -> encoded [0, 1].
 float srgbEncode(float linear) {
@@ -62,6 +73,33 @@ std::string oiioMessage(const std::string& message) {
     return message.empty() ? std::string("unknown OpenImageIO error") : message;
 }
 
+// OpenImageIO's message about the temporary file, told of the target instead.
+std::string oiioMessage(std::string message, const fs::path& temp, const std::string& target) {
+    message = oiioMessage(message);
+    const std::string name = temp.string();
+    for (std::size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + target.size()))
+        message.replace(at, name.size(), target);
+    return message;
+}
+
+// PFM: "PF", the size, the scale whose sign gives the byte order (negative: little-endian), then
+// the RGB floats in the machine's order, rows from the bottom up.
+bool writePfm(const fs::path& path, const ImageRGBA& image) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    if (!out) return false;
+    out << "PF\n"
+        << image.width << " " << image.height << "\n"
+        << (std::endian::native == std::endian::little ? "-1.0" : "1.0") << "\n";
+    std::vector<float> row(std::size_t(image.width) * 3);
+    for (int y = image.height - 1; y >= 0; --y) {
+        for (int x = 0; x < image.width; ++x)
+            for (int c = 0; c < 3; ++c) row[std::size_t(x) * 3 + std::size_t(c)] = image.at(x, y)[c];
+        out.write(reinterpret_cast<const char*>(row.data()), std::streamsize(row.size() * sizeof(float)));
+    }
+    out.close();
+    return bool(out);
+}
+
 // Removes the temporary file unless released; every early exit of writeImage passes through it.
 struct TempFileGuard {
     fs::path path;
@@ -75,6 +113,34 @@ struct TempFileGuard {
 
 }  // namespace
 
+const std::vector<ImageFormat>& writableImageFormats() {
+    static const std::vector<ImageFormat> formats = {
+        {".exr", true, 4},  {".hdr", true, 3},  {".pfm", true, 3},  {".png", false, 4},
+        {".tif", false, 4}, {".tiff", false, 4}, {".jpg", false, 3}, {".jpeg", false, 3},
+        {".bmp", false, 4}, {".tga", false, 4}, {".ppm", false, 3},
+    };
+    return formats;
+}
+
+std::string describeWritableImageFormats() {
+    std::string linear, srgb;
+    for (const ImageFormat& f : writableImageFormats()) {
+        std::string& list = f.linear ? linear : srgb;
+        list += (list.empty() ? "" : ", ") + std::string(f.extension);
+    }
+    return fmt::format("{} (linear floats); {} (8-bit sRGB)", linear, srgb);
+}
+
+void checkImageExtension(const std::string& path) {
+    const fs::path target(path);
+    if (target.extension().empty())
+        throw ImageIoError(fmt::format("cannot write {}: no extension to choose a format from: {}", path,
+                                       describeWritableImageFormats()));
+    if (!formatOf(lowerExtension(target)))
+        throw ImageIoError(fmt::format("cannot write {}: unknown image format '{}', not one of {}", path,
+                                       target.extension().string(), describeWritableImageFormats()));
+}
+
 void writeImage(const std::string& path, const ImageRGBA& image) {
     if (image.width <= 0 || image.height <= 0 ||
         image.pixels.size() != std::size_t(image.width) * std::size_t(image.height) * 4) {
@@ -83,8 +149,9 @@ void writeImage(const std::string& path, const ImageRGBA& image) {
     }
     const fs::path target(path);
     if (target.filename().empty()) throw ImageIoError(fmt::format("cannot write {}: no file name", path));
+    checkImageExtension(path);
     const std::string ext = lowerExtension(target);
-    if (ext.empty()) throw ImageIoError(fmt::format("cannot write {}: no extension to choose a format", path));
+    const ImageFormat* format = formatOf(ext);
 
     const fs::path dir = target.parent_path();
     if (!dir.empty()) {
@@ -99,19 +166,43 @@ void writeImage(const std::string& path, const ImageRGBA& image) {
         dir / fmt::format(".{}.tmp-{}{}", target.stem().string(), static_cast<long>(::getpid()),
                           target.extension().string());
 
+    // The temporary file is made here first, so that a directory that takes no files is told with
+    // the system's reason.
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) {
+        const std::string reason = std::strerror(errno);
+        throw ImageIoError(fmt::format("cannot write {}: cannot create a file in {}: {}", path,
+                                       dir.empty() ? std::string(".") : dir.string(), reason));
+    }
+    ::close(fd);
+    TempFileGuard guard{temp};
+    auto moveIntoPlace = [&] {
+        std::error_code ec;
+        fs::rename(temp, target, ec);
+        if (ec)
+            throw ImageIoError(fmt::format("cannot write {}: cannot rename temporary file: {}", path, ec.message()));
+        guard.armed = false;
+    };
+    if (ext == ".pfm") {
+        errno = 0;
+        if (!writePfm(temp, image))
+            throw ImageIoError(fmt::format("cannot write {}: {}", path, errno ? std::strerror(errno) : "write failed"));
+        moveIntoPlace();
+        return;
+    }
+
     auto out = OIIO::ImageOutput::create(temp.string());
-    if (!out) throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(OIIO::geterror())));
+    if (!out) throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(OIIO::geterror(), temp, path)));
 
     const std::size_t count = std::size_t(image.width) * std::size_t(image.height);
     bool ok = false;
-    TempFileGuard guard{temp};
-    if (isFloatFormat(ext)) {
-        const int channels = ext == ".hdr" ? 3 : 4;  // Radiance HDR has no alpha
+    const int channels = format->channels;
+    if (format->linear) {
         OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
         if (channels == 4) spec.alpha_channel = 3;
         spec.attribute("oiio:ColorSpace", "Linear");
         if (!out->open(temp.string(), spec)) {
-            throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror())));
+            throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror(), temp, path)));
         }
         if (channels == 4) {
             ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data());
@@ -119,7 +210,6 @@ void writeImage(const std::string& path, const ImageRGBA& image) {
             ok = out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data(), 4 * sizeof(float));
         }
     } else {
-        const int channels = (ext == ".jpg" || ext == ".jpeg") ? 3 : 4;
         std::vector<std::uint8_t> bytes(count * channels);
         for (std::size_t i = 0; i < count; ++i) {
             const float* p = &image.pixels[i * 4];
@@ -132,22 +222,19 @@ void writeImage(const std::string& path, const ImageRGBA& image) {
         spec.attribute("oiio:UnassociatedAlpha", 1);  // store alpha as given, without premultiplying
         if (ext == ".jpg" || ext == ".jpeg") spec.attribute("Compression", "jpeg:95");
         if (!out->open(temp.string(), spec)) {
-            throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror())));
+            throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror(), temp, path)));
         }
         ok = out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
     }
     if (!ok) {
-        std::string message = oiioMessage(out->geterror());
+        std::string message = oiioMessage(out->geterror(), temp, path);
         out->close();
         throw ImageIoError(fmt::format("cannot write {}: {}", path, message));
     }
-    if (!out->close()) throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror())));
+    if (!out->close())
+        throw ImageIoError(fmt::format("cannot write {}: {}", path, oiioMessage(out->geterror(), temp, path)));
     out.reset();
-
-    std::error_code ec;
-    fs::rename(temp, target, ec);
-    if (ec) throw ImageIoError(fmt::format("cannot write {}: cannot rename temporary file: {}", path, ec.message()));
-    guard.armed = false;
+    moveIntoPlace();
 }
 
 ImageRGBA readImage(const std::string& path) {

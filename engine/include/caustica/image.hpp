@@ -24,10 +24,25 @@ public:
     using std::runtime_error::runtime_error;
 };
 
-// Writes by extension: .exr keeps linear floats; .png (and .jpg/.tif) is tone-mapped to 8-bit sRGB.
-// The file is written to a temporary name beside the target and renamed, so an interrupted write
-// never leaves a truncated image under the final name. Throws ImageIoError.
+// A file format writeImage writes: its extension (lower case, with the dot; matched in any case),
+// whether it keeps linear floats (else 8-bit sRGB) and how many channels it stores (3: no alpha).
+struct ImageFormat {
+    const char* extension;
+    bool linear;
+    int channels;
+};
+const std::vector<ImageFormat>& writableImageFormats();
+// ".exr, .hdr, .pfm (linear floats); .png, ... (8-bit sRGB)", for help texts and errors.
+std::string describeWritableImageFormats();
+
+// Writes by extension, one of writableImageFormats(): .exr, .hdr and .pfm keep linear floats; .png,
+// .jpg, .tif and the others are tone-mapped to 8-bit sRGB. The file is written to a temporary name
+// beside the target and renamed, so an interrupted write never leaves a truncated image under the
+// final name. Throws ImageIoError naming `path` (an unknown extension: with the extensions that work).
 void writeImage(const std::string& path, const ImageRGBA& image);
+// The check of `path`'s extension that writeImage makes first, for a program to make before it
+// renders: throws ImageIoError when writeImage would not know the format.
+void checkImageExtension(const std::string& path);
 
 // Reads any format OpenImageIO knows into linear RGBA floats (sRGB 8-bit files are linearised).
 ImageRGBA readImage(const std::string& path);
