@@ -90,4 +90,12 @@ void applyOverride(Scene& scene, const std::string& assignment) {
     applyOverride(scene, assignment.substr(0, eq), assignment.substr(eq + 1));
 }
 
+void applyOptionOverride(Scene& scene, const std::string& option, const std::string& key, int value) {
+    const std::string spelling = std::to_string(value);
+    RenderSettings r = scene.render;
+    std::string problem = detail::applyRenderValue(r, key, double(value), spelling);
+    if (!problem.empty()) throw std::invalid_argument(fmt::format("{} {}: {}", option, spelling, problem));
+    scene.render = r;
+}
+
 }  // namespace caustica

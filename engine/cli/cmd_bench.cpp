@@ -61,6 +61,9 @@ std::vector<Size> parseSizes(const std::string& text) {
         if (!(one >> s.width >> x >> s.height) || (x != 'x' && x != 'X') || s.width <= 0 || s.height <= 0 ||
             !one.eof())
             throw std::invalid_argument(fmt::format("--sizes: '{}' is not WIDTHxHEIGHT", item));
+        if (s.width > kMaxImageSize || s.height > kMaxImageSize)
+            throw std::invalid_argument(
+                fmt::format("--sizes: '{}': width and height must be at most {}", item, kMaxImageSize));
         sizes.push_back(s);
     }
     if (sizes.empty()) throw std::invalid_argument("--sizes: no size given");
@@ -137,8 +140,8 @@ std::optional<std::vector<Size>> chooseSizes(const BenchCliOptions& options) {
     }
 }
 
-// Loads every scene (printing its diagnostics) with --set and the slices of --slices or --quick;
-// returns false when one is invalid.
+// Loads every scene (printing its diagnostics) with the slices of --slices or --quick, then --set
+// (as render and view apply them: --set has the last word); returns false when one is invalid.
 bool loadScenes(const BenchCliOptions& options, const std::vector<std::string>& files, std::vector<Scene>& scenes) {
     for (const auto& file : files) {
         LoadResult loaded = loadSceneFile(file);
@@ -146,9 +149,9 @@ bool loadScenes(const BenchCliOptions& options, const std::vector<std::string>& 
         if (!loaded.ok()) return false;
         Scene scene = std::move(*loaded.scene);
         try {
-            for (const auto& s : options.sets) applyOverride(scene, s);
-            if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
+            if (options.slices) applyOptionOverride(scene, "--slices", "slices", *options.slices);
             else if (options.quick) applyOverride(scene, "slices", std::to_string(std::min(scene.render.slices, 64)));
+            for (const auto& s : options.sets) applyOverride(scene, s);
         } catch (const std::invalid_argument& e) {
             fmt::print(stderr, "caustica bench: error: {}\n", e.what());
             return false;

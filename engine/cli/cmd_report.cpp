@@ -449,8 +449,9 @@ std::optional<std::vector<Size>> sizesFromWidthHeight(const ReportCliOptions& op
         return std::nullopt;
     }
     const int w = *options.width, h = *options.height;
-    if (w <= 0 || h <= 0) {
-        fmt::print(stderr, "caustica report: error: the size must be positive\n");
+    if (w <= 0 || h <= 0 || w > kMaxImageSize || h > kMaxImageSize) {
+        fmt::print(stderr, "caustica report: error: --width {} --height {}: each must be from 1 to {}\n", w, h,
+                   kMaxImageSize);
         return std::nullopt;
     }
     std::vector<Size> sizes = {{w, h}};
@@ -465,6 +466,11 @@ std::optional<std::vector<Size>> parseSizes(const std::vector<std::string>& text
         const auto size = parseSize(s);
         if (!size) {
             fmt::print(stderr, "caustica report: error: size '{}' is not WxH\n", s);
+            return std::nullopt;
+        }
+        if (size->width > kMaxImageSize || size->height > kMaxImageSize) {
+            fmt::print(stderr, "caustica report: error: size '{}': width and height must be at most {}\n", s,
+                       kMaxImageSize);
             return std::nullopt;
         }
         sizes.push_back(*size);
@@ -499,7 +505,10 @@ std::optional<Settings> chooseSettings(const ReportCliOptions& options) {
     if (!options.slices.empty()) settings.slices = options.slices;
     if (!options.spp.empty()) settings.spp = options.spp;
     for (int v : settings.slices)
-        if (v <= 0) return fmt::print(stderr, "caustica report: error: slices must be positive\n"), std::nullopt;
+        if (v <= 0 || v > kMaxSlices)
+            return fmt::print(stderr, "caustica report: error: --slices {}: slices must be from 1 to {}\n", v,
+                              kMaxSlices),
+                   std::nullopt;
     for (int v : settings.spp)
         if (v <= 0) return fmt::print(stderr, "caustica report: error: spp must be positive\n"), std::nullopt;
     orderSettings(settings);
@@ -810,12 +819,17 @@ const RegisterCommand registerReport(50, [](CLI::App& app) -> std::function<int(
     sub->add_flag("--quick", options->quick, "Tiny sizes and few settings (48x36 and 24x18, slices 8,16,32, spp 4,16,64)");
     sub->add_option("--width", options->width, "Largest image width (with --height; also half and quarter sizes)");
     sub->add_option("--height", options->height, "Largest image height");
-    sub->add_option("--sizes", options->sizes, "Sizes, WxH,... (default 320x240,160x120,80x60)")->delimiter(',');
+    // The lists take one comma-separated word each, so that scenes after them stay scenes.
+    sub->add_option("--sizes", options->sizes, "Sizes, WxH,... (default 320x240,160x120,80x60)")
+        ->delimiter(',')
+        ->allow_extra_args(false);
     sub->add_option("--slices", options->slices, "Slice counts of the sweep (default 32,64,128,256,512,1024)")
-        ->delimiter(',');
+        ->delimiter(',')
+        ->allow_extra_args(false);
     sub->add_option("--spp", options->spp,
                     "Reference sample counts; the highest is the converged image (default 4,16,64,256,1024)")
-        ->delimiter(',');
+        ->delimiter(',')
+        ->allow_extra_args(false);
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
     sub->add_flag("--validate", options->validate,
                   "Run with the Vulkan validation layer; any message fails the command (also CAUSTICA_VALIDATE=1)");

@@ -594,7 +594,15 @@ int runView(const ViewCliOptions& options) {
         loadSceneWithOverrides("view", options.scene, std::nullopt, std::nullopt, options.slices, options.sets);
     if (!scene) return kExitInvalid;
     if (options.width < 16 || options.height < 16 || options.width > kMaxImageSize || options.height > kMaxImageSize) {
-        fmt::print(stderr, "caustica view: error: the window size must be within 16..{}\n", kMaxImageSize);
+        fmt::print(stderr, "caustica view: error: --width {} --height {}: the window size must be within 16..{}\n",
+                   options.width, options.height, kMaxImageSize);
+        return kExitInvalid;
+    }
+    try {  // before the frames, not after them
+        for (const std::string* shot : {&options.screenshot, &options.windowScreenshot})
+            if (!shot->empty()) checkImageExtension(*shot);
+    } catch (const ImageIoError& e) {
+        fmt::print(stderr, "caustica view: error: {}\n", e.what());
         return kExitInvalid;
     }
     ViewState state(*scene);

@@ -19,9 +19,9 @@ std::optional<Scene> loadSceneWithOverrides(const std::string& command, const st
     if (!loaded.ok()) return std::nullopt;
     Scene scene = std::move(*loaded.scene);
     try {
-        if (width) applyOverride(scene, "width", std::to_string(*width));
-        if (height) applyOverride(scene, "height", std::to_string(*height));
-        if (slices) applyOverride(scene, "slices", std::to_string(*slices));
+        if (width) applyOptionOverride(scene, "--width", "width", *width);
+        if (height) applyOptionOverride(scene, "--height", "height", *height);
+        if (slices) applyOptionOverride(scene, "--slices", "slices", *slices);
         for (const auto& s : sets) applyOverride(scene, s);
     } catch (const std::invalid_argument& e) {
         fmt::print(stderr, "caustica {}: error: {}\n", command, e.what());

@@ -17,4 +17,9 @@ void applyOverride(Scene& scene, const std::string& key, const std::string& valu
 // "key=value" form.
 void applyOverride(Scene& scene, const std::string& assignment);
 
+// A render setting given by a command-line option of its own (`--width 0`): checked as applyOverride
+// checks it, but the std::invalid_argument names the option as the user typed it
+// ("--width 0: 'width' must be a whole number from 1 to 8192, got 0").
+void applyOptionOverride(Scene& scene, const std::string& option, const std::string& key, int value);
+
 }  // namespace caustica
