@@ -2,8 +2,35 @@
 #include <algorithm>
 #include <exception>
 #include <iostream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <caustica/dsl/diagnostics.hpp>
 
 #include "command.hpp"
+
+namespace {
+
+// The first argument when it is meant as a subcommand but names none (CLI11 would only say that a
+// subcommand is required): the error, with the nearest subcommand when one is close. Empty otherwise.
+std::string unknownCommand(CLI::App& app, int argc, char** argv) {
+    if (argc < 2 || argv[1][0] == '-') return {};
+    const std::string word = argv[1];
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+        if (sub->check_name(word)) return {};
+        names.push_back(sub->get_name());
+    }
+    const std::string nearest = caustica::closestWord(word, names);
+    if (!nearest.empty())
+        return fmt::format("caustica: error: unknown command '{}': did you mean '{}'?", word, nearest);
+    return fmt::format("caustica: error: unknown command '{}' (commands: {})", word, fmt::join(names, ", "));
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
     using namespace caustica::cli;
@@ -16,6 +43,10 @@ int main(int argc, char** argv) {
     std::vector<std::function<int()>> runs;
     for (auto& entry : registry) runs.push_back(entry.setup(app));
 
+    if (const std::string unknown = unknownCommand(app, argc, argv); !unknown.empty()) {
+        std::cerr << unknown << "\n";
+        return kExitInvalid;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
