@@ -133,3 +133,14 @@ TEST(Lexer, GarbageNeverCrashes) {
     TokenList t = tokenize(garbage, "g.scene");
     EXPECT_EQ(t.tokens.back().kind, TokenKind::End);
 }
+
+TEST(Lexer, SignedInfinityOrNanIsAWordToo) {
+    // Not a malformed number: the validator says where a number must be finite.
+    TokenList t = tokenize("-inf +NaN -infinity -1", "t.scene");
+    EXPECT_TRUE(t.diagnostics.empty());
+    ASSERT_EQ(t.tokens.size(), 5u);
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(t.tokens[i].kind, TokenKind::Word) << t.tokens[i].text;
+    EXPECT_EQ(t.tokens[0].text, "-inf");
+    EXPECT_EQ(t.tokens[3].kind, TokenKind::Number);
+    EXPECT_TRUE(spellsNonFinite("Inf") && spellsNonFinite("-nan") && !spellsNonFinite("info") && !spellsNonFinite("-"));
+}

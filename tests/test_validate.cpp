@@ -424,3 +424,20 @@ TEST(Validate, ObjectWithoutNameIsNamedPlainly) {
               (Lines{"t.scene:2:1: warning: material 'm' is not used", "t.scene:3:1: error: 'object' needs a name",
                      "t.scene:3:1: error: object is missing 'material'", "t.scene:3:1: error: object has no shape"}));
 }
+
+TEST(Validate, NonFiniteNumbersAreErrorsWhereWritten) {
+    EXPECT_EQ(diagnostics(object("sphere { center 0 nan 0 radius 1 }")),
+              Lines{"t.scene:3:41: error: 'center' takes finite numbers only, got nan"});
+    EXPECT_EQ(diagnostics(object("sphere { center 0 0 0 radius -inf }")),
+              Lines{"t.scene:3:52: error: 'radius' takes finite numbers only, got -inf"});
+    EXPECT_EQ(diagnostics(object("sphere { center 0 0 0 radius Infinity }")),
+              Lines{"t.scene:3:52: error: 'radius' takes finite numbers only, got Infinity"});
+    EXPECT_EQ(diagnostics(object("sphere { center 0 0 0 radius 1 perturb NaN sphere { center 0 0 0 radius 1 } }")),
+              Lines{"t.scene:3:62: error: 'perturb' factor must be a finite number, got NaN"});
+    EXPECT_EQ(diagnostics("render { width +inf }\n" + object(kSphere)),
+              Lines{"t.scene:1:16: error: 'width' takes finite numbers only, got +inf"});
+    // A name may still be spelt so.
+    EXPECT_EQ(diagnostics("light { direction 0 -1 -1 irradiance 1 1 1 }\nmaterial nan { }\nobject inf { material nan " +
+                          kSphere + " }\n"),
+              Lines{});
+}

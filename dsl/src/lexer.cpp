@@ -18,6 +18,14 @@ const char* tokenKindName(TokenKind kind) {
     return "token";
 }
 
+bool spellsNonFinite(std::string_view spelling) {
+    if (!spelling.empty() && (spelling.front() == '+' || spelling.front() == '-')) spelling.remove_prefix(1);
+    std::string lower(spelling);
+    for (char& c : lower)
+        if (c >= 'A' && c <= 'Z') c = char(c - 'A' + 'a');
+    return lower == "nan" || lower == "inf" || lower == "infinity";
+}
+
 namespace {
 
 // Length of the UTF-8 sequence starting at s[i], or 0 when it is not valid UTF-8.
@@ -158,6 +166,8 @@ private:
         if (!good) {
             if (digits == 0 && (spelling == "-" || spelling == "+" || spelling == "."))
                 error(out, loc, fmt::format("unexpected character '{}'", spelling));
+            else if (spellsNonFinite(spelling))  // -inf: a word as nan and inf are, for the validator to place
+                out.tokens.push_back({TokenKind::Word, spelling, 0.0, loc});
             else
                 error(out, loc, fmt::format("malformed number '{}'", shorten(spelling)));
             return;

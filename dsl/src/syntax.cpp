@@ -67,9 +67,11 @@ private:
             const Token& name = next();
             item.args.push_back({true, 0.0, name.text, name.loc});
         }
-        while (peek().kind == TokenKind::Number) {
+        // A word spelling nan or inf stands where a number would: kept as a word, so that the
+        // validator reports it against its keyword rather than as a keyword of its own.
+        while (peek().kind == TokenKind::Number || (peek().kind == TokenKind::Word && spellsNonFinite(peek().text))) {
             const Token& n = next();
-            item.args.push_back({false, n.number, n.text, n.loc});
+            item.args.push_back({n.kind == TokenKind::Word, n.number, n.text, n.loc});
         }
         if (item.keyword == "perturb") {
             if (peek().kind == TokenKind::Word) {

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "caustica/dsl/format.hpp"
+#include "caustica/dsl/lexer.hpp"
 #include "caustica/dsl/overrides.hpp"
 #include "caustica/dsl/parser.hpp"
 #include "caustica/dsl/quadrics.hpp"
@@ -69,7 +70,9 @@ public:
         int n = static_cast<int>(item.args.size());
         for (auto& a : item.args) {
             if (a.isWord) {
-                sink_.error(a.loc, fmt::format("'{}' takes numbers, got the name '{}'", item.keyword, a.text));
+                sink_.error(a.loc, spellsNonFinite(a.text)
+                                       ? fmt::format("'{}' takes finite numbers only, got {}", item.keyword, a.text)
+                                       : fmt::format("'{}' takes numbers, got the name '{}'", item.keyword, a.text));
                 bad_.insert(item.keyword);
                 return true;
             }
@@ -726,7 +729,11 @@ private:
             Perturbation pert;
             pert.loc = pi->loc;
             bool pok = true;
-            if (pi->args.size() != 1 || pi->args[0].isWord) {
+            if (pi->args.size() == 1 && pi->args[0].isWord && spellsNonFinite(pi->args[0].text)) {
+                sink_.error(pi->args[0].loc,
+                            fmt::format("'perturb' factor must be a finite number, got {}", pi->args[0].text));
+                pok = false;
+            } else if (pi->args.size() != 1 || pi->args[0].isWord) {
                 sink_.error(pi->loc, fmt::format("'perturb' takes 1 number (the form factor) before its shape, got {}",
                                                  pi->args.size()));
                 pok = false;

@@ -33,9 +33,15 @@ struct TextProblem {
 std::optional<TextProblem> checkText(std::string_view text, const std::string& filename);
 
 // Words are [A-Za-z_][A-Za-z0-9_-]*; numbers are decimal with an optional sign, fraction and
-// exponent; `#` starts a comment that runs to the end of the line. Columns count characters.
+// exponent; `#` starts a comment that runs to the end of the line. Columns count characters. A
+// signed nan or inf (-inf) is a word too, as the unsigned ones are: the parser keeps such words
+// where numbers go and the validator says that numbers must be finite.
 TokenList tokenize(std::string_view text, const std::string& filename);
 
 const char* tokenKindName(TokenKind kind);
+
+// Whether `spelling` names a number that is not finite (nan, inf, infinity in any case, with an
+// optional sign): the language has no such numbers, and says so where one is written.
+bool spellsNonFinite(std::string_view spelling);
 
 }  // namespace caustica
