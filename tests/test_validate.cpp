@@ -441,3 +441,52 @@ TEST(Validate, NonFiniteNumbersAreErrorsWhereWritten) {
                           kSphere + " }\n"),
               Lines{});
 }
+
+namespace {
+
+// Line 1: bounds from -1 to 1; line 4: the object (column 1).
+Lines outsideDiagnostics(const std::string& body) {
+    return diagnostics("bounds { min -1 -1 -1 max 1 1 1 }\n" + object(body));
+}
+const Lines kOutside = {"t.scene:4:1: warning: object 'o' lies entirely outside the scene's bounds (min -1 -1 -1 max "
+                        "1 1 1): it is not drawn"};
+
+}  // namespace
+
+TEST(Validate, ObjectOutsideTheBoundsIsAWarning) {
+    EXPECT_EQ(outsideDiagnostics("sphere { center 5 0 0 radius 1 }"), kOutside);
+    EXPECT_EQ(outsideDiagnostics("sphere { center 0 0 0 radius 0.5 } translate 0 3 0"), kOutside);
+    EXPECT_EQ(outsideDiagnostics("plane { point 0 -2 0 normal 0 1 0 }"), kOutside);  // inside: y < -2
+    EXPECT_EQ(outsideDiagnostics("union { sphere { center 5 0 0 radius 1 } sphere { center -5 0 0 radius 1 } }"),
+              kOutside);
+    EXPECT_EQ(outsideDiagnostics("intersect { sphere { center 0 0 0 radius 0.5 } plane { point 0 -2 0 normal 0 1 0 } }"),
+              kOutside);
+    EXPECT_EQ(outsideDiagnostics("intersect { cylinder { center 5 0 0 axis 0 1 0 radius 1 } sphere { center 5 0 0 "
+                                 "radius 2 } }"),
+              kOutside);
+    EXPECT_EQ(outsideDiagnostics("subtract { sphere { center 0 4 0 radius 1 } sphere { center 0 0 0 radius 1 } }"),
+              kOutside);
+    EXPECT_EQ(outsideDiagnostics("intersect { sphere { center 0.5 0 0 radius 1 } sphere { center 3 0 0 radius 1 } }"),
+              kOutside);
+    // A warning only: the scene is still valid.
+    EXPECT_TRUE(parseSceneText("bounds { min -1 -1 -1 max 1 1 1 }\n" + object("sphere { center 5 0 0 radius 1 }"),
+                               "t.scene")
+                    .ok());
+    // Without a bounds statement, the default bounds.
+    EXPECT_EQ(diagnostics(object("sphere { center 0 9 0 radius 1 }")),
+              Lines{"t.scene:3:1: warning: object 'o' lies entirely outside the scene's bounds (not given, so min -2 "
+                    "-2 -2 max 2 2 2): it is not drawn"});
+}
+
+TEST(Validate, ObjectReachingIntoTheBoundsIsNotWarnedOf) {
+    for (const char* body : {"sphere { center 0 0 0 radius 1 }", "sphere { center 1.5 0 0 radius 1 }",
+                             "sphere { center 2 0 0 radius 1 }",  // touching counts as inside
+                             "sphere { center 3 0 0 radius 0.5 perturb 1 sphere { center 1 0 0 radius 0.5 } }",
+                             "plane { point 0 -0.5 0 normal 0 1 0 }", "plane { point 0 -2 0 normal 0 -1 0 }",
+                             "cylinder { center 5 0 0 axis 0 1 0 radius 1 }",  // unbounded: not judged
+                             "union { sphere { center 5 0 0 radius 1 } sphere { center 0 0 0 radius 1 } }",
+                             "subtract { sphere { center 0 0 0 radius 1 } sphere { center 5 0 0 radius 1 } }",
+                             // empty, but for a reason of its own
+                             "intersect { sphere { center -0.5 0 0 radius 0.4 } sphere { center 0.5 0 0 radius 0.4 } }"})
+        EXPECT_EQ(outsideDiagnostics(body), Lines{}) << body;
+}

@@ -152,6 +152,7 @@ public:
             else unknown(item, kTopKeywords, "at the top level");
         }
         checkLights();
+        if (!sink_.hasErrors()) warnOutsideBounds();
         for (std::size_t i = 0; i < scene_.materials.size(); ++i) {
             if (!materialUsed_[i])
                 sink_.warning(scene_.materials[i].loc,
@@ -162,6 +163,83 @@ public:
     }
 
 private:
+    // ---- objects the bounds leave out ------------------------------------------------------------
+
+    // Where a tree's inside can be: a box when its shapes bound it, and whether it misses the
+    // scene's bounds altogether (the sweep then never meets it).
+    struct Reach {
+        bool bounded = false;
+        glm::dvec3 min{0.0}, max{0.0};
+        bool outside = false;
+    };
+
+    bool missesBounds(const glm::dvec3& lo, const glm::dvec3& hi) const {
+        const Bounds& b = scene_.bounds;
+        for (int i = 0; i < 3; ++i)
+            if (lo[i] > hi[i]) return false;  // empty for reasons of its own, not the bounds'
+        for (int i = 0; i < 3; ++i)
+            if (hi[i] < b.min[i] || lo[i] > b.max[i]) return true;
+        return false;
+    }
+
+    // A half-space (a plane: F linear) whose inside holds no corner of the bounds misses them.
+    bool halfSpaceMissesBounds(const Shape& shape) const {
+        if (!shape.perturbations.empty()) return false;
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r)
+                if (shape.q.m[c][r] != 0.0) return false;
+        const Bounds& b = scene_.bounds;
+        for (int i = 0; i < 8; ++i) {
+            const glm::dvec4 x((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y,
+                               (i & 4) ? b.max.z : b.min.z, 1.0);
+            if (glm::dot(x, shape.q.m * x) >= 0.0) return false;
+        }
+        return true;
+    }
+
+    Reach reach(const Node& n) const {
+        Reach r;
+        if (n.op == NodeOp::Shape) {
+            r.bounded = n.shape.bounded;
+            r.min = n.shape.boxMin;
+            r.max = n.shape.boxMax;
+            r.outside = r.bounded ? missesBounds(r.min, r.max) : halfSpaceMissesBounds(n.shape);
+            return r;
+        }
+        if (n.children.empty()) return r;
+        r = reach(n.children[0]);
+        if (n.op == NodeOp::Subtract) return r;  // what is cut away only takes from the first part
+        for (std::size_t i = 1; i < n.children.size(); ++i) {
+            const Reach c = reach(n.children[i]);
+            if (n.op == NodeOp::Union) {
+                r.outside = r.outside && c.outside;
+                if (r.bounded && c.bounded) r.min = glm::min(r.min, c.min), r.max = glm::max(r.max, c.max);
+                r.bounded = r.bounded && c.bounded;
+            } else {  // intersect
+                r.outside = r.outside || c.outside;
+                if (r.bounded && c.bounded) r.min = glm::max(r.min, c.min), r.max = glm::min(r.max, c.max);
+                else if (c.bounded) r.min = c.min, r.max = c.max;
+                r.bounded = r.bounded || c.bounded;
+            }
+        }
+        if (n.op == NodeOp::Intersect && r.bounded && missesBounds(r.min, r.max)) r.outside = true;
+        return r;
+    }
+
+    // A warning, not an error: the scene still renders, only without the object.
+    void warnOutsideBounds() {
+        const Bounds& b = scene_.bounds;
+        const std::string bounds =
+            fmt::format("{}min {:g} {:g} {:g} max {:g} {:g} {:g}", b.given ? "" : "not given, so ", b.min.x, b.min.y,
+                        b.min.z, b.max.x, b.max.y, b.max.z);
+        for (const Object& o : scene_.objects) {
+            if (!reach(o.root).outside) continue;
+            sink_.warning(o.loc, fmt::format("object '{}' lies entirely outside the scene's bounds ({}): it is not "
+                                             "drawn",
+                                             o.name, bounds));
+        }
+    }
+
     // ---- helpers -------------------------------------------------------------------------------
 
     void unknown(const SyntaxItem& item, const std::vector<std::string>& known, const std::string& context) {
