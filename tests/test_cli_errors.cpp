@@ -3,6 +3,7 @@
 // limits caught as option errors, output files named as asked, and the formats that can be written.
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <string>
 
 #include <unistd.h>
@@ -45,6 +46,8 @@ struct OptionCase {
     const char* key;
     const char* value;
 };
+
+void PrintTo(const OptionCase& c, std::ostream* out) { *out << c.command << " " << c.option << " " << c.value; }
 
 class CliOptionName : public ::testing::TestWithParam<OptionCase> {};
 
