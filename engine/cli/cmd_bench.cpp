@@ -62,6 +62,9 @@ std::vector<Size> parseSizes(const std::string& text) {
         if (!(one >> s.width >> x >> s.height) || (x != 'x' && x != 'X') || s.width <= 0 || s.height <= 0 ||
             !one.eof())
             throw std::invalid_argument(fmt::format("--sizes: '{}' is not WIDTHxHEIGHT", item));
+        if (s.width > kMaxImageSize || s.height > kMaxImageSize)
+            throw std::invalid_argument(
+                fmt::format("--sizes: '{}': width and height must be at most {}", item, kMaxImageSize));
         sizes.push_back(s);
     }
     if (sizes.empty()) throw std::invalid_argument("--sizes: no size given");
@@ -125,16 +128,15 @@ std::optional<std::vector<Size>> chooseSizes(const BenchCliOptions& options) {
     }
 }
 
-// Loads every scene (printing its diagnostics) with --set and the slices of --slices or --quick;
-// returns false when one is invalid.
+// Loads every scene (printing its diagnostics) with --slices, then --set (as render and view apply
+// them: --set has the last word), then --quick's cap; returns false when one is invalid.
 bool loadScenes(const BenchCliOptions& options, const std::vector<std::string>& files, std::vector<Scene>& scenes) {
     for (const auto& file : files) {
-        std::optional<Scene> loaded = loadSceneWithOverrides("bench", file, std::nullopt, std::nullopt, std::nullopt, options.sets);
+        std::optional<Scene> loaded = loadSceneWithOverrides("bench", file, std::nullopt, std::nullopt, options.slices, options.sets);
         if (!loaded) return false;
         Scene scene = std::move(*loaded);
         try {
-            if (options.slices) applyOverride(scene, "slices", std::to_string(*options.slices));
-            else if (options.quick) applyOverride(scene, "slices", std::to_string(std::min(scene.render.slices, 64)));
+            if (!options.slices && options.quick) applyOverride(scene, "slices", std::to_string(std::min(scene.render.slices, 64)));
         } catch (const std::invalid_argument& e) {
             fmt::print(stderr, "caustica bench: error: {}\n", e.what());
             return false;
