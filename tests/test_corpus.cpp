@@ -77,6 +77,25 @@ TEST_P(CorpusSample, SamplesAreValidScenes) {
     EXPECT_TRUE(r.ok()) << path;
 }
 
+// The gallery titles each sample by its first comment line; the lines after it say what to look at.
+TEST_P(CorpusSample, SamplesOpenWithATitleAndADescription) {
+    const fs::path path = GetParam();
+    const std::string text = readBytes(path);
+    const std::size_t end1 = text.find('\n');
+    ASSERT_NE(end1, std::string::npos) << path;
+    const std::string title = text.substr(0, end1);
+    const std::size_t end2 = text.find('\n', end1 + 1);
+    const std::string second = text.substr(end1 + 1, end2 == std::string::npos ? std::string::npos : end2 - end1 - 1);
+    EXPECT_EQ(title.rfind("# ", 0), 0u) << path << ": the first line is not a '# ' comment: " << title;
+    EXPECT_GT(title.size(), 20u) << path << ": no title: " << title;
+    EXPECT_EQ(title.back(), '.') << path << ": the title is not a sentence: " << title;
+    EXPECT_EQ(second.rfind("# ", 0), 0u) << path << ": no description after the title: " << second;
+}
+
+TEST(CorpusContents, TheGalleryHasSixteenSamplesOrMore) {
+    EXPECT_GE(caustica::test::sceneFiles((fs::path(CAUSTICA_SOURCE_DIR) / "samples").string()).size(), 16u);
+}
+
 INSTANTIATE_TEST_SUITE_P(CorpusContents, CorpusSample,
                          ::testing::ValuesIn(caustica::test::sceneFiles((fs::path(CAUSTICA_SOURCE_DIR) / "samples").string())),
                          caustica::test::sceneFileName);
