@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include <caustica/dsl/parser.hpp>
 #include <caustica/dsl/quadrics.hpp>
@@ -122,6 +123,21 @@ TEST(Quadrics, DoubleCone) {
     EXPECT_GT(evaluate(s.q, {0, -1, 0}), 0.0);  // both nappes are inside
     EXPECT_NEAR(evaluate(s.q, {1, 1, 0}), 0.0, 1e-12);
     EXPECT_LT(evaluate(s.q, {1, 0, 0}), 0.0);
+}
+
+TEST(Quadrics, ConeAngleIsTheHalfAngle) {
+    // A narrow cone (half-angle 20 degrees): a point 19 degrees off the axis is inside, one 21
+    // degrees off is outside, and the surface lies at 20 degrees, on both nappes.
+    Shape s = shapeOf("cone { apex 0 0 0 axis 0 1 0 angle 20 }");
+    auto at = [](double degrees, double r) {
+        const double a = degrees * std::numbers::pi / 180.0;
+        return glm::dvec3(r * std::sin(a), r * std::cos(a), 0.0);
+    };
+    EXPECT_GT(evaluate(s.q, at(19.0, 1.0)), 0.0);
+    EXPECT_LT(evaluate(s.q, at(21.0, 1.0)), 0.0);
+    EXPECT_NEAR(evaluate(s.q, at(20.0, 2.0)), 0.0, 1e-12);
+    EXPECT_NEAR(evaluate(s.q, -at(20.0, 2.0)), 0.0, 1e-12);
+    EXPECT_LT(evaluate(s.q, at(70.0, 1.0)), 0.0);
 }
 
 TEST(Quadrics, Paraboloid) {

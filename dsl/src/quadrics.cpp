@@ -51,8 +51,9 @@ Quadric cylinder(const glm::dvec3& center, const glm::dvec3& axis, double radius
 
 Quadric cone(const glm::dvec3& apex, const glm::dvec3& axis, double angleDeg) {
     glm::dvec3 u = glm::normalize(axis);
-    double s = std::sin(angleDeg * glm::pi<double>() / 180.0);
-    return centered(outer(u) - kIdentity * (s * s), glm::dvec3(0.0), 0.0, apex);
+    // Inside where the angle to the axis is below the half-angle: cos² of it above cos²θ.
+    double c = std::cos(angleDeg * glm::pi<double>() / 180.0);
+    return centered(outer(u) - kIdentity * (c * c), glm::dvec3(0.0), 0.0, apex);
 }
 
 Quadric paraboloid(const glm::dvec3& vertex, const glm::dvec3& axis, double focal) {
