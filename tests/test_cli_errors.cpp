@@ -59,9 +59,9 @@ TEST_P(CliOptionName, ErrorNamesTheOptionAsTyped) {
     const RunResult r =
         runCaustica(std::string(c.command) + " " + quoted(tinyScene()) + " " + c.option + " " + c.value);
     EXPECT_EQ(r.exitCode, 2) << r.output;
-    EXPECT_TRUE(contains(r.output, std::string("caustica ") + c.command + ": error: " + c.option + " " + c.value +
-                                       ": '" + c.key + "' must be a whole number from 1 to 8192, got " + c.value +
-                                       "\n"))
+    // Located as a --set argument is: at the option, as typed.
+    EXPECT_TRUE(contains(r.output, std::string(c.option) + " " + c.value + ": error: '" + c.key +
+                                       "' must be a whole number from 1 to 8192, got " + c.value + "\n"))
         << r.output;
     EXPECT_FALSE(contains(r.output, "--set")) << r.output;
 }
