@@ -2,10 +2,12 @@
 // smoke test that `caustica bench` writes its JSON (no timing is asserted).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <sys/wait.h>
 
@@ -158,4 +160,31 @@ TEST(BenchCli, QuickRunWritesJson) {
     EXPECT_EQ(j["results"][0]["mode"], "general");
     EXPECT_EQ(j["results"][1]["mode"], "specialized");
     EXPECT_TRUE(std::filesystem::file_size(csv) > 0);
+}
+
+// Without scenes, bench measures the paper's figures only (samples/fig*.scene), not the whole
+// gallery (which would take half an hour at its sizes on a CPU).
+TEST(BenchCli, DefaultsToThePapersFigures) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "caustica_bench_default_test";
+    std::filesystem::create_directories(dir);
+    const std::filesystem::path json = dir / "bench.json";
+    std::filesystem::remove(json);
+    const std::string command = std::string("cd '") + CAUSTICA_SOURCE_DIR + "' && '" + CAUSTICA_BINARY +
+                                "' bench --sizes 16x12 --slices 2 --runs 1 --warmup 0 --json '" + json.string() +
+                                "' > /dev/null 2>&1";
+    const int status = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+    std::ifstream in(json);
+    ASSERT_TRUE(in) << json;
+    const nlohmann::json j = nlohmann::json::parse(in);
+    std::vector<std::string> scenes;
+    for (const auto& r : j.at("results")) scenes.push_back(r.at("scene"));
+    std::vector<std::string> figures;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(CAUSTICA_SOURCE_DIR) / "samples"))
+        if (e.path().extension() == ".scene" && e.path().stem().string().starts_with("fig"))
+            figures.push_back(e.path().stem().string());
+    std::sort(scenes.begin(), scenes.end());
+    std::sort(figures.begin(), figures.end());
+    ASSERT_GE(figures.size(), 3u);
+    EXPECT_EQ(scenes, figures);
 }

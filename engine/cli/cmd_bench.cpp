@@ -1,6 +1,6 @@
 // `caustica bench [SCENES...] [--sizes WxH,...] [--slices N] [--runs N] [--warmup N] [--csv FILE]
 //  [--json FILE] [--compare-general] [--quick] [--set key=value]... [--device D]`: renders scenes
-// (default: every samples/*.scene) at the paper's sizes with the scenes' slices and prints, per
+// (default: the paper's figures, samples/fig*.scene) at the paper's sizes with the scenes' slices and prints, per
 // configuration, the GPU time of the light passes and of the view passes (timestamps around each
 // pass), their total and the wall time: median and range over the runs after warm-up. With
 // --compare-general the general pipelines (no specialization, no skipping) run beside the
@@ -349,9 +349,9 @@ int runBench(const BenchCliOptions& options) {
         fmt::print(stderr, "caustica bench: error: --runs must be at least 1 and --warmup at least 0\n");
         return kExitInvalid;
     }
-    const std::vector<std::string> files = options.scenes.empty() ? sampleScenes() : options.scenes;
+    const std::vector<std::string> files = options.scenes.empty() ? paperSampleScenes() : options.scenes;
     if (files.empty()) {
-        fmt::print(stderr, "caustica bench: error: no scenes given and no samples/*.scene found\n");
+        fmt::print(stderr, "caustica bench: error: no scenes given and no samples/fig*.scene found\n");
         return kExitInvalid;
     }
     std::vector<Scene> scenes;
@@ -389,7 +389,7 @@ int runBench(const BenchCliOptions& options) {
 const RegisterCommand registerBench(70, [](CLI::App& app) -> std::function<int()> {
     auto options = std::make_shared<BenchCliOptions>();
     CLI::App* sub = app.add_subcommand("bench", "Time the sweep's light and view passes on scenes at the paper's sizes");
-    sub->add_option("scenes", options->scenes, "Scene files (default: every samples/*.scene)");
+    sub->add_option("scenes", options->scenes, "Scene files (default: the paper's figures, samples/fig*.scene)");
     sub->add_option("--sizes", options->sizes, "Image sizes, WxH,... (default 640x480,800x600,1024x768)");
     sub->add_option("--slices", options->slices, "Planes of the sweep (default: each scene's own)");
     sub->add_option("--runs", options->runs, "Timed runs per configuration, after the warm-up")->capture_default_str();

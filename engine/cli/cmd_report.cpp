@@ -1,6 +1,6 @@
 // `caustica report [SCENES...] [--out DIR] [--quick] [--width W --height H] [--sizes LIST]
 //  [--slices LIST] [--spp LIST] [--device D] [--validate] [--quiet]`:
-// measures the plane sweep against the reference. For each scene (default samples/*.scene) the
+// measures the plane sweep against the reference. For each scene (default: the paper's figures, samples/fig*.scene) the
 // sweep runs over the grid of sizes x slices, the reference runs at the largest size at the
 // given sample counts, and each is compared with the converged reference of its size (the
 // highest spp, seed 1; cached in DIR/cache by scene content, size, spp and seed) over the pixels
@@ -508,9 +508,9 @@ struct Input {
     Scene scene;
 };
 
-// The scenes given, or else samples/*.scene (here or in the source tree), sorted.
+// The scenes given, or else the paper's figures, samples/fig*.scene (here or in the source tree), sorted.
 std::vector<std::string> scenePaths(const std::vector<std::string>& given) {
-    return given.empty() ? sampleScenes() : given;
+    return given.empty() ? paperSampleScenes() : given;
 }
 
 // Loads every scene (printing its diagnostics) with its name and content hash; returns kExitOk or
@@ -744,7 +744,7 @@ int runReport(const ReportCliOptions& options) {
     if (!settings) return kExitInvalid;
     const std::vector<std::string> paths = scenePaths(options.scenes);
     if (paths.empty()) {
-        fmt::print(stderr, "caustica report: error: no scenes given and no samples/*.scene found\n");
+        fmt::print(stderr, "caustica report: error: no scenes given and no samples/fig*.scene found\n");
         return kExitInvalid;
     }
     std::vector<Input> inputs;
@@ -791,7 +791,7 @@ const RegisterCommand registerReport(50, [](CLI::App& app) -> std::function<int(
     auto options = std::make_shared<ReportCliOptions>();
     CLI::App* sub = app.add_subcommand(
         "report", "Measure the sweep against the converged reference: CSV, error-time plots, images, summary");
-    sub->add_option("scenes", options->scenes, "Scene files (default samples/*.scene)");
+    sub->add_option("scenes", options->scenes, "Scene files (default: the paper's figures, samples/fig*.scene)");
     sub->add_option("--out", options->out, "Folder to write (the converged references are cached in DIR/cache)")
         ->capture_default_str();
     sub->add_flag("--quick", options->quick, "Tiny sizes and few settings (48x36 and 24x18, slices 8,16,32, spp 4,16,64)");

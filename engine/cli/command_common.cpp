@@ -55,6 +55,12 @@ std::vector<std::string> sampleScenes() {
     return found;
 }
 
+std::vector<std::string> paperSampleScenes() {
+    std::vector<std::string> found = sampleScenes();
+    std::erase_if(found, [](const std::string& p) { return !std::filesystem::path(p).filename().string().starts_with("fig"); });
+    return found;
+}
+
 std::string readFileBytes(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("cannot read " + path);

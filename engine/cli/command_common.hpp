@@ -31,6 +31,9 @@ std::optional<Scene> loadSceneWithOverrides(const std::string& command, const st
 
 // The sample scenes, samples/*.scene of the working directory or else of the source tree, sorted.
 std::vector<std::string> sampleScenes();
+// The paper's figures among them (samples/fig*.scene): what bench and report measure by default,
+// where the whole gallery would take half an hour or more.
+std::vector<std::string> paperSampleScenes();
 
 // A file's bytes; throws std::runtime_error("cannot read PATH").
 std::string readFileBytes(const std::string& path);
