@@ -151,10 +151,11 @@ TEST(BenchCli, QuickRunWritesJson) {
         EXPECT_GT(r.at("wall_ms").at("median").get<double>(), 0.0);
         EXPECT_TRUE(r.at("ratio").is_number());
         // The sweep's named sections, each with its dispatches (their sum is the render's).
-        ASSERT_EQ(r.at("sections").size(), 5u);
+        ASSERT_EQ(r.at("sections").size(), 7u);
         EXPECT_EQ(r["sections"][0].at("name"), "light start");
-        EXPECT_EQ(r["sections"][4].at("name"), "view finish");
-        EXPECT_EQ(r["sections"][4].at("dispatches"), 1);
+        EXPECT_EQ(r["sections"][2].at("name"), "light classify");
+        EXPECT_EQ(r["sections"][6].at("name"), "view finish");
+        EXPECT_EQ(r["sections"][6].at("dispatches"), 1);
         for (const auto& sec : r.at("sections")) EXPECT_TRUE(sec.at("ms").at("median").is_number()) << sec.at("name");
     }
     EXPECT_EQ(j["results"][0]["mode"], "general");

@@ -48,7 +48,7 @@ TEST_P(SweepSections, DispatchesAndTimesAddUpToTheRendersAndEachTransportHasItsS
     options.passTimings = true;
     const RenderResult r = renderer.render(smallSample(gather), options);
 
-    ASSERT_EQ(r.sections.size(), 5u);
+    ASSERT_EQ(r.sections.size(), 7u);
     const std::uint64_t dispatches = std::accumulate(r.sections.begin(), r.sections.end(), std::uint64_t(0),
                                                      [](std::uint64_t n, const PassTime& p) { return n + p.dispatches; });
     EXPECT_EQ(dispatches, r.dispatches);
@@ -59,9 +59,22 @@ TEST_P(SweepSections, DispatchesAndTimesAddUpToTheRendersAndEachTransportHasItsS
     EXPECT_EQ(sections.at("view finish").dispatches, 1u);
     EXPECT_EQ(sections.at("view answers").dispatches, std::uint64_t(steppedPlanes));  // one indirect answer per plane
     // Forward: per plane and light the classifier, three queues and the resolve; gather: one step.
-    const std::uint64_t perPlane = gather ? 1u : 5u;
-    EXPECT_LE(sections.at("light planes").dispatches, perPlane * std::uint64_t(steppedPlanes));
-    EXPECT_GT(sections.at("light planes").dispatches, (perPlane - 1) * std::uint64_t(steppedPlanes) / 2);
+    const std::uint64_t planes = std::uint64_t(steppedPlanes);
+    const std::uint64_t classify = sections.at("light classify").dispatches, steps = sections.at("light steps").dispatches,
+                        resolve = sections.at("light resolve").dispatches;
+    if (gather) {
+        EXPECT_EQ(classify, 0u);
+        EXPECT_EQ(resolve, 0u);
+        EXPECT_LE(steps, planes);
+        EXPECT_GT(steps, 0u);
+    } else {
+        EXPECT_LE(classify, planes);
+        EXPECT_GT(classify, 0u);
+        // An indirect dispatch per queue, light and plane, whether the queue holds rays or not.
+        EXPECT_EQ(steps, 3u * planes * smallSample(gather).lights.size());
+        EXPECT_LE(resolve, planes);
+        EXPECT_GT(resolve, 0u);
+    }
     EXPECT_EQ(r.lightLedger.empty(), gather);  // only the forward transport books what it drops
 
     if (!r.gpuTimeAvailable()) GTEST_SKIP() << "no timestamps on this queue";

@@ -259,7 +259,7 @@ TEST_F(ViewSessionTest, RefinesWhileStillAndLowersWhileMoving) {
     EXPECT_EQ(session.quality().mode, FrameMode::Refining);
     EXPECT_EQ(session.lastResult().planes, 8);
     // The frame's time, section by section, for the panel (where the queue has timestamps).
-    ASSERT_EQ(session.lastResult().sections.size(), 5u);
+    ASSERT_EQ(session.lastResult().sections.size(), 7u);
     if (session.lastResult().gpuTimeAvailable())
         for (const PassTime& section : session.lastResult().sections) EXPECT_GE(section.ms, 0.0) << section.name;
     ASSERT_TRUE(session.frame());

@@ -284,9 +284,10 @@ void printRow(const Row& row) {
                row.ratio && row.mode == "specialized" ? fmt::format(" | ratio general/specialized {:.2f}", *row.ratio)
                                                       : std::string());
     std::string sections;
-    for (const SectionRow& sec : row.sections)
-        sections += fmt::format("{}{} {} ({} dispatch{})", sections.empty() ? "" : " | ", sec.name, ms(sec.ms),
-                                sec.dispatches, sec.dispatches == 1 ? "" : "es");
+    for (const SectionRow& sec : row.sections)  // the transport's own sections (the JSON has them all)
+        if (sec.dispatches > 0)
+            sections += fmt::format("{}{} {} ({} dispatch{})", sections.empty() ? "" : " | ", sec.name, ms(sec.ms),
+                                    sec.dispatches, sec.dispatches == 1 ? "" : "es");
     if (!sections.empty()) fmt::print("  sections: {}\n", sections);
     if (row.probeRatio)
         fmt::print("  floor (--probe): {} ms, {:.1f} ns/pixel/plane; the sweep is {:.1f}x the floor\n", ms(row.probe),

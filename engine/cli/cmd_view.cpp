@@ -173,7 +173,7 @@ void statusSection(const ViewSession& session, const vk::Context& context, std::
     if (r.gpuTimeAvailable()) ImGui::Text("frame: %.1f ms GPU, %.1f ms wall", r.gpuMs, r.wallMs);
     else ImGui::Text("frame: %.1f ms wall (no GPU timestamps)", r.wallMs);
     for (const PassTime& section : r.sections)  // the sweep's named sections (RenderResult::sections)
-        if (section.ms >= 0.0)
+        if (section.ms >= 0.0 && section.dispatches > 0)
             ImGui::Text("  %s: %.1f ms, %llu dispatch%s", section.name.c_str(), section.ms,
                         static_cast<unsigned long long>(section.dispatches), section.dispatches == 1 ? "" : "es");
     ImGui::TextWrapped("%s", session.quality().status.c_str());

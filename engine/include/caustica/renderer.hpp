@@ -137,8 +137,8 @@ struct RenderResult {
     int firstPlane = 1, lastPlane = 0;  // the planes the light and view steps swept, inclusive
     double lightMs = -1.0;              // with RenderOptions::passTimings: GPU time of the light passes
     double viewMs = -1.0;               // ... and of the view passes (initialisation and finish included)
-    // The sweep's named sections (light start, view trace, light planes, view answers, view
-    // finish): GPU time with RenderOptions::passTimings (else -1) and dispatches, summed over planes.
+    // The sweep's named sections (light start, view trace, light classify, light steps, light
+    // resolve, view answers, view finish): GPU time with RenderOptions::passTimings (else -1) and dispatches, summed over planes.
     std::vector<PassTime> sections;
     std::string specialization;         // the specialization constants used ("" = general)
     std::uint64_t lightTexelsSwept = 0;   // light texels swept, summed over the stepped planes and lights

@@ -81,11 +81,13 @@ public:
     void recordPlane(PassRecorder& pass, const SweepSetup& s, std::size_t j) override {
         vk::Recorder& rec = pass.rec();
         const auto plane = std::uint32_t(j);
+        pass.begin(SweepSection::LightClassify);
         for (std::uint32_t l = 0; l < s.size.lights; ++l) {
             const LightPlan& lp = s.plan.lights[l];
             pass.texels(classify_, plane, l, lp.stepped[j], lp.swept[j], lp.sources[j], lp.resolved[j]);
         }
         rec.computeToIndirectAndCompute();  // the queues of plane j -> their steps
+        pass.begin(SweepSection::LightSteps);
         for (std::uint32_t l = 0; l < s.size.lights; ++l) {
             const LightPlan& lp = s.plan.lights[l];
             const gpu::SweepPush push{plane, l, 0, 0, lp.stepped[j].corners(), lp.swept[j].corners(),
@@ -96,6 +98,7 @@ public:
             }
         }
         rec.computeToCompute();  // flux splatted onto plane j -> its resolve
+        pass.begin(SweepSection::LightResolve);
         for (std::uint32_t l = 0; l < s.size.lights; ++l) {
             const TexelRect& resolved = s.plan.lights[l].resolved[j];
             pass.texels(resolve_, plane, l, resolved, resolved, resolved, resolved);
@@ -169,6 +172,7 @@ public:
     void recordStart(PassRecorder& pass, const SweepSetup& s) override { recordLightInit(pass, init_, s); }
 
     void recordPlane(PassRecorder& pass, const SweepSetup& s, std::size_t j) override {
+        pass.begin(SweepSection::LightSteps);
         for (std::uint32_t l = 0; l < s.size.lights; ++l) {
             const TexelRect& swept = s.plan.lights[l].swept[j];
             pass.texels(step_, std::uint32_t(j), l, swept, swept, swept, swept);

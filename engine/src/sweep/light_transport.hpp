@@ -44,7 +44,8 @@ public:
                                  const SweepSetup& s) = 0;
     // Before the first plane: the light made ready on the plane in front of it.
     virtual void recordStart(PassRecorder& pass, const SweepSetup& s) = 0;
-    // The light passes of plane `j`, every light.
+    // The light passes of plane `j`, every light, each in its section (SweepSection::LightClassify,
+    // LightSteps, LightResolve: the ones it has).
     virtual void recordPlane(PassRecorder& pass, const SweepSetup& s, std::size_t j) = 0;
     // After the last plane: what the host reads back (after a transfer barrier the renderer records).
     virtual bool copiesToHost() const { return false; }

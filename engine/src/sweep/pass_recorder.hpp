@@ -18,12 +18,24 @@ namespace caustica {
 // The named sections of a sweep's commands: each is timed (per-pass timestamps, summed per section
 // into RenderResult::sections), labelled for debuggers (RenderDoc, Nsight: VK_EXT_debug_utils)
 // and its dispatches counted.
-enum class SweepSection : std::uint8_t { LightStart, ViewTrace, LightPlane, ViewAnswers, ViewFinish };
-inline constexpr std::size_t kSweepSections = 5;
-inline constexpr const char* kSweepSectionNames[kSweepSections] = {"light start", "view trace", "light planes",
-                                                                   "view answers", "view finish"};
+// The light's part of each plane comes in three: the forward transport's classification of its
+// rays into queues, the steps (the forward splats, the gather's lookups back) and the forward
+// resolve of the splatted flux.
+enum class SweepSection : std::uint8_t {
+    LightStart,
+    ViewTrace,
+    LightClassify,
+    LightSteps,
+    LightResolve,
+    ViewAnswers,
+    ViewFinish
+};
+inline constexpr std::size_t kSweepSections = 7;
+inline constexpr const char* kSweepSectionNames[kSweepSections] = {
+    "light start", "view trace", "light classify", "light steps", "light resolve", "view answers", "view finish"};
 inline constexpr bool isLightSection(SweepSection s) {
-    return s == SweepSection::LightStart || s == SweepSection::LightPlane;
+    return s == SweepSection::LightStart || s == SweepSection::LightClassify || s == SweepSection::LightSteps ||
+           s == SweepSection::LightResolve;
 }
 
 // One submission's commands: the dispatches of the sweep's passes, in named sections

@@ -44,9 +44,10 @@ namespace caustica {
 namespace {
 
 // Most planes one submission may hold, and the timestamps per-pass timing needs for them: one at
-// the start, one after the initialisation's light and view parts, two per plane, one at the end.
+// the start, one after the initialisation's light and view parts, four per plane (light classify,
+// steps and resolve, view answers), one at the end.
 constexpr int kMaxPlanesPerSubmission = 4096;
-constexpr std::uint32_t kPassQueries = 2 * kMaxPlanesPerSubmission + 4;
+constexpr std::uint32_t kPassQueries = 4 * kMaxPlanesPerSubmission + 4;
 
 // What one render records: its sizes and plan, its light transport, and which view passes it has.
 struct Sweep : SweepSetup {
@@ -355,8 +356,7 @@ void Renderer::Impl::recordStart(PassRecorder& pass, const Sweep& s) {
 void Renderer::Impl::recordPlane(PassRecorder& pass, const Sweep& s, std::size_t j) {
     vk::Recorder& rec = pass.rec();
     const auto plane = std::uint32_t(j);
-    pass.begin(SweepSection::LightPlane);
-    s.light->recordPlane(pass, s, j);
+    s.light->recordPlane(pass, s, j);  // in the light's sections of the plane
     if (s.perPlaneView || s.records) {
         pass.begin(SweepSection::ViewAnswers);
         rec.computeToCompute();  // light of plane j -> view pass of plane j
