@@ -2,6 +2,7 @@
 // (caustica/dsl/overrides.hpp), and the commands that take them.
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -313,6 +314,24 @@ TEST(CliOverrides, BenchAppliesScenePaths) {
     EXPECT_NE(bad.output.find("--set camera.fov=0: error: 'fov' must be in (0, 180)"), std::string::npos) << bad.output;
 }
 
+// Among several scenes, bench says which one a --set does not fit.
+TEST(CliOverrides, BenchNamesTheSceneAnOverrideDoesNotFit) {
+    const fs::path dir = scratch("bench-scenes");
+    const fs::path other = dir / "no-glass.scene";
+    std::ofstream(other) << "light { direction 0 -1 -1 irradiance 1 1 1 }\n"
+                            "material stone { albedo 0.5 0.5 0.5 }\n"
+                            "object o { material stone sphere { center 0 0 0 radius 1 } }\n";
+    RunResult r = runCaustica("bench " + sample() + " '" + other.string() +
+                              "' --sizes 16x12 --runs 1 --warmup 0 --set material.glass.ior=1.4");
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find("--set material.glass.ior=1.4: error: no material 'glass'"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("caustica bench: error: " + other.string() + " cannot be loaded with these options"),
+              std::string::npos)
+        << r.output;
+    EXPECT_EQ(r.output.find("fig4-ellipsoid.scene cannot be loaded"), std::string::npos) << r.output;
+    fs::remove_all(dir);
+}
+
 // The viewer checks its scene before it opens a window; the window's run is in test_viewer.cpp.
 TEST(CliOverrides, ViewRefusesABadOverrideBeforeItsWindow) {
 #ifndef CAUSTICA_HAS_VIEWER
@@ -323,6 +342,20 @@ TEST(CliOverrides, ViewRefusesABadOverrideBeforeItsWindow) {
     EXPECT_NE(bad.output.find("--set object.lens.shape.radii=0.5,0,0.5: error: 'radii' must be positive, got 0"),
               std::string::npos)
         << bad.output;
+}
+
+// The viewer renders at its window's size: it says so for a --set of the scene's size (here
+// before it refuses the window's size, so without a window).
+TEST(CliOverrides, ViewWarnsThatItsWindowSetsTheSize) {
+#ifndef CAUSTICA_HAS_VIEWER
+    GTEST_SKIP() << "built without the viewer (CAUSTICA_BUILD_VIEWER=OFF)";
+#endif
+    RunResult r = runCaustica("view " + sample() + " --frames 1 --set width=64 --set render.height=48 --width 8 --height 600");
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find("warning: --set width=64: the viewer renders at its window's size"), std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find("warning: --set render.height=48: the viewer renders at its window's size"), std::string::npos)
+        << r.output;
 }
 
 TEST(CliOverrides, HelpNamesScenePaths) {

@@ -133,7 +133,11 @@ std::optional<std::vector<Size>> chooseSizes(const BenchCliOptions& options) {
 bool loadScenes(const BenchCliOptions& options, const std::vector<std::string>& files, std::vector<Scene>& scenes) {
     for (const auto& file : files) {
         std::optional<Scene> loaded = loadSceneWithOverrides("bench", file, std::nullopt, std::nullopt, options.slices, options.sets);
-        if (!loaded) return false;
+        if (!loaded) {
+            // A --set error is located at the argument: among several scenes, say whose it is.
+            if (files.size() > 1) fmt::print(stderr, "caustica bench: error: {} cannot be loaded with these options\n", file);
+            return false;
+        }
         Scene scene = std::move(*loaded);
         try {
             if (!options.slices && options.quick) applyOverride(scene, "slices", std::to_string(std::min(scene.render.slices, 64)));

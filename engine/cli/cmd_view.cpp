@@ -19,6 +19,7 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_vulkan.h>
 
+#include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/scene.hpp>
 #include <caustica/image.hpp>
 #include <caustica/renderer.hpp>
@@ -685,6 +686,13 @@ int runView(ViewCliOptions options) {
     const std::optional<Scene> scene =
         loadSceneWithOverrides("view", options.scene, std::nullopt, std::nullopt, options.slices, options.sets, &source);
     if (!scene) return kExitInvalid;
+    // The window's size is the render's: a --set of the scene's size would change nothing.
+    for (const std::string& set : options.sets) {
+        const Override o = setArgument(set);
+        if (o.path == "width" || o.path == "height" || o.path == "render.width" || o.path == "render.height")
+            fmt::print(stderr, "caustica view: warning: {}: the viewer renders at its window's size; use --width and --height\n",
+                       o.label);
+    }
     if (options.width < 16 || options.height < 16 || options.width > kMaxImageSize || options.height > kMaxImageSize) {
         fmt::print(stderr, "caustica view: error: --width {} --height {}: the window size must be within 16..{}\n",
                    options.width, options.height, kMaxImageSize);
