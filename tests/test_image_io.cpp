@@ -421,3 +421,30 @@ TEST_F(ImageIoTest, UnknownExtensionSaysWhichWork) {
     EXPECT_NO_THROW(caustica::checkImageExtension((dir / "image.PNG").string()));
     EXPECT_TRUE(tempFiles(dir).empty());
 }
+
+// Resizing averages the area each target pixel covers: a 4x2 image of two 2x2 blocks to 2x1.
+TEST(ImageResize, EachPixelIsTheMeanOfTheAreaItCovers) {
+    caustica::ImageRGBA image(4, 2);
+    const float values[2][4] = {{1.0f, 3.0f, 10.0f, 20.0f}, {5.0f, 7.0f, 30.0f, 40.0f}};
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 4; ++x)
+            for (int c = 0; c < 4; ++c) image.at(x, y)[c] = values[y][x] * float(c + 1);
+    const caustica::ImageRGBA small = caustica::resizeImage(image, 2, 1);
+    ASSERT_EQ(small.width, 2);
+    ASSERT_EQ(small.height, 1);
+    for (int c = 0; c < 4; ++c) {
+        EXPECT_NEAR(small.at(0, 0)[c], 4.0f * float(c + 1), 1e-4f) << c;   // (1 + 3 + 5 + 7) / 4
+        EXPECT_NEAR(small.at(1, 0)[c], 25.0f * float(c + 1), 1e-4f) << c;  // (10 + 20 + 30 + 40) / 4
+    }
+    EXPECT_EQ(caustica::resizeImage(image, 0, 1).width, 0);
+}
+
+// Enlarging (a thumbnail of a tiny render) keeps the values: a constant image stays constant.
+TEST(ImageResize, EnlargingKeepsAConstantImage) {
+    caustica::ImageRGBA image(3, 2);
+    for (float& v : image.pixels) v = 0.75f;
+    const caustica::ImageRGBA large = caustica::resizeImage(image, 256, 171);
+    ASSERT_EQ(large.width, 256);
+    ASSERT_EQ(large.height, 171);
+    for (float v : large.pixels) ASSERT_NEAR(v, 0.75f, 1e-4f);
+}

@@ -245,7 +245,7 @@ Entry renderEntry(const GalleryCliOptions& options, const fs::path& out, Entry e
 
 bool filesPresent(const fs::path& dir, const Entry& e) {
     std::error_code ec;
-    for (const std::string* file : {&e.image, &e.exr, &e.thumbnail})
+    for (const std::string* file : e.files())
         if (file->empty() || !fs::is_regular_file(dir / *file, ec)) return false;
     return true;
 }
@@ -253,7 +253,7 @@ bool filesPresent(const fs::path& dir, const Entry& e) {
 // The files an entry names, removed (the entry left the batch).
 void removeFiles(const fs::path& dir, const Entry& e) {
     std::error_code ec;
-    for (const std::string* file : {&e.image, &e.exr, &e.thumbnail})
+    for (const std::string* file : e.files())
         if (!file->empty()) fs::remove(dir / *file, ec);
 }
 
@@ -489,7 +489,7 @@ int runMerge(const GalleryCliOptions& options) {
             for (const Entry& e : parts[p].entries)
                 if (e.name == name) entry = &e;
             if (entry->ok)
-                for (const std::string* file : {&entry->image, &entry->exr, &entry->thumbnail}) {
+                for (const std::string* file : entry->files()) {
                     const fs::path from = fs::path(options.merge[p]) / *file, to = out / *file;
                     std::error_code ec;
                     if (fs::exists(to, ec) && fs::equivalent(from, to, ec)) continue;

@@ -266,48 +266,9 @@ void writePage(const fs::path& dir, const Manifest& manifest) {
 
 // Thumbnails ----------------------------------------------------------------------------------
 
-namespace {
-
-// Area-weighted resampling of `n` source samples onto `m` target samples along one axis: for
-// each target sample, the source indices it covers and their weights (summing to 1).
-struct Tap {
-    int index;
-    float weight;
-};
-std::vector<std::vector<Tap>> taps(int n, int m) {
-    std::vector<std::vector<Tap>> out(static_cast<std::size_t>(m));
-    const double scale = double(n) / m;
-    for (int t = 0; t < m; ++t) {
-        const double a = t * scale, b = (t + 1) * scale;
-        for (int s = int(std::floor(a)); s < int(std::ceil(b)) && s < n; ++s) {
-            const double overlap = std::min(b, s + 1.0) - std::max(a, double(s));
-            if (overlap > 0.0) out[std::size_t(t)].push_back({s, float(overlap / scale)});
-        }
-    }
-    return out;
-}
-
-}  // namespace
-
 ImageRGBA thumbnail(const ImageRGBA& image, int width) {
     if (image.width <= 0 || image.height <= 0 || width <= 0) return {};
-    const int height = std::max(1, int(std::lround(double(image.height) * width / image.width)));
-    const auto across = taps(image.width, width), down = taps(image.height, height);
-    ImageRGBA rows(width, image.height);
-    for (int y = 0; y < image.height; ++y)
-        for (int x = 0; x < width; ++x) {
-            float* out = rows.at(x, y);
-            for (const Tap& tap : across[std::size_t(x)])
-                for (int c = 0; c < 4; ++c) out[c] += tap.weight * image.at(tap.index, y)[c];
-        }
-    ImageRGBA result(width, height);
-    for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x) {
-            float* out = result.at(x, y);
-            for (const Tap& tap : down[std::size_t(y)])
-                for (int c = 0; c < 4; ++c) out[c] += tap.weight * rows.at(x, tap.index)[c];
-        }
-    return result;
+    return resizeImage(image, width, std::max(1, int(std::lround(double(image.height) * width / image.width))));
 }
 
 int exitCodeOf(const std::vector<Entry>& entries) {

@@ -3,6 +3,7 @@
 // parts of a sharded batch, and the thumbnails.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <filesystem>
 #include <optional>
@@ -47,6 +48,8 @@ struct Entry {
     double wallMs = 0.0;
     std::string renderedAt;                // UTC, ISO 8601
     std::string image, exr, thumbnail;     // relative to the gallery's directory
+
+    std::array<const std::string*, 3> files() const { return {&image, &exr, &thumbnail}; }
 };
 
 struct Manifest {

@@ -29,6 +29,8 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 namespace caustica {
@@ -286,6 +288,21 @@ ImageRGBA readImage(const std::string& path) {
         dst[3] = alpha >= 0 ? src[alpha] : 1.0f;
     }
     return image;
+}
+
+ImageRGBA resizeImage(const ImageRGBA& image, int width, int height) {
+    if (image.width <= 0 || image.height <= 0 || width <= 0 || height <= 0) return {};
+    const OIIO::ImageSpec from(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
+    const OIIO::ImageBuf source(from, const_cast<float*>(image.pixels.data()));  // read only
+    OIIO::ImageBuf target(OIIO::ImageSpec(width, height, 4, OIIO::TypeDesc::FLOAT));
+    // The box spans one target pixel or, enlarging, one source pixel (in target pixels).
+    const float box = std::max({1.0f, float(width) / float(image.width), float(height) / float(image.height)});
+    if (!OIIO::ImageBufAlgo::resize(target, source, "box", box))
+        throw ImageIoError(fmt::format("cannot resize a {}x{} image to {}x{}: {}", image.width, image.height, width,
+                                       height, target.geterror()));
+    ImageRGBA result(width, height);
+    target.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 4), OIIO::TypeDesc::FLOAT, result.pixels.data());
+    return result;
 }
 
 }  // namespace caustica

@@ -47,4 +47,8 @@ void checkImageExtension(const std::string& path);
 // Reads any format OpenImageIO knows into linear RGBA floats (sRGB 8-bit files are linearised).
 ImageRGBA readImage(const std::string& path);
 
+// `image` resampled to width x height by OpenImageIO, each pixel the mean of the area it covers
+// (a box filter: no ringing around bright caustics). Empty for an empty image or size.
+ImageRGBA resizeImage(const ImageRGBA& image, int width, int height);
+
 }  // namespace caustica
