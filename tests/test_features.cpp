@@ -125,20 +125,35 @@ TEST(Features, SpecializationConstantsFromFeatures) {
               specializationConstants(sampleFeatures("fig6-vessel")).key());
 }
 
-TEST(BenchCli, QuickRunWritesJson) {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "caustica_bench_test";
+namespace {
+
+// `caustica bench ARGUMENTS --json DIR/bench.json` run in the source tree; its JSON, or null when
+// the run failed (the failure recorded). DIR is a fresh folder under the temporary one.
+nlohmann::json benchJson(const std::string& name, const std::string& arguments, std::filesystem::path* dirOut = nullptr) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / name;
     std::filesystem::create_directories(dir);
-    const std::filesystem::path json = dir / "bench.json", csv = dir / "bench.csv";
+    const std::filesystem::path json = dir / "bench.json";
     std::filesystem::remove(json);
-    const std::string command = std::string("'") + CAUSTICA_BINARY + "' bench '" + CAUSTICA_SOURCE_DIR +
-                                "/samples/fig4-ellipsoid.scene' --quick --sizes 32x24 --slices 8 --runs 1 --warmup 0 "
-                                "--compare-general --json '" + json.string() + "' --csv '" + csv.string() +
-                                "' > /dev/null 2>&1";
+    if (dirOut) *dirOut = dir;
+    const std::string command = std::string("cd '") + CAUSTICA_SOURCE_DIR + "' && '" + CAUSTICA_BINARY + "' bench " +
+                                arguments + " --json '" + json.string() + "' > /dev/null 2>&1";
     const int status = std::system(command.c_str());
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
     std::ifstream in(json);
-    ASSERT_TRUE(in) << json;
-    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_TRUE(in) << json;
+    return in ? nlohmann::json::parse(in) : nlohmann::json();
+}
+
+}  // namespace
+
+TEST(BenchCli, QuickRunWritesJson) {
+    std::filesystem::path dir;
+    const std::string csv = (std::filesystem::temp_directory_path() / "caustica_bench_test" / "bench.csv").string();
+    const nlohmann::json j = benchJson("caustica_bench_test",
+                                       "samples/fig4-ellipsoid.scene --quick --sizes 32x24 --slices 8 --runs 1 "
+                                       "--warmup 0 --compare-general --csv '" + csv + "'",
+                                       &dir);
+    ASSERT_FALSE(j.is_null());
     EXPECT_TRUE(j.at("device").is_string());
     ASSERT_EQ(j.at("results").size(), 2u);
     for (const auto& r : j.at("results")) {
@@ -160,24 +175,14 @@ TEST(BenchCli, QuickRunWritesJson) {
     }
     EXPECT_EQ(j["results"][0]["mode"], "general");
     EXPECT_EQ(j["results"][1]["mode"], "specialized");
-    EXPECT_TRUE(std::filesystem::file_size(csv) > 0);
+    EXPECT_TRUE(std::filesystem::file_size(dir / "bench.csv") > 0);
 }
 
 // Without scenes, bench measures the paper's figures only (samples/fig*.scene), not the whole
 // gallery (which would take half an hour at its sizes on a CPU).
 TEST(BenchCli, DefaultsToThePapersFigures) {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "caustica_bench_default_test";
-    std::filesystem::create_directories(dir);
-    const std::filesystem::path json = dir / "bench.json";
-    std::filesystem::remove(json);
-    const std::string command = std::string("cd '") + CAUSTICA_SOURCE_DIR + "' && '" + CAUSTICA_BINARY +
-                                "' bench --sizes 16x12 --slices 2 --runs 1 --warmup 0 --json '" + json.string() +
-                                "' > /dev/null 2>&1";
-    const int status = std::system(command.c_str());
-    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
-    std::ifstream in(json);
-    ASSERT_TRUE(in) << json;
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json j = benchJson("caustica_bench_default_test", "--sizes 16x12 --slices 2 --runs 1 --warmup 0");
+    ASSERT_FALSE(j.is_null());
     std::vector<std::string> scenes;
     for (const auto& r : j.at("results")) scenes.push_back(r.at("scene"));
     std::vector<std::string> figures;
