@@ -49,7 +49,12 @@ CAUSTICA_CONST BINDING_PERTURBATIONS_UBO = 22;
 CAUSTICA_CONST BINDING_NODES_UBO = 23;
 CAUSTICA_CONST BINDING_OBJECTS_UBO = 24;
 CAUSTICA_CONST BINDING_MATERIALS_UBO = 25;
-CAUSTICA_CONST BINDING_COUNT = 26;
+CAUSTICA_CONST BINDING_MESH_NODES = 26;      // GpuBvhNode[]: the meshes' bounding volume hierarchy, node 0 its root
+CAUSTICA_CONST BINDING_MESH_TRIANGLES = 27;  // GpuTriangle[], in the hierarchy's leaf order
+CAUSTICA_CONST BINDING_MESH_SHADING = 28;    // GpuTriangleShading[], in the same order
+CAUSTICA_CONST BINDING_MESH_MATERIALS = 29;  // GpuMeshMaterial[]
+CAUSTICA_CONST BINDING_MESH_TEXELS = 30;     // uint[]: the base colour textures, one RGBA8 (sRGB) texel per uint
+CAUSTICA_CONST BINDING_COUNT = 31;
 
 // The capacities of the scene's uniform buffers (each within 64 KiB, the least
 // maxUniformBufferRange devices have): a scene that fits is read from them (SPEC_SCENE_IN_UBO).
@@ -126,8 +131,9 @@ CAUSTICA_CONST SPEC_HAS_REFRACTION = 103;     // bool: some transparent material
 CAUSTICA_CONST SPEC_HAS_ABSORPTION = 104;     // bool: some transparent material absorbs
 CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (default ~0u: FrameParams.lightCount)
 CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can meet no object box (default off)
-CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;
-CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
+CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
+CAUSTICA_CONST SPEC_HAS_MESHES = 109;         // bool: the scene has triangle meshes (default true)
+CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)
 
 // Node opcodes of an object's postfix program.
 CAUSTICA_CONST NODE_SHAPE = 0;      // push shape `arg`
@@ -187,6 +193,47 @@ struct GpuMaterial {
     float pad0, pad1, pad2;
 };
 
+// Triangle meshes. The triangles of every mesh lie in one bounding volume hierarchy; each mesh is
+// also an object (GpuObject, after the functional ones: index >= FrameParams.fieldObjects) for its
+// box, its material and its receiver slot. A node is a leaf of triangles [first, first + count)
+// where count > 0; otherwise its children are nodes this + 1 and `first`.
+struct GpuBvhNode {
+    vec3 boxMin;
+    uint first;
+    vec3 boxMax;
+    uint count;
+};
+
+// A triangle p0, p0 + e1, p0 + e2 of mesh object `object`, its glTF material `meshMaterial`.
+struct GpuTriangle {
+    vec3 p0;
+    uint object;
+    vec3 e1;
+    uint meshMaterial;
+    vec3 e2;
+    uint flags;  // MESH_SMOOTH: the vertex normals are interpolated; else the face is flat
+};
+CAUSTICA_CONST MESH_SMOOTH = 1;
+
+// The vertex normals (xyz) and texture coordinates (u in w; v0, v1, v2 in uvV.xyz) of a triangle.
+struct GpuTriangleShading {
+    vec4 n0;
+    vec4 n1;
+    vec4 n2;
+    vec4 uvV;
+};
+
+// What the receivers' shading takes from a glTF material (docs/method.md): the albedo is the base
+// colour (factor times texture), Schlick's parameter comes from the roughness.
+struct GpuMeshMaterial {
+    vec3 baseColor;       // linear rgb
+    float schlick;        // < 0: the mesh's scene material gives it
+    uint textureOffset;   // first texel in BINDING_MESH_TEXELS
+    uint textureWidth;    // 0: no texture
+    uint textureHeight;
+    uint pad0;
+};
+
 struct GpuLight {
     vec3 direction;   // world space, unit, the direction of travel
     float deposits;   // 1: it deposits on receivers (render.deposits, kMinDepositTexels); 0: receivers look it up
@@ -232,7 +279,7 @@ struct FrameParams {
     uint viewSolvesCrossings;   // 1 where the view solves for the crossings (every shape's perturbations fit the search)
     uint crossingCandidates;    // the most candidates on a ray
     uint lightSolvesCrossings;  // 1 where the light does too (no perturbations)
-    uint pad6;
+    uint fieldObjects;          // objects 0 .. fieldObjects - 1 are functions (F'); the rest are meshes
     GpuLight lights[MAX_LIGHTS];
 };
 
@@ -276,6 +323,10 @@ static_assert(offsetof(FrameParams, firstPlaneDepth) == 80 && offsetof(FramePara
 static_assert(offsetof(FrameParams, lights) == 208);
 static_assert(sizeof(FrameParams) == 208 + 48 * MAX_LIGHTS);
 static_assert(sizeof(SweepPush) == 80);
+static_assert(sizeof(GpuBvhNode) == 32 && offsetof(GpuBvhNode, count) == 28);
+static_assert(sizeof(GpuTriangle) == 48 && offsetof(GpuTriangle, flags) == 44);
+static_assert(sizeof(GpuTriangleShading) == 64);
+static_assert(sizeof(GpuMeshMaterial) == 32 && offsetof(GpuMeshMaterial, textureOffset) == 16);
 }  // namespace caustica::gpu
 #endif
 

@@ -40,6 +40,11 @@ inline constexpr vk::BindingSpec kSweepBindings[] = {
     {gpu::BINDING_NODES_UBO, vk::BindingKind::UniformBuffer, "node uniforms", "objects"},
     {gpu::BINDING_OBJECTS_UBO, vk::BindingKind::UniformBuffer, "object uniforms", "objects"},
     {gpu::BINDING_MATERIALS_UBO, vk::BindingKind::UniformBuffer, "material uniforms", "materials"},
+    {gpu::BINDING_MESH_NODES, vk::BindingKind::StorageBuffer, "mesh hierarchy", "meshes"},
+    {gpu::BINDING_MESH_TRIANGLES, vk::BindingKind::StorageBuffer, "mesh triangles", "meshes"},
+    {gpu::BINDING_MESH_SHADING, vk::BindingKind::StorageBuffer, "mesh shading", "meshes"},
+    {gpu::BINDING_MESH_MATERIALS, vk::BindingKind::StorageBuffer, "mesh materials", "meshes"},
+    {gpu::BINDING_MESH_TEXELS, vk::BindingKind::StorageBuffer, "mesh textures", "meshes"},
 };
 
 // The reference keeps the scene's bindings 0-5 (every one a storage buffer) and adds its own.
@@ -55,6 +60,11 @@ inline constexpr vk::BindingSpec kReferenceBindings[] = {
     {gpu::BINDING_REF_SPLAT, vk::BindingKind::StorageBuffer, "reference splat sums", "width"},
     {gpu::BINDING_REF_VISIBLE, vk::BindingKind::StorageBuffer, "reference visible points", "width"},
     {gpu::BINDING_REF_GRID, vk::BindingKind::StorageBuffer, "reference visible-point grid", "width"},
+    {gpu::BINDING_MESH_NODES, vk::BindingKind::StorageBuffer, "reference mesh hierarchy", "meshes"},
+    {gpu::BINDING_MESH_TRIANGLES, vk::BindingKind::StorageBuffer, "reference mesh triangles", "meshes"},
+    {gpu::BINDING_MESH_SHADING, vk::BindingKind::StorageBuffer, "reference mesh shading", "meshes"},
+    {gpu::BINDING_MESH_MATERIALS, vk::BindingKind::StorageBuffer, "reference mesh materials", "meshes"},
+    {gpu::BINDING_MESH_TEXELS, vk::BindingKind::StorageBuffer, "reference mesh textures", "meshes"},
 };
 
 // The sweep's table lists every binding once, in order: row b is binding b.

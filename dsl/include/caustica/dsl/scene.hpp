@@ -7,10 +7,13 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
+
+#include "caustica/dsl/mesh.hpp"
 
 namespace caustica {
 
@@ -76,6 +79,16 @@ struct Object {
     FileLoc loc;
 };
 
+// `mesh NAME { file "..." ... }`: an opaque receiver and occluder made of a glTF model's triangles.
+struct Mesh {
+    std::string name;
+    std::string file;            // as written in the scene (relative to the scene file)
+    int material = -1;           // a scene material (opaque) for every triangle, or -1: the glTF's own
+    glm::dmat4 transform{1.0};   // the scene's scale, rotate, translate after `file`, on the whole model
+    std::shared_ptr<const TriangleMesh> model;  // loaded, in world space (transform applied)
+    FileLoc loc;
+};
+
 enum class LightFrame : std::uint32_t { World, Camera };
 
 struct Light {
@@ -130,6 +143,7 @@ struct Scene {
     Bounds bounds;
     std::vector<Material> materials;
     std::vector<Object> objects;  // later objects win where they overlap
+    std::vector<Mesh> meshes;     // opaque triangle meshes (glTF)
 };
 
 }  // namespace caustica
