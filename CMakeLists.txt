@@ -33,6 +33,9 @@ endif()
 find_package(glm REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Vulkan REQUIRED)
+# Embree's BVH builder makes the meshes' bounding volume hierarchy (engine/src/mesh_bvh.cpp);
+# Debian's libembree-dev has the package config, target `embree`.
+find_package(embree 3 REQUIRED)
 # Debian's OpenImageIO CMake package points at OpenCV and PyImath files it does not depend on;
 # its pkg-config file is self-contained.
 find_package(PkgConfig REQUIRED)

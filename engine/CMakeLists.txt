@@ -5,10 +5,10 @@ add_library(caustica_engine STATIC ${CAUSTICA_ENGINE_SOURCES})
 target_include_directories(caustica_engine
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# The static library's private dependencies (OpenImageIO, dl) reach its users' links as
+# The static library's private dependencies (OpenImageIO, Embree, dl) reach its users' links as
 # $<LINK_ONLY:...>: the installed package's config finds them (cmake/CausticaConfig.cmake.in).
 target_link_libraries(caustica_engine PUBLIC caustica_dsl caustica_glsl Vulkan::Headers fmt::fmt
-                      PRIVATE PkgConfig::OpenImageIO ${CMAKE_DL_LIBS})
+                      PRIVATE PkgConfig::OpenImageIO embree ${CMAKE_DL_LIBS})
 target_compile_definitions(caustica_engine PUBLIC VK_NO_PROTOTYPES)
 target_compile_features(caustica_engine PUBLIC cxx_std_20)
 target_compile_options(caustica_engine PRIVATE -Wall -Wextra)
