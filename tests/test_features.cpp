@@ -118,7 +118,11 @@ TEST(Features, SpecializationConstantsFromFeatures) {
         .set(gpu::SPEC_HAS_TRANSPARENT, true)
         .set(gpu::SPEC_HAS_REFRACTION, false)
         .set(gpu::SPEC_HAS_ABSORPTION, false)
-        .set(gpu::SPEC_LIGHT_COUNT, 2u);
+        .set(gpu::SPEC_LIGHT_COUNT, 2u)
+        .set(gpu::SPEC_HAS_MESHES, false);
+    EXPECT_EQ(specializationConstants(f).key(), expected.key());
+    f.meshTriangles = 2;  // a scene with meshes keeps their code
+    expected.set(gpu::SPEC_HAS_MESHES, true);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
     // Fig. 4 and Fig. 6 differ (tree operations), so their pipelines are cached apart.
     EXPECT_NE(specializationConstants(sampleFeatures("fig4-ellipsoid")).key(),

@@ -60,6 +60,10 @@ SceneFeatures deriveFeatures(const Scene& scene) {
     s.lights = int(std::min<std::size_t>(scene.lights.size(), gpu::MAX_LIGHTS));
     s.environment = scene.environment.x != 0.0 || scene.environment.y != 0.0 || scene.environment.z != 0.0;
     s.boundsGiven = scene.bounds.given;
+    for (const Mesh& mesh : scene.meshes) {
+        if (mesh.model) s.meshTriangles += mesh.model->triangles.size();
+        s.hasOpaque = true;
+    }
     return s;
 }
 
@@ -71,6 +75,7 @@ vk::SpecConstants specializationConstants(const SceneFeatures& f) {
     c.set(gpu::SPEC_HAS_REFRACTION, f.hasRefraction);
     c.set(gpu::SPEC_HAS_ABSORPTION, f.hasAbsorption);
     c.set(gpu::SPEC_LIGHT_COUNT, std::uint32_t(f.lights));
+    c.set(gpu::SPEC_HAS_MESHES, f.meshTriangles > 0);
     return c;
 }
 
@@ -85,9 +90,9 @@ std::string describe(const SceneFeatures& f) {
     add(f.hasIntersect, "intersect");
     add(f.hasSubtract, "subtract");
     return fmt::format("objects={} perturbations<={} csg={} transparent={} refraction={} absorption={} lights={} "
-                       "environment={}",
+                       "environment={} mesh-triangles={}",
                        f.objects.size(), f.maxPerturbations, ops.empty() ? "none" : ops, f.hasTransparent,
-                       f.hasRefraction, f.hasAbsorption, f.lights, f.environment);
+                       f.hasRefraction, f.hasAbsorption, f.lights, f.environment, f.meshTriangles);
 }
 
 }  // namespace caustica

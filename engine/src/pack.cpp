@@ -1,6 +1,8 @@
 // Scene model -> std430 buffers, and the per-frame parameters of a sweep.
 #include <caustica/pack.hpp>
 
+#include <caustica/mesh_bvh.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -119,6 +121,97 @@ private:
     Box sceneBox_;
 };
 
+// The scene's meshes: one object each after the functional ones (its box within the bounds, a
+// receiver slot, a material: the scene's one, or a white one whose albedo and Schlick parameter
+// the triangles' glTF materials give), and every triangle in one hierarchy.
+void packMeshes(const Scene& scene, const Box& sceneBox, PackedScene& out) {
+    std::vector<std::array<glm::vec3, 3>> corners;
+    std::vector<gpu::GpuTriangle> triangles;
+    std::vector<gpu::GpuTriangleShading> shading;
+    for (const Mesh& mesh : scene.meshes) {
+        if (!mesh.model) throw std::invalid_argument(fmt::format("mesh '{}' has no model loaded", mesh.name));
+        const TriangleMesh& model = *mesh.model;
+        const auto object = std::uint32_t(out.objects.size());
+        const auto firstMaterial = std::uint32_t(out.meshMaterials.size());
+        const bool own = mesh.material < 0;
+        if (!own && (std::size_t(mesh.material) >= scene.materials.size() || scene.materials[std::size_t(mesh.material)].transparent))
+            throw std::invalid_argument(fmt::format("mesh '{}' needs an opaque scene material", mesh.name));
+        for (const MeshMaterial& m : model.materials) {
+            gpu::GpuMeshMaterial g{};
+            g.baseColor = own ? glm::vec3(m.baseColor) : glm::vec3(1.0f);
+            g.schlick = own ? float(schlickOfGltf(m.metallic, m.roughness)) : -1.0f;
+            if (own && m.texture >= 0 && std::size_t(m.texture) < model.textures.size()) {
+                const MeshTexture& t = model.textures[std::size_t(m.texture)];
+                if (t.width > 0 && t.height > 0 && t.rgba.size() >= std::size_t(t.width) * std::size_t(t.height) * 4) {
+                    g.textureOffset = std::uint32_t(out.meshTexels.size());
+                    g.textureWidth = std::uint32_t(t.width);
+                    g.textureHeight = std::uint32_t(t.height);
+                    for (std::size_t i = 0; i < std::size_t(t.width) * std::size_t(t.height); ++i)
+                        out.meshTexels.push_back(std::uint32_t(t.rgba[4 * i]) | std::uint32_t(t.rgba[4 * i + 1]) << 8 |
+                                                 std::uint32_t(t.rgba[4 * i + 2]) << 16 | std::uint32_t(t.rgba[4 * i + 3]) << 24);
+                }
+            }
+            out.meshMaterials.push_back(g);
+        }
+        if (out.meshMaterials.size() == firstMaterial) out.meshMaterials.push_back({glm::vec3(1.0f), own ? 1.0f : -1.0f, 0, 0, 0, 0});
+        const auto materialCount = std::uint32_t(out.meshMaterials.size()) - firstMaterial;
+        for (const MeshTriangle& t : model.triangles) {
+            corners.push_back(t.position);
+            gpu::GpuTriangle g{};
+            g.p0 = t.position[0];
+            g.object = object;
+            g.e1 = t.position[1] - t.position[0];
+            g.meshMaterial = firstMaterial + std::min(t.material, materialCount - 1);
+            g.e2 = t.position[2] - t.position[0];
+            g.flags = t.smooth ? gpu::MESH_SMOOTH : 0u;
+            triangles.push_back(g);
+            gpu::GpuTriangleShading s{};
+            s.n0 = gpu::vec4(t.normal[0], t.uv[0].x);
+            s.n1 = gpu::vec4(t.normal[1], t.uv[1].x);
+            s.n2 = gpu::vec4(t.normal[2], t.uv[2].x);
+            s.uvV = gpu::vec4(t.uv[0].y, t.uv[1].y, t.uv[2].y, 0.0f);
+            shading.push_back(s);
+        }
+        // Its material: the scene's, or a white receiver the triangles colour (Schlick's parameter
+        // of its first glTF material where a lookup of the plane's light has no triangle to ask).
+        gpu::GpuObject g{};
+        if (own) {
+            gpu::GpuMaterial m{};
+            m.albedo = glm::vec3(1.0f);
+            m.schlick = out.meshMaterials[firstMaterial].schlick;
+            m.roughness = 0.3f;
+            g.material = std::uint32_t(out.materials.size());
+            out.materials.push_back(m);
+        } else {
+            g.material = std::uint32_t(mesh.material);
+        }
+        Box box;
+        for (const MeshTriangle& t : model.triangles)
+            for (const glm::vec3& p : t.position) box = {glm::min(box.min, glm::dvec3(p)), glm::max(box.max, glm::dvec3(p))};
+        const double hair = 1e-5 * glm::length(sceneBox.max - sceneBox.min);
+        box = intersectBoxes({box.min - hair, box.max + hair}, sceneBox);
+        if (box.empty()) {
+            g.boxMin = gpu::vec4(1, 1, 1, 0);
+            g.boxMax = gpu::vec4(-1, -1, -1, 0);
+        } else {
+            g.boxMin = gpu::vec4(glm::vec3(box.min), 0);
+            g.boxMax = gpu::vec4(glm::vec3(box.max), 0);
+            if (out.receiverSlots < gpu::MAX_RECEIVER_SLOTS) g.receiverSlot = ++out.receiverSlots;
+        }
+        out.objects.push_back(g);
+    }
+    if (triangles.empty()) return;
+    MeshBvh bvh = buildMeshBvh(corners);
+    out.bvhBuildSeconds = bvh.buildSeconds;
+    out.meshNodes = std::move(bvh.nodes);
+    out.meshTriangles.reserve(triangles.size());
+    out.meshShading.reserve(triangles.size());
+    for (std::uint32_t i : bvh.triangleOrder) {
+        out.meshTriangles.push_back(triangles[i]);
+        out.meshShading.push_back(shading[i]);
+    }
+}
+
 }  // namespace
 
 PackedScene packScene(const Scene& scene) {
@@ -159,7 +252,14 @@ PackedScene packScene(const Scene& scene) {
         }
         out.objects.push_back(g);
     }
+    out.fieldObjects = std::uint32_t(out.objects.size());
+    packMeshes(scene, packer.sceneBox(), out);
     return out;
+}
+
+double schlickOfGltf(double metallic, double roughness) {
+    const double m = std::clamp(metallic, 0.0, 1.0), r = std::clamp(roughness, 0.0, 1.0);
+    return std::clamp((1.0 - m) + m * r * r * r * r, 1e-3, 1.0);
 }
 
 CameraCorners cameraSpaceCorners(const glm::dvec3& boundsMin, const glm::dvec3& boundsMax, const glm::dvec3& eye,
@@ -319,7 +419,8 @@ gpu::FrameParams makeFrameParams(const Scene& scene) {
     f.maxGain = float(scene.render.maxGain);
     f.bisectionSteps = 12.0f;
     setLightTransport(f, scene.render.gather ? LightTransportKind::Gather : LightTransportKind::Forward);
-    f.objectCount = std::uint32_t(scene.objects.size());
+    f.objectCount = std::uint32_t(scene.objects.size() + scene.meshes.size());
+    f.fieldObjects = std::uint32_t(scene.objects.size());
     f.lightCount = std::uint32_t(lights);
     // The sweep solves for the crossings (sweep.glsl, solvedCrossings) where its search holds every
     // shape's perturbations; the candidates along a ray are at most every shape's surfaces and

@@ -67,6 +67,8 @@ layout(constant_id = SPEC_HAS_TRANSPARENT) const bool HAS_TRANSPARENT = true;
 layout(constant_id = SPEC_HAS_REFRACTION) const bool HAS_REFRACTION = true;
 layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 
+#include "mesh.glsl"
+
 // ---------------------------------------------------------------------------------------------
 // Functions: value and analytic gradient packed as vec4(grad.xyz, value).
 
@@ -105,10 +107,11 @@ vec4 objectEval(uint o, vec3 p) {
 bool inBox(vec3 p, vec3 lo, vec3 hi) { return all(greaterThanEqual(p, lo)) && all(lessThanEqual(p, hi)); }
 bool inBounds(vec3 p) { return inBox(p, frame.boundsMin.xyz, frame.boundsMax.xyz); }
 
-// The object that owns point p: the last declared one whose inside holds it, or -1.
+// The object that owns point p: the last declared one whose inside holds it, or -1 (meshes have
+// no inside).
 int classify(vec3 p) {
     if (!inBounds(p)) return -1;
-    for (int o = int(frame.objectCount) - 1; o >= 0; --o) {
+    for (int o = int(fieldObjectCount()) - 1; o >= 0; --o) {
         if (!inBox(p, objectBoxMin(o).xyz, objectBoxMax(o).xyz)) continue;
         if (objectEval(uint(o), p).w > 0.0) return o;
     }
@@ -121,6 +124,16 @@ GpuMaterial materialAt(uint i) {
 }
 
 uint materialOf(int o) { return objectMaterial(o); }
+// The material of receiver o where a ray met it: a mesh's albedo is its material's times the
+// base colour of the triangle its last crossing met, which may also give Schlick's parameter.
+GpuMaterial receiverMaterial(int o) {
+    GpuMaterial m = materialAt(materialOf(o));
+    if (isMeshObject(o)) {
+        m.albedo *= meshHitSurface.albedo;
+        if (meshHitSurface.schlick >= 0.0) m.schlick = meshHitSurface.schlick;
+    }
+    return m;
+}
 bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materialIor(materialOf(o)) <= 0.0); }
 float iorOf(int o) { return o < 0 ? 1.0 : max(materialIor(materialOf(o)), 1e-3); }
 // Radiance in a medium of index n is n^2 times what it is in vacuum along the same ray (L / n^2 is
@@ -137,8 +150,10 @@ vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materia
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
 int interfaceObject(int from, int to) { return to > from ? to : from; }
 
-// Outward unit normal of object o at p (F' grows inwards).
+// Outward unit normal of object o at p (F' grows inwards); of a mesh, the normal of the triangle
+// its last crossing met, on the side the ray came from.
 vec3 outwardNormal(int o, vec3 p) {
+    if (isMeshObject(o)) return meshHitSurface.nOut;
     vec3 g = objectEval(uint(o), p).xyz;
     float l = length(g);
     return l > 0.0 ? -g / l : vec3(0.0, 0.0, 1.0);
@@ -150,7 +165,7 @@ vec3 outwardNormal(int o, vec3 p) {
 vec4 indexField(vec3 p, float width) {
     vec4 field = vec4(0.0, 0.0, 0.0, 1.0);
     if (!HAS_REFRACTION || !inBounds(p)) return field;  // every index is 1: a constant field
-    for (uint o = 0u; o < frame.objectCount; ++o) {
+    for (uint o = 0u; o < fieldObjectCount(); ++o) {
         float nO = materialIor(objectMaterial(o));
         if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
         if (!inBox(p, objectBoxMin(o).xyz - width, objectBoxMax(o).xyz + width)) continue;

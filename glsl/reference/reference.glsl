@@ -127,6 +127,14 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
     float offset = surfaceOffset();
     vec2 slab = boxSlab(x, d, frame.boundsMin.xyz, frame.boundsMax.xyz);
     float tExit = min(slab.y, tMax);
+    // The first mesh triangle inside the bounds: no crossing past it counts (meshes are opaque).
+    MeshHit meshHit;
+    int meshOwner = -1;
+    if (sceneHasMeshes() && tExit > max(slab.x, 0.0) && meshIntersect(x, d, max(slab.x, 0.0), tExit, meshHit)) {
+        tExit = meshHit.t;
+        meshOwner = meshObjectOf(meshHit);
+        meshHitSurface = meshSurfaceOf(meshHit, d);
+    }
     float leaf = ref.searchLeaf;
     float t = 0.0;
     // Entering the bounds is the first candidate: there the ray may enter a clipped object. Every
@@ -139,7 +147,7 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
             best = 0.0;
             bestBefore = 0.0;
         } else if (tExit > t) {
-            for (uint o = 0u; o < frame.objectCount; ++o) {
+            for (uint o = 0u; o < fieldObjectCount(); ++o) {
                 vec2 ob = boxSlab(x, d, objectBoxMin(o).xyz, objectBoxMax(o).xyz);
                 float lo = max(t, ob.x), hi = min(best, ob.y);
                 if (!(hi > lo)) continue;
@@ -174,6 +182,16 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
         }
         candidateFace = false;
         t = best;
+    }
+    if (meshOwner >= 0) {
+        Event e;
+        e.hit = true;
+        e.t = tExit;
+        e.tBefore = tExit;
+        e.tAfter = tExit;
+        e.owner = meshOwner;
+        e.normal = meshHitSurface.nOut;  // on the ray's side
+        return e;
     }
     // No interface before tExit: the ray leaves the bounds (or reaches tMax). Leaving them from
     // inside an object is crossing its clipped face.

@@ -108,12 +108,15 @@ void main() {
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
 
         if (isOpaque(e.owner)) {
-            GpuMaterial m = materialAt(materialOf(e.owner));
+            GpuMaterial m = receiverMaterial(e.owner);
             vec3 origin = before + n * offset;
+            // (A visible point's photons take the albedo of the object's material: a mesh's base
+            // colour goes into its throughput.)
+            vec3 seen = isMeshObject(e.owner) ? beta * meshHitSurface.albedo : beta;
             if (beforeFirstReceiver && (specularBefore || medium >= 0)) {
                 // Light reaches it through glass only (inside a medium there is no next-event
                 // estimation): the photons bring it.
-                if (density) addVisiblePoint(pixel, REF_VISIBLE_RECEIVER, e.owner, before, n, v, beta, 0.0, 0.0);
+                if (density) addVisiblePoint(pixel, REF_VISIBLE_RECEIVER, e.owner, before, n, v, seen, 0.0, 0.0);
                 else behindSpecular = 1.0;
             }
             beforeFirstReceiver = false;

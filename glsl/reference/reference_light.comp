@@ -162,7 +162,7 @@ void main() {
         if (isOpaque(e.owner)) {
             if (!counts) break;  // a directly lit receiver: the camera pass's
             if (density) gatherAt(REF_VISIBLE_RECEIVER, e.owner, before, n, toLight, flux0 * beta, photon);
-            GpuMaterial m = materialAt(materialOf(e.owner));
+            GpuMaterial m = receiverMaterial(e.owner);
             vec3 origin = before + n * offset;
             vec3 toEye;
             float r;

@@ -49,7 +49,7 @@ float nextCandidate(vec3 x, vec3 d, float after, float hi) {
     float best = hi;
     bool found = false;
     float leaf = crossingLeaf(), eps = crossingEps();
-    for (uint o = 0u; o < frame.objectCount; ++o) {
+    for (uint o = 0u; o < fieldObjectCount(); ++o) {
         vec3 lo = objectBoxMin(o).xyz, hiB = objectBoxMax(o).xyz;
         float margin = 1e-4 * length(hiB - lo) + 1e-6;
         float b0 = 0.0, b1 = 3.0e38;
@@ -114,15 +114,22 @@ int solvedOwner(vec3 x, vec3 d, float t, int medium, out vec3 a, out vec3 b) {
     return medium;
 }
 
-// Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
-// first of `probes` evenly spaced points over the part of the piece inside the bounds (outside
-// them nothing is inside any object) that lies in another medium, with a, b the probes either
-// side of it; `medium` where the whole piece stays in it. A feature thinner than the piece but
-// thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
-// bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
-// a plane step (a floor) is found where the rays leave through it. With `solve` the crossing is
-// solved for instead (solvedOwner).
-int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, bool solve, out vec3 a, out vec3 b) {
+// The first mesh triangle on the part of the piece x -> x + d t (t in (0, t]) inside the bounds
+// (outside them there is nothing): its distance along the piece (t where none) and its mesh object
+// (-1 where none), its surface in meshHitSurface.
+float meshCrossing(vec3 x, vec3 d, float t, out int object) {
+    object = -1;
+    float t0 = 0.0, t1 = t;
+    MeshHit h;
+    if (!clipToBox(x, d, frame.boundsMin.xyz, frame.boundsMax.xyz, t0, t1) || !meshIntersect(x, d, max(t0, 0.0), t1, h))
+        return t;
+    object = meshObjectOf(h);
+    meshHitSurface = meshSurfaceOf(h, d);
+    return h.t;
+}
+
+// probeOwner over the functional objects alone.
+int probeFields(vec3 x, vec3 d, float t, int medium, int probes, bool solve, out vec3 a, out vec3 b) {
     if (solve) return solvedOwner(x, d, t, medium, a, b);
     float t0 = 0.0, t1 = t;
     a = x;
@@ -143,6 +150,29 @@ int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, bool solve, out 
         return classify(b);
     }
     return medium;
+}
+
+// Looks for a surface on the straight piece x -> x + d t of a ray in `medium`: the owner at the
+// first of `probes` evenly spaced points over the part of the piece inside the bounds (outside
+// them nothing is inside any object) that lies in another medium, with a, b the probes either
+// side of it; `medium` where the whole piece stays in it. A feature thinner than the piece but
+// thicker than 1 / probes of it is not stepped over, and the last probe lies just inside the
+// bounds where the piece leaves them, so that a receiver the bounds clip to a layer thinner than
+// a plane step (a floor) is found where the rays leave through it. With `solve` the crossing is
+// solved for instead (solvedOwner). Mesh triangles on the piece are crossings too (meshCrossing).
+int probeOwner(vec3 x, vec3 d, float t, int medium, int probes, bool solve, out vec3 a, out vec3 b) {
+    if (!sceneHasMeshes()) return probeFields(x, d, t, medium, probes, solve, a, b);
+    // A mesh triangle on the piece: the functional objects are looked at only before it, and
+    // where none of them changes the owner first the ray crosses into the mesh there (a, b within
+    // the solved crossings' tolerance, so that bisectOwner keeps it).
+    int mesh;
+    float tm = meshCrossing(x, d, t, mesh);
+    int o = probeFields(x, d, tm, medium, probes, solve, a, b);
+    if (mesh < 0 || o != medium) return o;
+    float eps = crossingEps();
+    a = x + d * max(tm - eps, 0.0);
+    b = x + d * (tm + eps);
+    return mesh;
 }
 
 // Probes per plane step: light rays look at four points (a quarter step); view rays, which run

@@ -13,8 +13,12 @@ bool columnMeetsReceiver(ivec2 t, vec3 p, vec3 nOut, int o, uint light) {
     float ln = dot(l, nOut);
     // Along the tangent plane (the column grazes it): the column's point nearest p.
     vec3 q = abs(ln) > 1e-3 ? c + l * (dot(p - c, nOut) / ln) : c + l * dot(p - c, l);
-    if (classify(q - nOut * (1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz))) == o) return true;
     float reach = 3.0 * max(frame.lightTexel.x, frame.lightTexel.y) / max(abs(ln), 0.2);
+    if (isMeshObject(o)) {  // a mesh has no inside: the column meets one of its triangles near q
+        MeshHit h;
+        return meshIntersect(q - l * reach, l, 0.0, 2.0 * reach, h) && meshObjectOf(h) == o;
+    }
+    if (classify(q - nOut * (1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz))) == o) return true;
     for (int k = 0; k < 16; ++k)
         if (classify(q + l * (reach * ((float(k) + 0.5) / 8.0 - 1.0))) == o) return true;
     return false;

@@ -72,9 +72,12 @@ void main() {
         book(light, LIGHT_LEDGER_REFLECTED, ray.flux * trace.reflected);
         receiverHit = trace.receiverHit;
         hitFlux = ray.flux * trace.receiverTransmittance;
-    } else if (objects && cosIn > 1e-3 && lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.planeSpacing)) {
+    } else if (objects && cosIn > 1e-3 &&
+               ((lightDeposits(light) && nearReceiver(a, b, 1e-4 * frame.planeSpacing)) ||
+                (sceneHasMeshes() && nearObject(a, b, 1e-4 * frame.planeSpacing)))) {
         // Straight through empty space: the first receiver on the way, if any (outside every
-        // transparent object, the ray is outside every object).
+        // transparent object, the ray is outside every object). Meshes stop the light whether
+        // or not it deposits: they have no inside to end it in.
         vec3 pa, pb;
         int o = probeOwner(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
         if (o >= 0) {
@@ -121,5 +124,7 @@ void main() {
     next.dir = d;
     next.flux = flux;
     storeLightRay(t, light, j, absorbed || (objects && isOpaque(classify(b))) ? dead : next);
-    splatTent(planeFluxBase(light), true, f, h, flux, d);
+    // Past a mesh nothing of it arrives on plane j (past a functional receiver it lands inside
+    // it, where the resolve absorbs it).
+    if (!isMeshObject(int(receiverHit.w))) splatTent(planeFluxBase(light), true, f, h, flux, d);
 }

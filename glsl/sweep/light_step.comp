@@ -47,6 +47,11 @@ void main() {
     vec3 d = s.direction;
     float cosIn = max(dot(d, fwd), 1e-3);
     vec3 intensity = s.intensity * propagateThroughMedia(q, p, d).transmittance;
+    // A mesh between the planes stops the light: the texel holds none. (It stays valid light: a
+    // texel left out of the lookups, as inside an opaque object, would take its neighbours' light
+    // on the next plane, where the mesh crosses the neighbouring columns a plane later.)
+    MeshHit meshHit;
+    if (sceneHasMeshes() && meshIntersect(q, normalize(p - q), 0.0, length(p - q), meshHit)) intensity = vec3(0.0);
 
     float cosOut = dot(d, fwd);
     if (cosOut <= 1e-3) {  // turned back against the sweep: this light cannot be followed further

@@ -13,6 +13,10 @@ const int kMaxCrossings = 4;  // surfaces one ray may cross between two planes
 vec3 straightLight(vec3 p, uint l, float h) {
     vec3 toLight = -frame.lights[l].direction.xyz;
     vec3 tr = vec3(1.0);
+    MeshHit meshHit;
+    float t0 = 0.0, t1 = 3.0e38;
+    if (clipToBox(p, toLight, frame.boundsMin.xyz, frame.boundsMax.xyz, t0, t1) && meshIntersect(p, toLight, 0.0, t1, meshHit))
+        return vec3(0.0);  // a mesh is in the way
     for (int k = 1; k < 512; ++k) {
         vec3 q = p + toLight * (h * float(k));
         if (!inBounds(q)) return tr;
@@ -108,19 +112,19 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
     int reflections = 0;
     for (int k = 0; k < 1024; ++k) {
         vec3 y = x + d * h;
-        if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
-        int objectY = classify(y);
+        vec3 a, b;
+        int objectY = probeOwner(x, d, h, medium, 1, false, a, b);  // the owner at y, or a mesh before it
         if (objectY == medium) {
+            if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
             beta *= exp(-absorptionOf(medium) * h);
             x = y;
             continue;
         }
-        vec3 a = x, b = y;
         ViewCrossing c = locateCrossing(x, d, medium, objectY, bisections, a, b);
         beta *= c.absorbed;
         vec3 n = c.n;
         if (isOpaque(c.objectB)) {
-            GpuMaterial m = materialAt(materialOf(c.objectB));
+            GpuMaterial m = receiverMaterial(c.objectB);
             vec3 lit = m.albedo.rgb * env;
             for (uint l = 0u; l < lightCount(); ++l)
                 lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *

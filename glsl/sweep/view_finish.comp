@@ -9,7 +9,13 @@
 // The light that the lights with deposits bring to receiver o at p (seen along d, on the surface
 // of object `surface`).
 vec3 shadeReceiver(vec3 p, vec3 d, int o, int surface) {
-    GpuMaterial m = materialAt(materialOf(o));
+    if (isMeshObject(o)) {  // the triangle met, just ahead of p (view_trace.comp stopped the ray there)
+        float eps = crossingEps();
+        int mesh;
+        meshCrossing(p - d * eps, d, 4.0 * eps, mesh);
+        if (mesh != o) return vec3(0.0);
+    }
+    GpuMaterial m = receiverMaterial(o);
     vec3 nOut = outwardNormal(surface, p);
     vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;  // facing the ray
     vec3 v = -d;

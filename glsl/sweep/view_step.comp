@@ -51,7 +51,7 @@ void main() {
         vec3 v = -d;
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
-            GpuMaterial m = materialAt(materialOf(objectB));
+            GpuMaterial m = receiverMaterial(objectB);
             vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
             // The lights that deposit their flux on it are added by view_finish.comp, once every
             // light ray has met the receiver: the light that meets the surface between planes

@@ -62,7 +62,7 @@ void main() {
                     j = lastPlane + 1u;
                     break;
                 }
-                objectY = solvedOwner(x, d, tEnd, medium, a, b);
+                objectY = probeOwner(x, d, tEnd, medium, 0, true, a, b);
                 if (objectY == medium) {
                     throughput *= exp(-absorptionOf(medium) * tEnd);
                     x += d * tEnd;
@@ -116,7 +116,7 @@ void main() {
         vec3 v = -d;
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
-            GpuMaterial m = materialAt(materialOf(objectB));
+            GpuMaterial m = receiverMaterial(objectB);
             radiance += throughput * m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
             // The lights that deposit on it are added by view_finish.comp; the others are looked
             // up on plane j-1 (a record).
@@ -125,7 +125,11 @@ void main() {
                 if (lightDeposits(l) && receiverSlot(objectB) >= 0) deferred = true;
                 else looked = true;
             }
-            if (looked) leaveRecord(records, j, a, n, medium, v, RECORD_RECEIVER, throughput, objectB);
+            // (A record's answer takes the albedo of the object's material: a mesh's base colour
+            // goes into its weight.)
+            if (looked)
+                leaveRecord(records, j, a, n, medium, v, RECORD_RECEIVER,
+                            isMeshObject(objectB) ? throughput * meshHitSurface.albedo : throughput, objectB);
             if (deferred) {
                 x = a;
                 medium = objectB;

@@ -43,6 +43,7 @@ struct SceneFeatures {
     bool environment = false;      // non-zero environment radiance
     bool boundsGiven = false;      // the scene states its bounds
     bool clipped = false;          // some shape is unbounded and clipped by the bounds
+    std::size_t meshTriangles = 0; // triangles of the scene's meshes (0: no meshes)
     bool csg() const { return hasUnion || hasIntersect || hasSubtract; }
 };
 

@@ -21,7 +21,22 @@ struct PackedScene {
     // Opaque objects inside the bounds that have a slot for the light deposited on them
     // (GpuObject.receiverSlot), at most gpu::MAX_RECEIVER_SLOTS.
     std::uint32_t receiverSlots = 0;
+    // The meshes (objects fieldObjects .. objects.size() - 1, after the functional ones): every
+    // mesh's triangles in one hierarchy, in its leaf order.
+    std::uint32_t fieldObjects = 0;
+    std::vector<gpu::GpuBvhNode> meshNodes;
+    std::vector<gpu::GpuTriangle> meshTriangles;
+    std::vector<gpu::GpuTriangleShading> meshShading;
+    std::vector<gpu::GpuMeshMaterial> meshMaterials;
+    std::vector<std::uint32_t> meshTexels;  // RGBA8, sRGB
+    double bvhBuildSeconds = 0.0;           // the hierarchy's build (wall time)
 };
+
+// Schlick's parameter (1 diffuse .. 0 mirror) for a glTF material (docs/method.md): a dielectric
+// (metallic 0) is diffuse (its few per cent of specular reflection are left out), a metal has
+// Schlick's distribution with the alpha^2 of glTF's GGX (alpha = roughness^2), and metallic
+// blends the two.
+double schlickOfGltf(double metallic, double roughness);
 
 // Checks a scene model that did not come from the scene language (an embedding program built it):
 // the language's limits, finite numbers, valid material indices, lights from the viewer's

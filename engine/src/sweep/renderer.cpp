@@ -78,7 +78,7 @@ struct Renderer::Impl {
     // Kept across renders while the sizes stay the same.
     std::optional<vk::Image> lightIntensity, lightDirection;
     std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
-    std::array<std::optional<vk::Buffer>, 6> buffers;
+    std::array<std::optional<vk::Buffer>, std::size(kSceneInputs)> buffers;  // by their place in kSceneInputs
     std::optional<vk::Buffer> readback;
     std::optional<vk::Buffer> viewRecords, recordIndex, recordDispatch;
     std::optional<vk::Buffer> recordReadback;  // the record index's header, read after the sweep
@@ -145,18 +145,19 @@ struct Renderer::Impl {
             readback.emplace(context, VkDeviceSize(s.width) * s.height * kTexel, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                              vk::MemoryUse::Readback, "radiance readback");
         }
-        for (std::uint32_t b = 0; b < 6; ++b) {
-            if (buffers[b] && buffers[b]->size() >= s.bufferBytes[b]) continue;
-            buffers[b].reset();
+        for (std::uint32_t i = 0; i < std::size(kSceneInputs); ++i) {
+            const std::uint32_t b = kSceneInputs[i];
+            if (buffers[i] && buffers[i]->size() >= s.bufferBytes[i]) continue;
+            buffers[i].reset();
             // Grow with headroom so that editing a scene rarely reallocates.
             // The headroom stays within maxStorageBufferRange, since the whole buffer is bound.
             const VkDeviceSize limit = context.limits().maxStorageBufferRange;
             const VkDeviceSize size =
-                b == 0 ? s.bufferBytes[b] : std::max<VkDeviceSize>(s.bufferBytes[b], std::min(limit, 2 * s.bufferBytes[b]));
+                b == 0 ? s.bufferBytes[i] : std::max<VkDeviceSize>(s.bufferBytes[i], std::min(limit, 2 * s.bufferBytes[i]));
             const VkBufferUsageFlags usage = b == gpu::BINDING_FRAME ? VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT : VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-            buffers[b].emplace(context, size, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+            buffers[i].emplace(context, size, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                vk::MemoryUse::DeviceLocal, sweepBinding(b).name);
-            layout.bind(b, *buffers[b]);
+            layout.bind(b, *buffers[i]);
         }
     }
 
@@ -220,12 +221,17 @@ struct Renderer::Impl {
         uploadUniforms(2, fits ? packed.nodes : std::vector<gpu::GpuNode>{});
         uploadUniforms(3, fits ? packed.objects : std::vector<gpu::GpuObject>{});
         uploadUniforms(4, fits ? packed.materials : std::vector<gpu::GpuMaterial>{});
-        vk::upload(stream, *buffers[gpu::BINDING_FRAME], &frame, sizeof frame);
+        vk::upload(stream, *buffers[0], &frame, sizeof frame);  // kSceneInputs[0]: the frame
         uploadArray(gpu::BINDING_SHAPES, packed.shapes);
         uploadArray(gpu::BINDING_PERTURBATIONS, packed.perturbations);
         uploadArray(gpu::BINDING_NODES, packed.nodes);
         uploadArray(gpu::BINDING_OBJECTS, packed.objects);
         uploadArray(gpu::BINDING_MATERIALS, packed.materials);
+        uploadArray(gpu::BINDING_MESH_NODES, packed.meshNodes);
+        uploadArray(gpu::BINDING_MESH_TRIANGLES, packed.meshTriangles);
+        uploadArray(gpu::BINDING_MESH_SHADING, packed.meshShading);
+        uploadArray(gpu::BINDING_MESH_MATERIALS, packed.meshMaterials);
+        uploadArray(gpu::BINDING_MESH_TEXELS, packed.meshTexels);
     }
 
     // The GPU time between the two timestamps of `queries`, in nanoseconds.
@@ -241,11 +247,12 @@ struct Renderer::Impl {
 
     template <class T>
     void uploadArray(std::uint32_t binding, const std::vector<T>& data) {
+        const auto i = std::size_t(std::find(std::begin(kSceneInputs), std::end(kSceneInputs), binding) - std::begin(kSceneInputs));
         if (data.empty()) {
             const std::array<std::uint8_t, kMinBuffer> zeros{};
-            vk::upload(stream, *buffers[binding], zeros.data(), zeros.size());
+            vk::upload(stream, *buffers[i], zeros.data(), zeros.size());
         } else {
-            vk::upload(stream, *buffers[binding], data.data(), data.size() * sizeof(T));
+            vk::upload(stream, *buffers[i], data.data(), data.size() * sizeof(T));
         }
     }
 };

@@ -55,6 +55,11 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     s.bufferBytes[gpu::BINDING_NODES] = arrayBytes(packed.nodes);
     s.bufferBytes[gpu::BINDING_OBJECTS] = arrayBytes(packed.objects);
     s.bufferBytes[gpu::BINDING_MATERIALS] = arrayBytes(packed.materials);
+    s.bufferBytes[6] = arrayBytes(packed.meshNodes);
+    s.bufferBytes[7] = arrayBytes(packed.meshTriangles);
+    s.bufferBytes[8] = arrayBytes(packed.meshShading);
+    s.bufferBytes[9] = arrayBytes(packed.meshMaterials);
+    s.bufferBytes[10] = arrayBytes(packed.meshTexels);
     return s;
 }
 
@@ -164,12 +169,13 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
     if (layers > limits.maxImageArrayLayers)
         throw ResourceError("lights", fmt::format("{} lights need {} image layers, {} allows {}; use fewer lights",
                                                   s.lights, layers, device, limits.maxImageArrayLayers));
-    for (std::uint32_t b = 0; b < 6; ++b)
-        if (s.bufferBytes[b] > limits.maxStorageBufferRange)
-            throw ResourceError(sweepBinding(b).setting,
-                                fmt::format("storage buffer {} needs {} bytes, {} allows {} (maxStorageBufferRange); "
-                                            "simplify the scene",
-                                            b, s.bufferBytes[b], device, limits.maxStorageBufferRange));
+    for (std::size_t i = 0; i < std::size(kSceneInputs); ++i)
+        if (s.bufferBytes[i] > limits.maxStorageBufferRange)
+            throw ResourceError(sweepBinding(kSceneInputs[i]).setting,
+                                fmt::format("the {} need {} bytes, {} allows {} in one storage buffer "
+                                            "(maxStorageBufferRange); simplify the scene",
+                                            sweepBinding(kSceneInputs[i]).name, s.bufferBytes[i], device,
+                                            limits.maxStorageBufferRange));
     if (viewRecordBytes(s) > limits.maxStorageBufferRange || recordIndexBytes(s) > limits.maxStorageBufferRange)
         throw ResourceError(bigSideOf(s),
                             fmt::format("the view rays' light records of a {}x{} image need {} bytes, {} allows {} "
