@@ -204,9 +204,9 @@ MeshBvh buildMeshBvh(std::span<const std::array<glm::vec3, 3>> triangles, const 
                          .upper_x = box.hi.x, .upper_y = box.hi.y, .upper_z = box.hi.z, .primID = std::uint32_t(i)};
     }
     if (!triangles.empty()) {
+        BuildState state;  // outlives the device, which reports to it
         const std::unique_ptr<RTCDeviceTy, DeviceDeleter> device(rtcNewDevice(nullptr));
         if (!device) throwEmbreeError(rtcGetDeviceError(nullptr), "no device");
-        BuildState state;
         state.progress = progress ? &progress : nullptr;
         rtcSetDeviceErrorFunction(device.get(), onError, &state);
         const std::unique_ptr<RTCBVHTy, BvhDeleter> embreeBvh(rtcNewBVH(device.get()));
