@@ -10,6 +10,7 @@
 #include <caustica/pack.hpp>
 #include <caustica/renderer.hpp>
 
+#include "mesh_test.hpp"
 #include "vk_test.hpp"
 
 using namespace caustica;
@@ -72,6 +73,39 @@ TEST(SceneModel, RefusesEachKindOfBadValue) {
             s.objects[0].root.children.clear();
         },
         "without operands");
+}
+
+// Meshes built in code: bad models are refused by name too.
+TEST(SceneModel, RefusesBadMeshes) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    auto withMesh = [](const std::function<void(Mesh&, TriangleMesh&)>& spoil) {
+        return [spoil](Scene& s) {
+            TriangleMesh model = test::floorModel(1.0);
+            Mesh mesh = test::meshOf("plate", model);
+            spoil(mesh, model);
+            mesh.model = std::make_shared<const TriangleMesh>(std::move(model));
+            s.meshes.push_back(std::move(mesh));
+        };
+    };
+    Scene good = validScene();
+    withMesh([](Mesh&, TriangleMesh&) {})(good);
+    EXPECT_NO_THROW(checkSceneModel(good));
+    expectRefused(withMesh([](Mesh& m, TriangleMesh&) { m.material = 0; }), "not an opaque material");
+    expectRefused(withMesh([](Mesh& m, TriangleMesh&) { m.material = 5; }), "not an opaque material");
+    expectRefused(withMesh([&](Mesh&, TriangleMesh& t) { t.triangles[1].position[2].y = float(nan); }), "triangle 1");
+    expectRefused(withMesh([](Mesh&, TriangleMesh& t) { t.triangles[0].material = 3; }), "names material 3");
+    expectRefused(withMesh([](Mesh&, TriangleMesh& t) { t.materials[0].baseColor = {0, 2, 0}; }), "base colour");
+    expectRefused(withMesh([](Mesh&, TriangleMesh& t) { t.materials[0].texture = 0; }), "names texture 0");
+    expectRefused(withMesh([](Mesh&, TriangleMesh& t) {
+                      t.textures.push_back(test::checkerTexture(2, 2));
+                      t.textures[0].rgba.pop_back();
+                  }),
+                  "texture 0 is 4x4");
+    expectRefused([](Scene& s) {
+        Mesh m = test::meshOf("empty", test::floorModel(1.0));
+        m.model.reset();
+        s.meshes.push_back(m);
+    }, "no model");
 }
 
 class SceneModelRender : public test::VulkanTest {};

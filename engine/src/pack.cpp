@@ -124,6 +124,8 @@ private:
 // The scene's meshes: one object each after the functional ones (its box within the bounds, a
 // receiver slot, a material: the scene's one, or a white one whose albedo and Schlick parameter
 // the triangles' glTF materials give), and every triangle in one hierarchy.
+static_assert(kMaxBvhDepth - 1 <= gpu::MESH_TRAVERSAL_STACK, "the shaders' traversal stack holds the deepest hierarchy");
+
 void packMeshes(const Scene& scene, const Box& sceneBox, PackedScene& out) {
     std::vector<std::array<glm::vec3, 3>> corners;
     std::vector<gpu::GpuTriangle> triangles;

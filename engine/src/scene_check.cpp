@@ -53,6 +53,43 @@ void checkNode(const std::string& name, const Node& node, int depth) {
         checkNode(fmt::format("{}.{}", name, i), node.children[i], depth + 1);
 }
 
+bool finite(const glm::vec3& v) { return finite(double(v.x)) && finite(double(v.y)) && finite(double(v.z)); }
+
+void checkMesh(const Scene& s, const Mesh& mesh) {
+    const std::string name = fmt::format("mesh '{}'", mesh.name);
+    if (mesh.material >= 0 &&
+        (std::size_t(mesh.material) >= s.materials.size() || s.materials[std::size_t(mesh.material)].transparent))
+        fail(fmt::format("{} names material {}, which is not an opaque material of the scene", name, mesh.material));
+    if (mesh.material < -1) fail(fmt::format("{} names material {}", name, mesh.material));
+    if (!mesh.model) fail(name + " has no model loaded");
+    const TriangleMesh& m = *mesh.model;
+    if (m.materials.empty() && !m.triangles.empty()) fail(name + " has triangles but no material");
+    for (std::size_t k = 0; k < m.triangles.size(); ++k) {
+        const MeshTriangle& t = m.triangles[k];
+        for (int v = 0; v < 3; ++v)
+            if (!finite(t.position[std::size_t(v)]) || (t.smooth && !finite(t.normal[std::size_t(v)])) ||
+                !std::isfinite(t.uv[std::size_t(v)].x) || !std::isfinite(t.uv[std::size_t(v)].y))
+                fail(fmt::format("{} triangle {} has a non-finite or too large vertex", name, k));
+        if (t.material >= m.materials.size())
+            fail(fmt::format("{} triangle {} names material {}, the model has {}", name, k, t.material, m.materials.size()));
+    }
+    for (std::size_t k = 0; k < m.materials.size(); ++k) {
+        const MeshMaterial& mm = m.materials[k];
+        const std::string mn = fmt::format("{} material {}", name, k);
+        checkColour(mn + " base colour", mm.baseColor, 1.0);
+        checkRange(mn + " metallic", mm.metallic, 0.0, 1.0);
+        checkRange(mn + " roughness", mm.roughness, 0.0, 1.0);
+        if (mm.texture >= int(m.textures.size()) || mm.texture < -1)
+            fail(fmt::format("{} names texture {}, the model has {}", mn, mm.texture, m.textures.size()));
+    }
+    for (std::size_t k = 0; k < m.textures.size(); ++k) {
+        const MeshTexture& t = m.textures[k];
+        if (t.width < 1 || t.height < 1 || t.rgba.size() != std::size_t(t.width) * std::size_t(t.height) * 4)
+            fail(fmt::format("{} texture {} is {}x{} with {} bytes (4 per texel needed)", name, k, t.width, t.height,
+                             t.rgba.size()));
+    }
+}
+
 }  // namespace
 
 void checkSceneModel(const Scene& s) {
@@ -117,6 +154,7 @@ void checkSceneModel(const Scene& s) {
             fail(fmt::format("{} names material {}, but the scene has {}", name, o.material, s.materials.size()));
         checkNode(name, o.root, 0);
     }
+    for (std::size_t i = 0; i < s.meshes.size(); ++i) checkMesh(s, s.meshes[i]);
 }
 
 }  // namespace caustica

@@ -214,6 +214,9 @@ struct GpuTriangle {
     uint flags;  // MESH_SMOOTH: the vertex normals are interpolated; else the face is flat
 };
 CAUSTICA_CONST MESH_SMOOTH = 1;
+// The shaders' traversal stack: the hierarchy is at most kMaxBvhDepth nodes deep (mesh_bvh.hpp),
+// and a traversal that keeps the farther child on the stack needs one entry fewer.
+CAUSTICA_CONST MESH_TRAVERSAL_STACK = 47;
 
 // The vertex normals (xyz) and texture coordinates (u in w; v0, v1, v2 in uvV.xyz) of a triangle.
 struct GpuTriangleShading {

@@ -31,13 +31,13 @@ struct MeshHit {
 float meshBoxEntry(vec3 lo, vec3 hi, vec3 x, vec3 invD, float tMin, float tMax) {
     vec3 ta = (lo - x) * invD, tb = (hi - x) * invD;
     vec3 near = min(ta, tb), far = max(ta, tb);
-    float t0 = max(max(near.x, near.y), max(near.z, tMin)), t1 = min(min(far.x, far.y), min(far.z, tMax));
+    // The far side widened by the rounding of the three products (Ize 2013), so that a ray
+    // grazing a box's face is not lost between two boxes.
+    float t0 = max(max(near.x, near.y), max(near.z, tMin)), t1 = min(min(far.x, far.y), far.z);
+    t1 = min(t1 + abs(t1) * 4e-7, tMax);
     return t0 <= t1 ? t0 : 3.0e38;
 }
 
-// Deepest traversal stack: a hierarchy of 16 million triangles in leaves of 4 is about 22 levels
-// deep when balanced; a subtree that does not fit is skipped rather than overflowing.
-const int MESH_STACK = 48;
 
 // The closest triangle on x + t d with t in (tMin, tMax], false where none lies there.
 bool meshIntersect(vec3 x, vec3 d, float tMin, float tMax, out MeshHit hit) {
@@ -48,7 +48,7 @@ bool meshIntersect(vec3 x, vec3 d, float tMin, float tMax, out MeshHit hit) {
     bool found = false;
     // Zero components become tiny ones, so that the slab test compares finite (huge) numbers.
     vec3 invD = 1.0 / mix(d, vec3(1e-30), lessThan(abs(d), vec3(1e-30)));
-    uint stack[MESH_STACK];
+    uint stack[MESH_TRAVERSAL_STACK];
     int sp = 0;
     uint node = 0u;
     if (meshBoxEntry(meshNodes[0].boxMin, meshNodes[0].boxMax, x, invD, tMin, tMax) >= 3.0e38) return false;
@@ -59,7 +59,9 @@ bool meshIntersect(vec3 x, vec3 d, float tMin, float tMax, out MeshHit hit) {
                 GpuTriangle tri = meshTriangles[i];
                 vec3 pv = cross(d, tri.e2);
                 float det = dot(tri.e1, pv);
-                if (abs(det) < 1e-30) continue;
+                // Degenerate (a sliver whose determinant is rounding noise would report hits far
+                // off it) or met edge-on: no hit.
+                if (abs(det) <= 1e-6 * length(tri.e1) * length(tri.e2)) continue;
                 float inv = 1.0 / det;
                 vec3 tv = x - tri.p0;
                 float u = dot(tv, pv) * inv;
@@ -83,7 +85,7 @@ bool meshIntersect(vec3 x, vec3 d, float tMin, float tMax, out MeshHit hit) {
                 bool leftFirst = tl <= tr;
                 node = leftFirst ? left : right;
                 float farT = leftFirst ? tr : tl;
-                if (farT < 3.0e38 && sp < MESH_STACK) stack[sp++] = leftFirst ? right : left;
+                if (farT < 3.0e38 && sp < int(MESH_TRAVERSAL_STACK)) stack[sp++] = leftFirst ? right : left;
                 continue;
             }
         }
