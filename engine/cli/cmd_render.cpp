@@ -129,6 +129,9 @@ int runRender(const RenderCliOptions& options) {
                        "submissions)\n",
                        result.dispatches, result.barriers, result.submissions);
         fmt::print("wall: {:.2f} ms\n", result.wallMs);
+        if (result.meshTriangles > 0)
+            fmt::print("meshes: {} triangles, their hierarchy built in {:.1f} ms (Embree)\n", result.meshTriangles,
+                       result.bvhBuildMs);
         if (!result.depositsLeftOut.empty())
             fmt::print("note: the receivers look the light up on the plane before them: their deposits do not fit ({})\n",
                        result.depositsLeftOut);

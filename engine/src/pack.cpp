@@ -126,7 +126,7 @@ private:
 // the triangles' glTF materials give), and every triangle in one hierarchy.
 static_assert(kMaxBvhDepth - 1 <= gpu::MESH_TRAVERSAL_STACK, "the shaders' traversal stack holds the deepest hierarchy");
 
-void packMeshes(const Scene& scene, const Box& sceneBox, PackedScene& out) {
+void packMeshes(const Scene& scene, const Box& sceneBox, PackedScene& out, MeshBvhCache* cache) {
     std::vector<std::array<glm::vec3, 3>> corners;
     std::vector<gpu::GpuTriangle> triangles;
     std::vector<gpu::GpuTriangleShading> shading;
@@ -203,12 +203,20 @@ void packMeshes(const Scene& scene, const Box& sceneBox, PackedScene& out) {
         out.objects.push_back(g);
     }
     if (triangles.empty()) return;
-    MeshBvh bvh = buildMeshBvh(corners);
-    out.bvhBuildSeconds = bvh.buildSeconds;
-    out.meshNodes = std::move(bvh.nodes);
+    std::vector<std::shared_ptr<const TriangleMesh>> models;
+    for (const Mesh& mesh : scene.meshes) models.push_back(mesh.model);
+    std::shared_ptr<const MeshBvh> bvh;
+    if (cache && cache->bvh && cache->models == models) {
+        bvh = cache->bvh;
+    } else {
+        bvh = std::make_shared<const MeshBvh>(buildMeshBvh(corners));
+        out.bvhBuildSeconds = bvh->buildSeconds;
+        if (cache) *cache = {std::move(models), bvh};
+    }
+    out.meshNodes = bvh->nodes;
     out.meshTriangles.reserve(triangles.size());
     out.meshShading.reserve(triangles.size());
-    for (std::uint32_t i : bvh.triangleOrder) {
+    for (std::uint32_t i : bvh->triangleOrder) {
         out.meshTriangles.push_back(triangles[i]);
         out.meshShading.push_back(shading[i]);
     }
@@ -216,7 +224,7 @@ void packMeshes(const Scene& scene, const Box& sceneBox, PackedScene& out) {
 
 }  // namespace
 
-PackedScene packScene(const Scene& scene) {
+PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
     checkSceneModel(scene);
     PackedScene out;
     for (const auto& m : scene.materials) {
@@ -255,7 +263,7 @@ PackedScene packScene(const Scene& scene) {
         out.objects.push_back(g);
     }
     out.fieldObjects = std::uint32_t(out.objects.size());
-    packMeshes(scene, packer.sceneBox(), out);
+    packMeshes(scene, packer.sceneBox(), out, cache);
     return out;
 }
 

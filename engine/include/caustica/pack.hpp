@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -29,7 +30,7 @@ struct PackedScene {
     std::vector<gpu::GpuTriangleShading> meshShading;
     std::vector<gpu::GpuMeshMaterial> meshMaterials;
     std::vector<std::uint32_t> meshTexels;  // RGBA8, sRGB
-    double bvhBuildSeconds = 0.0;           // the hierarchy's build (wall time)
+    double bvhBuildSeconds = 0.0;           // the hierarchy's build (wall time; 0 where it was cached)
 };
 
 // Schlick's parameter (1 diffuse .. 0 mirror) for a glTF material (docs/method.md): a dielectric
@@ -43,9 +44,20 @@ double schlickOfGltf(double metallic, double roughness);
 // hemisphere. Throws std::invalid_argument naming the field. packScene calls it.
 void checkSceneModel(const Scene& scene);
 
+struct MeshBvh;
+// The last hierarchy a packer built and the models it was built over: a scene whose meshes have
+// the same models (the same loaded TriangleMesh objects, in the same order) reuses it, so that a
+// viewer's frames and a batch's renders of one scene build it once. Not thread-safe: one per
+// renderer.
+struct MeshBvhCache {
+    std::vector<std::shared_ptr<const TriangleMesh>> models;
+    std::shared_ptr<const MeshBvh> bvh;
+};
+
 // Throws std::invalid_argument when the model is invalid (checkSceneModel) or a tree is deeper
-// than the shader's stack (gpu::CSG_STACK).
-PackedScene packScene(const Scene& scene);
+// than the shader's stack (gpu::CSG_STACK). With a cache, an unchanged set of mesh models keeps
+// its hierarchy (PackedScene::bvhBuildSeconds is then 0).
+PackedScene packScene(const Scene& scene, MeshBvhCache* cache = nullptr);
 
 // Camera basis, depth range of the planes over the bounds, light grid over the bounds, lights in
 // world space, image sizes from scene.render.

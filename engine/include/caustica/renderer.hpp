@@ -157,6 +157,8 @@ struct RenderResult {
     std::uint64_t viewRecords = 0;         // light records the view rays left (highlights, receivers looking the light up)
     std::uint64_t viewRecordsDropped = 0;  // ... and those the full pool left out (their light is missing)
     std::string depositsLeftOut;           // why the scene's receivers could have had deposits but had none ("" = they had, or could not)
+    std::uint64_t meshTriangles = 0;       // triangles of the scene's meshes
+    double bvhBuildMs = 0.0;               // the meshes' hierarchy built for this render (0: none, or kept from the last)
     bool gpuTimeAvailable() const { return gpuMs >= 0.0; }
 };
 

@@ -80,6 +80,7 @@ struct Renderer::Impl {
     std::optional<vk::Image> viewPosition, viewDirection, viewRadiance, viewThroughput;
     std::array<std::optional<vk::Buffer>, std::size(kSceneInputs)> buffers;  // by their place in kSceneInputs
     std::optional<vk::Buffer> readback;
+    MeshBvhCache meshCache;  // the last meshes' hierarchy
     std::optional<vk::Buffer> viewRecords, recordIndex, recordDispatch;
     std::optional<vk::Buffer> recordReadback;  // the record index's header, read after the sweep
     // The light transports, each with its own buffers, made on first use.
@@ -274,7 +275,7 @@ static vk::SpecConstants sceneConstants(const Scene& scene, const PackedScene& p
 
 ProbeResult Renderer::probe(const Scene& scene) {
     Impl& r = *impl_;
-    const PackedScene packed = packScene(scene);
+    const PackedScene packed = packScene(scene, &r.meshCache);
     const gpu::FrameParams frame = makeFrameParams(scene);
     SweepSize size = sweepSize(frame, packed);
     size.receiverSlots = 0;
@@ -526,8 +527,10 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     Impl& r = *impl_;
     vk::Context& ctx = *context_;
 
-    const PackedScene packed = packScene(scene);
+    const PackedScene packed = packScene(scene, &r.meshCache);
     RenderResult result;
+    result.meshTriangles = packed.meshTriangles.size();
+    result.bvhBuildMs = 1e3 * packed.bvhBuildSeconds;
     Sweep s = planRender(ctx, scene, packed, options, result.depositsLeftOut);
     checkResources(ctx, s.size);  // before anything is allocated
     result.receiverSlots = s.size.receiverSlots;
