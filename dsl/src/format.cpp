@@ -28,6 +28,7 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
         {"bounds", {"min", "max"}},
         {"material", {"ior", "absorption", "roughness", "albedo", "schlick"}},
         {"object", {"material"}},
+        {"mesh", {"file", "material"}},
         {"sphere", {"center", "radius"}},
         {"ellipsoid", {"center", "radii"}},
         {"cylinder", {"center", "axis", "radius"}},
@@ -43,7 +44,8 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
 // none, or a `perturb` without its shape. The parser only leaves one at the end of a block, and it
 // must stay there, or formatting it again would read the following word as its name or shape.
 bool isOpenEnded(const SyntaxItem& item) {
-    bool takesName = item.keyword == "object" || item.keyword == "material" || item.keyword == "frame";
+    bool takesName = item.keyword == "object" || item.keyword == "mesh" || item.keyword == "material" ||
+                     item.keyword == "frame";
     if (takesName && item.args.empty() && !item.hasBlock) return true;
     return item.keyword == "perturb" && item.nested.empty();
 }
@@ -64,6 +66,7 @@ int rank(const std::string& block, const SyntaxItem& item) {
 }
 
 int topRank(const std::string& keyword) {
+    if (keyword == "mesh") return topRank("object");  // objects and meshes keep their written order
     static const std::vector<std::string> order = {"render", "camera", "light", "environment", "bounds", "material", "object"};
     auto at = std::find(order.begin(), order.end(), keyword);
     return static_cast<int>(at - order.begin());
@@ -83,7 +86,8 @@ void formatItem(const SyntaxItem& item, int indent, std::string& out) {
     out += item.keyword;
     for (auto& a : item.args) {
         out += ' ';
-        out += a.isWord ? a.text : formatNumber(a.number);
+        if (a.isString) out += '"' + a.text + '"';
+        else out += a.isWord ? a.text : formatNumber(a.number);
     }
     for (auto& n : item.nested) {
         out += ' ';
@@ -129,7 +133,7 @@ std::string formatSyntax(const SyntaxTree& tree) {
     int previous = -1;
     for (auto* item : items) {
         int r = topRank(*item);
-        // A blank line before the materials, and around each object.
+        // A blank line before the materials, and around each object and mesh.
         bool objectLike = r >= topRank("object");
         if (previous >= 0 && ((r != previous && r >= topRank("material")) || objectLike)) out += '\n';
         formatItem(*item, 0, out);

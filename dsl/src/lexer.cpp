@@ -11,6 +11,7 @@ const char* tokenKindName(TokenKind kind) {
     switch (kind) {
         case TokenKind::Word: return "word";
         case TokenKind::Number: return "number";
+        case TokenKind::String: return "string";
         case TokenKind::LBrace: return "'{'";
         case TokenKind::RBrace: return "'}'";
         case TokenKind::End: return "end of file";
@@ -74,6 +75,8 @@ public:
                 out.tokens.push_back({TokenKind::Word, std::string(s_.substr(start, i_ - start)), 0.0, loc});
             } else if (isDigit(c) || c == '.' || c == '+' || c == '-') {
                 lexNumber(out, loc);
+            } else if (c == '"') {
+                lexString(out, loc);
             } else {
                 // One error for a run of characters that cannot start a token.
                 std::size_t start = i_;
@@ -94,7 +97,7 @@ public:
 private:
     static bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
     static bool startsToken(char c) {
-        return c == '{' || c == '}' || isWordStart(c) || isDigit(c) || c == '.' || c == '+' || c == '-';
+        return c == '{' || c == '}' || c == '"' || isWordStart(c) || isDigit(c) || c == '.' || c == '+' || c == '-';
     }
 
     static std::string printable(std::string_view ch) {
@@ -194,6 +197,22 @@ private:
             return;
         }
         out.tokens.push_back({TokenKind::Number, spelling, value, loc});
+    }
+
+    // At '"': the characters up to the closing '"' on the same line. Without one, the rest of the
+    // line is the unterminated string's (so that what follows is not read as tokens), and it is
+    // still a string token, so that its keyword does not report it again.
+    void lexString(TokenList& out, const FileLoc& loc) {
+        advance(1);
+        std::size_t start = i_;
+        while (i_ < s_.size() && s_[i_] != '"' && s_[i_] != '\n') {
+            std::size_t n = utf8Length(s_, i_);
+            advance(n == 0 ? 1 : n);
+        }
+        std::string text(s_.substr(start, i_ - start));
+        if (i_ < s_.size() && s_[i_] == '"') advance(1);
+        else error(out, loc, "unterminated string: it needs its closing '\"' on the same line");
+        out.tokens.push_back({TokenKind::String, std::move(text), 0.0, loc});
     }
 
     static std::string shorten(const std::string& s) {

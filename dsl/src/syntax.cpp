@@ -1,3 +1,5 @@
+#include <filesystem>
+
 #include <fmt/format.h>
 
 #include "caustica/dsl/ast.hpp"
@@ -9,7 +11,7 @@ namespace {
 
 // Keywords followed by one name.
 bool takesName(const std::string& keyword) {
-    return keyword == "object" || keyword == "material" || keyword == "frame";
+    return keyword == "object" || keyword == "mesh" || keyword == "material" || keyword == "frame";
 }
 
 class SyntaxParser {
@@ -40,9 +42,11 @@ private:
     // One item at the current position (which is not '}' or the end).
     void parseItemInto(std::vector<SyntaxItem>& items, int depth) {
         const Token& first = peek();
-        if (first.kind == TokenKind::Number) {
-            sink_.error(first.loc, fmt::format("expected a keyword, got number '{}'", first.text));
-            while (peek().kind == TokenKind::Number) next();
+        if (first.kind == TokenKind::Number || first.kind == TokenKind::String) {
+            sink_.error(first.loc, first.kind == TokenKind::Number
+                                       ? fmt::format("expected a keyword, got number '{}'", first.text)
+                                       : fmt::format("expected a keyword, got string \"{}\"", first.text));
+            while (peek().kind == TokenKind::Number || peek().kind == TokenKind::String) next();
             return;
         }
         if (first.kind == TokenKind::LBrace) {
@@ -69,9 +73,10 @@ private:
         }
         // A word spelling nan or inf stands where a number would: kept as a word, so that the
         // validator reports it against its keyword rather than as a keyword of its own.
-        while (peek().kind == TokenKind::Number || (peek().kind == TokenKind::Word && spellsNonFinite(peek().text))) {
+        while (peek().kind == TokenKind::Number || peek().kind == TokenKind::String ||
+               (peek().kind == TokenKind::Word && spellsNonFinite(peek().text))) {
             const Token& n = next();
-            item.args.push_back({n.kind == TokenKind::Word, n.number, n.text, n.loc});
+            item.args.push_back({n.kind == TokenKind::Word, n.number, n.text, n.loc, n.kind == TokenKind::String});
         }
         if (item.keyword == "perturb") {
             if (peek().kind == TokenKind::Word) {
@@ -79,7 +84,7 @@ private:
                 if (depth + 1 >= kMaxNesting) {
                     tooDeep(peek().loc);
                     next();
-                    while (peek().kind == TokenKind::Number) next();
+                    while (peek().kind == TokenKind::Number || peek().kind == TokenKind::String) next();
                     if (peek().kind == TokenKind::LBrace) skipBlock();
                     return;
                 }
@@ -148,6 +153,8 @@ private:
 };
 
 }  // namespace
+
+std::string sceneDirectory(const std::string& path) { return std::filesystem::path(path).parent_path().string(); }
 
 SyntaxTree parseSyntax(std::string_view text, const std::string& filename) {
     SyntaxTree tree;

@@ -10,11 +10,11 @@
 
 namespace caustica {
 
-enum class TokenKind { Word, Number, LBrace, RBrace, End };
+enum class TokenKind { Word, Number, String, LBrace, RBrace, End };
 
 struct Token {
     TokenKind kind = TokenKind::End;
-    std::string text;     // the spelling as written
+    std::string text;     // the spelling as written (strings: what is between the quotes)
     double number = 0.0;  // for numbers
     FileLoc loc;
 };
@@ -33,7 +33,8 @@ struct TextProblem {
 std::optional<TextProblem> checkText(std::string_view text, const std::string& filename);
 
 // Words are [A-Za-z_][A-Za-z0-9_-]*; numbers are decimal with an optional sign, fraction and
-// exponent; `#` starts a comment that runs to the end of the line. Columns count characters. A
+// exponent; strings are `"..."` on one line, without escapes (they hold no `"` and no line
+// break); `#` starts a comment that runs to the end of the line. Columns count characters. A
 // signed nan or inf (-inf) is a word too, as the unsigned ones are: the parser keeps such words
 // where numbers go and the validator says that numbers must be finite.
 TokenList tokenize(std::string_view text, const std::string& filename);
