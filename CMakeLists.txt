@@ -32,6 +32,9 @@ endif()
 
 find_package(glm REQUIRED)
 find_package(fmt REQUIRED)
+# glTF models for the scene language's meshes (Debian's libtinygltf-dev: a shared library that
+# decodes the images with stb_image).
+find_package(TinyGLTF REQUIRED)
 find_package(Vulkan REQUIRED)
 # Debian's OpenImageIO CMake package points at OpenCV and PyImath files it does not depend on;
 # its pkg-config file is self-contained.

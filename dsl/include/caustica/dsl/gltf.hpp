@@ -1,0 +1,39 @@
+// Reading glTF 2.0 models (`.gltf` with its buffers and images, or `.glb`) into triangle meshes,
+// for the scene language's `mesh` statement (docs/scene-language.md, "Meshes"). Plain data, no
+// Vulkan; the glTF parser stays inside the library.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "caustica/dsl/mesh.hpp"
+
+namespace caustica {
+
+// A model with more triangles than this (every instance of a glTF mesh counted) is refused.
+inline constexpr std::uint64_t kMaxMeshTriangles = 16'000'000;
+
+// Model files (and each of their buffers and images) larger than this are refused.
+inline constexpr std::uint64_t kMaxGltfFileBytes = std::uint64_t(2) << 30;
+
+struct GltfLoad {
+    std::shared_ptr<TriangleMesh> mesh;  // null when the model could not be read
+    std::string error;                   // why not: one line, the glTF parser's own words included
+    std::uint64_t triangles = 0;         // how many the model has, also when it has too many
+    // What the model holds that is not read, named once each in file order of kind:
+    // "animations", "skins", "morph targets", "cameras", "lights (KHR_lights_punctual)",
+    // "extension 'NAME'" (one used, not required).
+    std::vector<std::string> ignored;
+};
+
+// Reads the model at `path`: the default scene (else scene 0, else every root node) with its node
+// hierarchy's transforms, then `transform` (world space) on the whole model. Every primitive of
+// every mesh must be triangles; a required extension is refused. Never throws for bad input: the
+// result's `error` says what is wrong.
+GltfLoad loadGltf(const std::string& path, const glm::dmat4& transform = glm::dmat4(1.0));
+
+}  // namespace caustica
