@@ -54,7 +54,9 @@ LoadResult loadSceneFile(const std::string& path) {
         r.diagnostics.push_back({Diagnostic::Severity::Error, FileLoc{}, error});
         return r;
     }
-    return parseSceneText(bytes, path);
+    SyntaxTree tree = parseSyntax(bytes, path);
+    tree.directory = sceneDirectory(path);
+    return buildScene(tree);
 }
 
 Scene parseScene(std::string_view text, const std::string& filename) {

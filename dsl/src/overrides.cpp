@@ -477,9 +477,9 @@ std::vector<Diagnostic> applyOverrides(SyntaxTree& tree, const std::vector<Overr
     return errors;
 }
 
-LoadResult parseSceneText(std::string_view text, const std::string& filename, const std::vector<Override>& overrides,
-                          SyntaxTree* edited) {
-    SyntaxTree tree = parseSyntax(text, filename);
+namespace {
+
+LoadResult buildWithOverrides(SyntaxTree tree, const std::vector<Override>& overrides, SyntaxTree* edited) {
     // Overrides of a file that did not parse would only add noise to its own errors.
     std::vector<Diagnostic> errors;
     if (tree.isText && tree.ok()) errors = applyOverrides(tree, overrides);
@@ -492,6 +492,13 @@ LoadResult parseSceneText(std::string_view text, const std::string& filename, co
     return result;
 }
 
+}  // namespace
+
+LoadResult parseSceneText(std::string_view text, const std::string& filename, const std::vector<Override>& overrides,
+                          SyntaxTree* edited) {
+    return buildWithOverrides(parseSyntax(text, filename), overrides, edited);
+}
+
 LoadResult loadSceneFile(const std::string& path, const std::vector<Override>& overrides, SyntaxTree* edited) {
     std::string bytes, error;
     if (!readSceneFile(path, bytes, error)) {
@@ -499,7 +506,9 @@ LoadResult loadSceneFile(const std::string& path, const std::vector<Override>& o
         r.diagnostics.push_back({Diagnostic::Severity::Error, FileLoc{}, error});
         return r;
     }
-    return parseSceneText(bytes, path, overrides, edited);
+    SyntaxTree tree = parseSyntax(bytes, path);
+    tree.directory = sceneDirectory(path);
+    return buildWithOverrides(std::move(tree), overrides, edited);
 }
 
 }  // namespace caustica

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "caustica/dsl/format.hpp"
+#include "caustica/dsl/gltf.hpp"
 #include "caustica/dsl/lexer.hpp"
 #include "caustica/dsl/overrides.hpp"
 #include "caustica/dsl/parser.hpp"
@@ -21,7 +22,7 @@ namespace {
 
 using detail::ParamSpec;
 
-const std::vector<std::string> kTopKeywords = {"render", "camera", "light", "environment", "bounds", "material", "object"};
+const std::vector<std::string> kTopKeywords = {"render", "camera", "light", "environment", "bounds", "material", "object", "mesh"};
 const std::vector<std::string> kShapeKeywords = {"sphere", "ellipsoid", "cylinder", "cone", "paraboloid", "plane", "quadric"};
 const std::vector<std::string> kTreeKeywords = {"union", "intersect", "subtract"};
 const std::vector<std::string> kTransformKeywords = {"translate", "rotate", "scale"};
@@ -67,8 +68,22 @@ public:
             }
             return true;
         }
+        if (spec->isString) {
+            bool good = item.args.size() == 1 && item.args[0].isString;
+            if (!good) {
+                sink_.error(item.loc, fmt::format("'{}' takes one string in double quotes, e.g. {} \"models/table.glb\"",
+                                                  item.keyword, item.keyword));
+                bad_.insert(item.keyword);
+            }
+            return true;
+        }
         int n = static_cast<int>(item.args.size());
         for (auto& a : item.args) {
+            if (a.isString) {
+                sink_.error(a.loc, fmt::format("'{}' takes numbers, got the string \"{}\"", item.keyword, a.text));
+                bad_.insert(item.keyword);
+                return true;
+            }
             if (a.isWord) {
                 sink_.error(a.loc, spellsNonFinite(a.text)
                                        ? fmt::format("'{}' takes finite numbers only, got {}", item.keyword, a.text)
@@ -149,6 +164,7 @@ public:
             else if (k == "environment") once(item, environmentSeen_) && (environment(item), true);
             else if (k == "bounds") once(item, boundsSeen_) && (bounds(item), true);
             else if (k == "object") object(item);
+            else if (k == "mesh") mesh(item);
             else unknown(item, kTopKeywords, "at the top level");
         }
         checkLights();
@@ -270,9 +286,12 @@ private:
             }
         }
         if (i < item.args.size()) {
-            sink_.error(item.args[i].loc, fmt::format("unexpected {} '{}' after '{}'",
-                                                      item.args[i].isWord ? "name" : "number",
-                                                      item.args[i].text, item.keyword));
+            const SyntaxValue& a = item.args[i];
+            if (a.isString)
+                sink_.error(a.loc, fmt::format("unexpected string \"{}\" after '{}'", a.text, item.keyword));
+            else
+                sink_.error(a.loc, fmt::format("unexpected {} '{}' after '{}'", a.isWord ? "name" : "number", a.text,
+                                               item.keyword));
         }
         if (!item.nested.empty()) sink_.error(item.nested.front().loc, "unexpected shape here");
         if (!item.hasBlock) sink_.error(item.loc, fmt::format("'{}' needs a block '{{ ... }}'", item.keyword));
@@ -555,14 +574,112 @@ private:
         } else if (transformOk) {
             obj.root = node(*shapeItem, transform);
         }
-        if (name.empty()) return;
-        if (auto found = objectLoc_.find(name); found != objectLoc_.end()) {
-            sink_.error(item.args[0].loc, fmt::format("duplicate object '{}' (first defined at {})", name,
-                                                      where(found->second)));
-            return;
-        }
-        objectLoc_[name] = item.loc;
+        if (!claimName(item, name, "object")) return;
         scene_.objects.push_back(std::move(obj));
+    }
+
+    bool syntaxErrorAt(const FileLoc& loc) const {
+        return std::any_of(tree_.diagnostics.begin(), tree_.diagnostics.end(), [&](const Diagnostic& d) {
+            return d.isError() && d.loc.line == loc.line && d.loc.column == loc.column;
+        });
+    }
+
+    // Objects and meshes share one namespace. False (reported) when the name is taken or empty.
+    bool claimName(const SyntaxItem& item, const std::string& name, const char* kind) {
+        if (name.empty()) return false;
+        if (auto found = objectLoc_.find(name); found != objectLoc_.end()) {
+            const auto& [loc, firstKind] = found->second;
+            if (firstKind == kind)
+                sink_.error(item.args[0].loc,
+                            fmt::format("duplicate {} '{}' (first defined at {})", kind, name, where(loc)));
+            else
+                sink_.error(item.args[0].loc, fmt::format("duplicate name '{}': {} '{}' is defined at {} (objects and "
+                                                          "meshes share their names)",
+                                                          name, firstKind, name, where(loc)));
+            return false;
+        }
+        objectLoc_[name] = {item.loc, kind};
+        return true;
+    }
+
+    // ---- meshes --------------------------------------------------------------------------------
+
+    // `mesh NAME { file "..." [material M] [scale|rotate|translate]... }`: the model is read here,
+    // so that every loader of scenes has it (in world space, the transforms applied).
+    void mesh(const SyntaxItem& item) {
+        std::string name = statementForm(item, true);
+        const std::string label = name.empty() ? std::string("mesh") : fmt::format("mesh '{}'", name);
+        Mesh mesh;
+        mesh.name = name;
+        mesh.loc = item.loc;
+        Params p(item, detail::blockSpecs("mesh"), sink_);
+        quadrics::Transform transform;
+        bool ok = true;
+        for (auto& c : item.children) {
+            if (p.take(c)) continue;
+            if (contains(kTransformKeywords, c.keyword)) {
+                ok &= applyTransform(c, transform);
+            } else {
+                std::vector<std::string> known = p.names();
+                known.insert(known.end(), kTransformKeywords.begin(), kTransformKeywords.end());
+                unknown(c, known, "in 'mesh'");
+            }
+        }
+        p.requireAll(label);
+        if (auto* it = p.good("material")) {
+            const std::string& m = it->args[0].text;
+            auto found = materialIndex_.find(m);
+            if (found == materialIndex_.end()) {
+                std::vector<std::string> known;
+                for (auto& mat : scene_.materials) known.push_back(mat.name);
+                sink_.error(it->args[0].loc, fmt::format("undefined material '{}'{}", m, didYouMean(m, known)));
+                ok = false;
+            } else if (scene_.materials[std::size_t(found->second)].transparent) {
+                sink_.error(it->args[0].loc, fmt::format("{}: material '{}' is transparent (it has 'ior'); a mesh is "
+                                                         "opaque and takes an opaque material",
+                                                         label, m));
+                materialUsed_[found->second] = true;
+                ok = false;
+            } else {
+                mesh.material = found->second;
+                materialUsed_[found->second] = true;
+            }
+        } else if (p.given("material")) {
+            ok = false;
+        }
+        const SyntaxItem* file = p.good("file");
+        if (!file) {
+            ok = false;
+        } else if (syntaxErrorAt(file->args[0].loc)) {
+            ok = false;  // an unterminated string: the lexer said so, and it names no file
+        } else if (file->args[0].text.empty()) {
+            sink_.error(file->args[0].loc, fmt::format("{}: 'file' must not be empty", label));
+            ok = false;
+        }
+        if (ok) {
+            mesh.file = file->args[0].text;
+            mesh.transform = transform.forward;
+            const SyntaxValue& value = file->args[0];
+            std::filesystem::path path(mesh.file);
+            if (path.is_relative() && !tree_.directory.empty()) path = std::filesystem::path(tree_.directory) / path;
+            GltfLoad model = loadGltf(path.lexically_normal().string(), mesh.transform);
+            if (!model.mesh) {
+                sink_.error(value.loc, fmt::format("{}: {}", label, model.error));
+                ok = false;
+            } else if (!model.ignored.empty()) {
+                std::string list;
+                for (auto& feature : model.ignored) list += (list.empty() ? "" : ", ") + feature;
+                sink_.warning(value.loc, fmt::format("{}: '{}' has what a mesh does not read, ignored: {}", label,
+                                                     mesh.file, list));
+            }
+            if (model.mesh && !(inRange(model.mesh->boxMin) && inRange(model.mesh->boxMax))) {
+                sink_.error(value.loc, fmt::format("{} is out of range after its transforms (beyond 1e30)", label));
+                ok = false;
+            }
+            mesh.model = std::move(model.mesh);
+        }
+        if (!claimName(item, name, "mesh") || !ok) return;
+        scene_.meshes.push_back(std::move(mesh));
     }
 
     // Applies one translate/rotate/scale item after `t`; false when it was invalid.
@@ -840,7 +957,7 @@ private:
     std::vector<FileLoc> lightDirectionLoc_;
     std::map<std::string, int> materialIndex_;
     std::vector<bool> materialUsed_;
-    std::map<std::string, FileLoc> objectLoc_;
+    std::map<std::string, std::pair<FileLoc, std::string>> objectLoc_;  // object and mesh names: where, which
     FileLoc currentShapeLoc_;
 };
 
@@ -858,6 +975,7 @@ std::vector<ParamSpec> blockSpecs(const std::string& keyword) {
         return {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
                 {"albedo", 3, -1, false}, {"schlick", 1, -1, false}};
     if (keyword == "object") return {{"material", 1, -1, true, true}};
+    if (keyword == "mesh") return {{"file", 1, -1, true, false, true}, {"material", 1, -1, false, true}};
     if (keyword == "sphere") return {{"center", 3, -1, true}, {"radius", 1, -1, true}};
     if (keyword == "ellipsoid") return {{"center", 3, -1, true}, {"radii", 3, -1, true}};
     if (keyword == "cylinder") return {{"center", 3, -1, true}, {"axis", 3, -1, true}, {"radius", 1, -1, true}};

@@ -14,11 +14,12 @@ struct ParamSpec {
     int altCount = -1;  // another accepted count, or -1
     bool required = false;
     bool isName = false;  // takes one name instead of numbers
+    bool isString = false;  // takes one string instead of numbers
 };
 
 std::vector<ParamSpec> renderSpecs();
 // The parameters of a block: render, camera, light, environment, bounds, material, object (its
-// `material`) and every shape keyword; empty for any other keyword.
+// `material`), mesh (`file`, `material`) and every shape keyword; empty for any other keyword.
 std::vector<ParamSpec> blockSpecs(const std::string& keyword);
 // translate (3 numbers), rotate (4) or scale (1 or 3); they may repeat, unlike parameters.
 ParamSpec transformSpec(const std::string& keyword);

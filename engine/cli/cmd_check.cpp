@@ -14,7 +14,8 @@ const RegisterCommand registerCheck(10, [](CLI::App& app) -> std::function<int()
     auto files = std::make_shared<std::vector<std::string>>();
     cmd->add_option("scene", *files, "Scene files to check")->required();
     cmd->set_version_flag("--version", std::string("caustica ") + CAUSTICA_VERSION);
-    cmd->footer("Exit status: 0 when every file is valid (warnings allowed), 2 when any has an error.");
+    cmd->footer("The glTF models of the scenes' `mesh` statements are read and checked too.\n"
+                "Exit status: 0 when every file is valid (warnings allowed), 2 when any has an error.");
     return [cmd, files]() -> int {
         if (!cmd->parsed()) return -1;
         bool valid = true;

@@ -25,6 +25,7 @@ const RegisterCommand registerFormat(20, [](CLI::App& app) -> std::function<int(
             return kExitInvalid;
         }
         SyntaxTree tree = parseSyntax(bytes, *file);
+        tree.directory = sceneDirectory(*file);
         LoadResult result = buildScene(tree);
         for (auto& d : result.diagnostics) std::cerr << d.str() << '\n';
         if (!result.ok()) return kExitInvalid;

@@ -387,7 +387,9 @@ std::string ViewState::sceneText() const {
     writeEdits(tree, *file.scene, editedScene());
     std::string text = formatSyntax(tree);
     // What is saved must load: check it as the next load will.
-    LoadResult back = parseSceneText(text, tree.filename);
+    SyntaxTree saved = parseSyntax(text, tree.filename);
+    saved.directory = tree.directory;  // the meshes' files, as the next load of the scene file finds them
+    LoadResult back = buildScene(saved);
     if (!back.ok()) {
         std::string why;
         for (const Diagnostic& d : back.diagnostics)
