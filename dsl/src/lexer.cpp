@@ -210,9 +210,11 @@ private:
             advance(n == 0 ? 1 : n);
         }
         std::string text(s_.substr(start, i_ - start));
-        if (i_ < s_.size() && s_[i_] == '"') advance(1);
+        const bool closed = i_ < s_.size() && s_[i_] == '"';
+        if (closed) advance(1);
         else error(out, loc, "unterminated string: it needs its closing '\"' on the same line");
-        out.tokens.push_back({TokenKind::String, std::move(text), 0.0, loc});
+        if (!closed && !text.empty() && text.back() == '\r') text.pop_back();  // a CRLF line's end
+        out.tokens.push_back({TokenKind::String, std::move(text), 0.0, loc, !closed});
     }
 
     static std::string shorten(const std::string& s) {

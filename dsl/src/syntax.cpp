@@ -14,6 +14,14 @@ bool takesName(const std::string& keyword) {
     return keyword == "object" || keyword == "mesh" || keyword == "material" || keyword == "frame";
 }
 
+// At most 40 bytes of `text`, cut between characters.
+std::string shortened(const std::string& text) {
+    if (text.size() <= 40) return text;
+    std::size_t end = 37;
+    while (end > 0 && (static_cast<unsigned char>(text[end]) & 0xC0) == 0x80) --end;
+    return text.substr(0, end) + "...";
+}
+
 class SyntaxParser {
 public:
     SyntaxParser(std::vector<Token> tokens, DiagnosticSink& sink) : t_(std::move(tokens)), sink_(sink) {}
@@ -43,9 +51,10 @@ private:
     void parseItemInto(std::vector<SyntaxItem>& items, int depth) {
         const Token& first = peek();
         if (first.kind == TokenKind::Number || first.kind == TokenKind::String) {
-            sink_.error(first.loc, first.kind == TokenKind::Number
+            if (!first.unterminated)  // (the lexer has said what is wrong with it)
+                sink_.error(first.loc, first.kind == TokenKind::Number
                                        ? fmt::format("expected a keyword, got number '{}'", first.text)
-                                       : fmt::format("expected a keyword, got string \"{}\"", first.text));
+                                       : fmt::format("expected a keyword, got string \"{}\"", shortened(first.text)));
             while (peek().kind == TokenKind::Number || peek().kind == TokenKind::String) next();
             return;
         }

@@ -17,6 +17,7 @@ struct Token {
     std::string text;     // the spelling as written (strings: what is between the quotes)
     double number = 0.0;  // for numbers
     FileLoc loc;
+    bool unterminated = false;  // a string without its closing quote (the lexer reported it)
 };
 
 struct TokenList {
