@@ -662,7 +662,8 @@ private:
             const SyntaxValue& value = file->args[0];
             std::filesystem::path path(mesh.file);
             if (path.is_relative() && !tree_.directory.empty()) path = std::filesystem::path(tree_.directory) / path;
-            GltfLoad model = loadGltf(path.lexically_normal().string(), mesh.transform);
+            const std::string resolved = path.lexically_normal().string();
+            GltfLoad model = loadGltf(resolved, mesh.transform);
             if (!model.mesh) {
                 sink_.error(value.loc, fmt::format("{}: {}", label, model.error));
                 ok = false;
@@ -670,7 +671,7 @@ private:
                 std::string list;
                 for (auto& feature : model.ignored) list += (list.empty() ? "" : ", ") + feature;
                 sink_.warning(value.loc, fmt::format("{}: '{}' has what a mesh does not read, ignored: {}", label,
-                                                     mesh.file, list));
+                                                     resolved, list));
             }
             if (model.mesh && !(inRange(model.mesh->boxMin) && inRange(model.mesh->boxMax))) {
                 sink_.error(value.loc, fmt::format("{} is out of range after its transforms (beyond 1e30)", label));
