@@ -145,6 +145,17 @@ inline std::string compareScenes(const Scene& a, const Scene& b) {
         if (oa.name != ob.name || oa.material != ob.material) return fmt::format("object {} differs", i);
         if (auto e = compareNodes(oa.root, ob.root, "object '" + oa.name + "'"); !e.empty()) return e;
     }
+    if (a.meshes.size() != b.meshes.size()) return "mesh count differs";
+    for (std::size_t i = 0; i < a.meshes.size(); ++i) {
+        const Mesh &ma = a.meshes[i], &mb = b.meshes[i];
+        if (ma.name != mb.name || ma.file != mb.file || ma.material != mb.material) return fmt::format("mesh {} differs", i);
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r)
+                if (!same(ma.transform[c][r], mb.transform[c][r])) return fmt::format("mesh '{}': transform differs", ma.name);
+        if (!ma.model || !mb.model || ma.model->triangles.size() != mb.model->triangles.size() ||
+            !same(ma.model->boxMin, mb.model->boxMin) || !same(ma.model->boxMax, mb.model->boxMax))
+            return fmt::format("mesh '{}': model differs", ma.name);
+    }
     return {};
 }
 
@@ -187,6 +198,20 @@ inline std::string checkSceneValid(const Scene& s) {
         if (o.material < 0 || o.material >= static_cast<int>(s.materials.size()))
             return fmt::format("object '{}' has material index {}", o.name, o.material);
         if (auto e = checkNodeFinite(o.root); !e.empty()) return fmt::format("object '{}': {}", o.name, e);
+    }
+    for (auto& m : s.meshes) {
+        if (m.material < -1 || m.material >= static_cast<int>(s.materials.size()) ||
+            (m.material >= 0 && s.materials[static_cast<std::size_t>(m.material)].transparent))
+            return fmt::format("mesh '{}' has material index {}", m.name, m.material);
+        if (!m.model || m.model->triangles.empty() || m.model->materials.empty()) return fmt::format("mesh '{}' has no model", m.name);
+        if (!finite(m.model->boxMin) || !finite(m.model->boxMax)) return fmt::format("mesh '{}': box not finite", m.name);
+        for (auto& t : m.model->triangles) {
+            if (t.material >= m.model->materials.size()) return fmt::format("mesh '{}': triangle material out of range", m.name);
+            for (auto& p : t.position)
+                for (int i = 0; i < 3; ++i)
+                    if (!(p[i] >= m.model->boxMin[i] && p[i] <= m.model->boxMax[i]))
+                        return fmt::format("mesh '{}': a corner outside its box", m.name);
+        }
     }
     return {};
 }
