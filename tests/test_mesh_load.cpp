@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -412,6 +413,44 @@ TEST(MeshLoad, MoreThanSixteenMillionTrianglesAreRefusedWithTheirCount) {
     EXPECT_FALSE(r.mesh);
     EXPECT_EQ(r.error.find("at most"), std::string::npos) << r.error;
     EXPECT_NE(r.error.find("reaches past the end"), std::string::npos) << r.error;
+}
+
+TEST(MeshLoad, LargeModelsReportTheirProgress) {
+    ScratchDir dir("progress");
+    // kGltfProgressTriangles triangles, each of the same three corners: indices 0 1 2 repeated.
+    const std::uint64_t triangles = kGltfProgressTriangles;
+    std::string bin(36, '\0');
+    const float one = 1.0f;
+    std::memcpy(&bin[12], &one, 4);  // (1, 0, 0)
+    std::memcpy(&bin[28], &one, 4);  // (0, 1, 0)
+    for (std::uint64_t t = 0; t < triangles; ++t)
+        for (std::uint16_t i : {0, 1, 2}) bin.append(reinterpret_cast<const char*>(&i), 2);
+    dir.write("big.bin", bin);
+    const std::string path = dir.write("big.gltf", fmt::format(R"({{"asset": {{"version": "2.0"}},
+ "nodes": [{{"mesh": 0}}], "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+ "buffers": [{{"byteLength": {}, "uri": "big.bin"}}],
+ "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 36}}, {{"buffer": 0, "byteOffset": 36, "byteLength": {}}}],
+ "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}},
+               {{"bufferView": 1, "componentType": 5123, "count": {}, "type": "SCALAR"}}]}})",
+                                                                bin.size(), bin.size() - 36, 3 * triangles));
+    std::vector<double> seen;
+    std::string named;
+    setGltfProgress([&](const std::string& p, double fraction) {
+        named = p;
+        seen.push_back(fraction);
+    });
+    GltfLoad r = loadGltf(path);
+    GltfLoad small = loadGltf(model("box.glb"));
+    setGltfProgress({});
+    ASSERT_TRUE(r.mesh) << r.error;
+    EXPECT_EQ(r.mesh->triangles.size(), triangles) << "no scene: the root nodes";
+    EXPECT_EQ(named, path);
+    ASSERT_GE(seen.size(), 10u) << "reported as it goes";
+    EXPECT_EQ(seen.front(), 0.0);
+    EXPECT_EQ(seen.back(), 1.0);
+    EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end()));
+    EXPECT_LE(seen.size(), 102u) << "in hundredths at most";
+    ASSERT_TRUE(small.mesh);
 }
 
 TEST(MeshLoad, SparseAccessorsAndBadIndicesAreRefused) {

@@ -29,6 +29,11 @@ struct GltfError {
     std::string message;
 };
 
+GltfProgress& progressHook() {
+    static GltfProgress hook;
+    return hook;
+}
+
 // ---- files -------------------------------------------------------------------------------------
 
 // Reads a whole regular file; false with `error` set otherwise ("cannot open 'x': ...").
@@ -333,14 +338,24 @@ public:
         }
     }
 
-    TriangleMesh build(const std::vector<Instance>& instances, std::uint64_t triangles) {
+    // `progress` (may be empty) is told the fraction of the `triangles` built, in hundredths.
+    TriangleMesh build(const std::vector<Instance>& instances, std::uint64_t triangles,
+                       const std::function<void(double)>& progress) {
         TriangleMesh out;
         for (std::size_t i = 0; i < m_.materials.size(); ++i) out.materials.push_back(material(int(i), out));
         out.triangles.reserve(static_cast<std::size_t>(triangles));
+        if (progress) {
+            progress_ = &progress;
+            progressStep_ = std::max<std::uint64_t>(1, triangles / 100);
+            progressTotal_ = triangles;
+            progress(0.0);
+        }
         for (const Instance& inst : instances) {
             const auto& mesh = m_.meshes[std::size_t(inst.mesh)];
             for (std::size_t j = 0; j < mesh.primitives.size(); ++j) primitive(inst, int(j), out);
         }
+        if (progress) progress(1.0);
+        progress_ = nullptr;
         if (out.materials.empty()) out.materials.push_back(MeshMaterial{});
         if (out.triangles.empty()) throw GltfError{"its scene has no triangles"};
         glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
@@ -638,6 +653,8 @@ private:
                     if (!(glm::length(n) > 0.5f)) n = len > 0.0f && std::isfinite(len) ? face / len : glm::vec3(0.0f);
             }
             out.triangles.push_back(tri);
+            if (progress_ && out.triangles.size() % progressStep_ == 0 && out.triangles.size() < progressTotal_)
+                (*progress_)(double(out.triangles.size()) / double(progressTotal_));
         }
     }
 
@@ -647,9 +664,13 @@ private:
     std::map<int, int> textureOfImage_;
     int defaultMaterial_ = -1;
     bool otherTexCoord_ = false;
+    const std::function<void(double)>* progress_ = nullptr;
+    std::uint64_t progressStep_ = 1, progressTotal_ = 1;
 };
 
 }  // namespace
+
+void setGltfProgress(GltfProgress progress) { progressHook() = std::move(progress); }
 
 GltfLoad loadGltf(const std::string& path, const glm::dmat4& transform) {
     GltfLoad result;
@@ -686,7 +707,10 @@ GltfLoad loadGltf(const std::string& path, const glm::dmat4& transform) {
             return result;
         }
         converter.checkCountedAccessors(instances);
-        auto mesh = std::make_shared<TriangleMesh>(converter.build(instances, result.triangles));
+        std::function<void(double)> progress;
+        if (progressHook() && result.triangles >= kGltfProgressTriangles)
+            progress = [&](double fraction) { progressHook()(path, fraction); };
+        auto mesh = std::make_shared<TriangleMesh>(converter.build(instances, result.triangles, progress));
         if (converter.ignoresOtherTexCoords())
             result.ignored.push_back("texture coordinates other than TEXCOORD_0");
         result.mesh = std::move(mesh);

@@ -1,5 +1,6 @@
 // `caustica`: the command-line front end. Each subcommand lives in its own cmd_*.cpp.
 #include <algorithm>
+#include <cstdio>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -8,7 +9,10 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <unistd.h>
+
 #include <caustica/dsl/diagnostics.hpp>
+#include <caustica/dsl/gltf.hpp>
 
 #include "command.hpp"
 
@@ -30,9 +34,22 @@ std::string unknownCommand(CLI::App& app, int argc, char** argv) {
     return fmt::format("caustica: error: unknown command '{}' (commands: {})", word, fmt::join(names, ", "));
 }
 
+// "reading models/city.glb:  42%" redrawn in place on a terminal while a large mesh model is read
+// (the scene's validation reads them, whichever command loads the scene).
+void showModelProgress() {
+    if (!isatty(STDERR_FILENO)) return;
+    caustica::setGltfProgress([](const std::string& path, double fraction) {
+        const std::string line = fmt::format("reading {}: {:3.0f}%", path, 100.0 * fraction);
+        if (fraction < 1.0) fmt::print(stderr, "\r{}", line);
+        else fmt::print(stderr, "\r{}\r", std::string(line.size(), ' '));
+        std::fflush(stderr);
+    });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+    showModelProgress();
     using namespace caustica::cli;
     CLI::App app{"Caustica: interactive refraction and caustics of functionally defined objects"};
     app.set_version_flag("--version", std::string("caustica ") + CAUSTICA_VERSION);

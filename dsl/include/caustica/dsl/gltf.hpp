@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,6 +30,14 @@ struct GltfLoad {
     // "extension 'NAME'" (one used, not required).
     std::vector<std::string> ignored;
 };
+
+// Progress of reading a large model, for a program to show: the model's path and the fraction of
+// its triangles built, from 0 (its file parsed) to 1 (done). Called on the reading thread, only
+// for models of at least kGltfProgressTriangles triangles. One hook for the process, set before
+// models are read (e.g. by the command-line program when stderr is a terminal); empty: none.
+using GltfProgress = std::function<void(const std::string& path, double fraction)>;
+inline constexpr std::uint64_t kGltfProgressTriangles = 1'000'000;
+void setGltfProgress(GltfProgress progress);
 
 // Reads the model at `path`: the default scene (else scene 0, else every root node) with its node
 // hierarchy's transforms, then `transform` (world space) on the whole model. Every primitive of
