@@ -16,6 +16,7 @@
 #include <caustica/dsl/format.hpp>
 #include <caustica/dsl/gltf.hpp>
 #include <caustica/dsl/lexer.hpp>
+#include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 
 #include "cli_test.hpp"
@@ -629,4 +630,27 @@ TEST(MeshScene, StringsAreTokensWithLocations) {
     r = parseSceneText(kHead + "object o { material paint sphere { center 0 0 0 radius \"1\" } }", "t.scene");
     EXPECT_TRUE(startsWith(errors(r).front(), "t.scene:3:56: error: 'radius' takes numbers, got the string \"1\""))
         << errors(r).front();
+}
+
+TEST(MeshScene, OverridesSetAMeshsMaterialAndTransform) {
+    const std::string text = kHead + "mesh m { file " + quoted(model("box.glb")) + " translate 0 1 0 }\n";
+    LoadResult r = parseSceneText(text, "t.scene",
+                                  {setArgument("mesh.m.material=paint"), setArgument("mesh.m.translate=2,0,0"),
+                                   setArgument("mesh.m.scale=3")});
+    ASSERT_TRUE(r.ok()) << errors(r).front();
+    const Mesh& m = r.scene->meshes[0];
+    EXPECT_EQ(m.material, 0);
+    // The translate replaced, the scale added after it.
+    const glm::dmat4 expected = glm::scale(glm::dmat4(1.0), glm::dvec3(3)) * glm::translate(glm::dmat4(1.0), glm::dvec3(2, 0, 0));
+    EXPECT_EQ(m.transform, expected);
+    expectBox(*m.model, glm::dvec3(4.5, -1.5, -1.5), glm::dvec3(7.5, 1.5, 1.5));
+    r = parseSceneText(text, "t.scene", {setArgument("mesh.m.material=glass")});
+    ASSERT_EQ(errors(r).size(), 1u);
+    EXPECT_TRUE(startsWith(errors(r)[0], "--set mesh.m.material=glass: error: mesh 'm': material 'glass' is transparent"))
+        << errors(r)[0];
+    r = parseSceneText(text, "t.scene", {setArgument("mesh.n.scale=2")});
+    EXPECT_EQ(errors(r), std::vector<std::string>{"--set mesh.n.scale=2: error: no mesh 'n' (meshes: m)"});
+    r = parseSceneText(text, "t.scene", {setArgument("mesh.m.file=x")});
+    ASSERT_EQ(errors(r).size(), 1u);
+    EXPECT_NE(errors(r)[0].find("mesh 'm' has no 'file'"), std::string::npos) << errors(r)[0];
 }

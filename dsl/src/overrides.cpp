@@ -174,7 +174,8 @@ public:
         if (head == "light") return light();
         if (head == "material") return material();
         if (head == "object") return object();
-        std::vector<std::string> known = {"render", "camera", "light", "environment", "bounds", "material", "object"};
+        if (head == "mesh") return mesh();
+        std::vector<std::string> known = {"render", "camera", "light", "environment", "bounds", "material", "object", "mesh"};
         std::vector<std::string> suggest = known;
         suggest.insert(suggest.end(), overrideKeys().begin(), overrideKeys().end());
         throw PathError{fmt::format("unknown key '{}'{} ({})", o_.path, didYouMean(head, suggest), kPaths)};
@@ -184,7 +185,7 @@ private:
     static constexpr const char* kPaths =
         "a path is a render key (width, height, slices, filter, light_scale, max_gain, gather, deposits) or "
         "render.KEY, camera.KEY, light.N.KEY, environment.radiance, bounds.min, bounds.max, material.NAME.KEY, "
-        "object.NAME.KEY, object.NAME.shape.N.KEY";
+        "object.NAME.KEY, object.NAME.shape.N.KEY, mesh.NAME.KEY";
 
     // The value's numbers (commas or spaces between them) or its one name, located at the label.
     std::vector<SyntaxValue> parseValues() const {
@@ -341,8 +342,8 @@ private:
             if (!found && item->args[0].text == steps_[1]) found = item;
         }
         if (!found)
-            throw PathError{fmt::format("no {} '{}'{} ({}s: {})", keyword, steps_[1], didYouMean(steps_[1], names), keyword,
-                                        names.empty() ? "none" : joined(names))};
+            throw PathError{fmt::format("no {} '{}'{} ({}: {})", keyword, steps_[1], didYouMean(steps_[1], names),
+                                        keyword == "mesh" ? "meshes" : keyword + "s", names.empty() ? "none" : joined(names))};
         return *found;
     }
 
@@ -399,6 +400,22 @@ private:
         }
         const std::string shapePrefix = at == 4 ? fmt::format("{}.shape.{}", prefix, n) : prefix + ".shape";
         shape(*shapes[n], at, shapePrefix, fmt::format("{} shape {} ({})", what, n, shapes[n]->keyword), true);
+    }
+
+    // A mesh's scene material or its own transform (its file is not set from the command line).
+    void mesh() {
+        const std::vector<std::string> keys = {"material", "translate", "rotate", "scale"};
+        if (steps_.size() < 2)
+            throw PathError{fmt::format("'mesh' needs a name and a key: mesh.NAME.{{{}}}", joined(keys))};
+        SyntaxItem& m = named("mesh");
+        const std::string prefix = "mesh." + steps_[1];
+        const std::string what = fmt::format("mesh '{}'", steps_[1]);
+        const std::vector<std::string> valid = prefixed(prefix, keys);
+        expectLength(3, fmt::format("'{}'", prefix), valid);
+        const std::string& key = steps_[2];
+        if (!contains(keys, key)) unknownKey(key, what, keys, valid);
+        if (key == "material") return put(m, key);
+        setTransform(m, key, what);
     }
 
     void expectAtLeast(std::size_t n, const std::string& what, const std::vector<std::string>& valid) const {

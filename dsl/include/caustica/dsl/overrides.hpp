@@ -25,6 +25,7 @@ namespace caustica {
 //                                shape): a shape parameter or its own translate|rotate|scale
 //   object.NAME.shape[.N].perturb.K        the K-th perturbation's form factor
 //   object.NAME.shape[.N].perturb.K.KEY    a parameter of the K-th perturbing shape
+//   mesh.NAME.material           mesh.NAME.translate|rotate|scale (the mesh's own transform)
 // Values: numbers separated by commas or spaces (`0,2,3`, `"0 2 3"`), or one name.
 struct Override {
     std::string path;
