@@ -395,6 +395,92 @@ std::string claimingGltf(std::uint64_t indices, int instances, const std::string
 }
 }  // namespace
 
+namespace {
+
+// A .gltf of one triangle, not indexed, its positions (and texture coordinates, when given) in a
+// data: URI, placed by one node with the given fields (`"matrix": [...]`, ...).
+std::string base64(const std::string& bytes) {
+    static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    for (std::size_t i = 0; i < bytes.size(); i += 3) {
+        std::uint32_t v = std::uint32_t(std::uint8_t(bytes[i])) << 16;
+        if (i + 1 < bytes.size()) v |= std::uint32_t(std::uint8_t(bytes[i + 1])) << 8;
+        if (i + 2 < bytes.size()) v |= std::uint8_t(bytes[i + 2]);
+        out += digits[(v >> 18) & 63];
+        out += digits[(v >> 12) & 63];
+        out += i + 1 < bytes.size() ? digits[(v >> 6) & 63] : '=';
+        out += i + 2 < bytes.size() ? digits[v & 63] : '=';
+    }
+    return out;
+}
+
+template <typename T>
+std::string bytesOf(std::initializer_list<T> values) {
+    std::string out;
+    for (T v : values) out.append(reinterpret_cast<const char*>(&v), sizeof v);
+    return out;
+}
+
+std::string triangleGltf(const std::string& nodeFields, const std::string& uvBytes = "", int uvComponentType = 0) {
+    const std::string positions = bytesOf<float>({0, 0, 0, 1, 0, 0, 0, 1, 1});
+    std::string attributes = R"("POSITION": 0)", views = R"({"buffer": 0, "byteOffset": 0, "byteLength": 36})",
+                accessors = R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]})";
+    if (!uvBytes.empty()) {
+        attributes += R"(, "TEXCOORD_0": 1)";
+        views += fmt::format(R"(, {{"buffer": 0, "byteOffset": 36, "byteLength": {}}})", uvBytes.size());
+        accessors += fmt::format(R"(, {{"bufferView": 1, "componentType": {}, "normalized": true, "count": 3, "type": "VEC2"}})",
+                                 uvComponentType);
+    }
+    const std::string data = positions + uvBytes;
+    return fmt::format(R"({{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+ "nodes": [{{"mesh": 0{}}}], "meshes": [{{"primitives": [{{"attributes": {{{}}}}}]}}],
+ "buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{}"}}],
+ "bufferViews": [{}], "accessors": [{}]}})",
+                       nodeFields.empty() ? "" : ", " + nodeFields, attributes, data.size(), base64(data), views, accessors);
+}
+
+}  // namespace
+
+TEST(MeshLoad, NodeMatricesAreColumnMajor) {
+    ScratchDir dir("matrix");
+    const glm::dmat4 m = hierarchyMatrix();
+    std::string numbers;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) numbers += fmt::format("{}{}", numbers.empty() ? "" : ", ", m[c][r]);
+    const TriangleMesh mesh = load(dir.write("matrix.gltf", triangleGltf("\"matrix\": [" + numbers + "]")));
+    ASSERT_EQ(mesh.triangles.size(), 1u);
+    const glm::dvec3 local[3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 1}};
+    for (int k = 0; k < 3; ++k)
+        expectNear(glm::dvec3(mesh.triangles[0].position[std::size_t(k)]), glm::dvec3(m * glm::dvec4(local[k], 1.0)), 1e-5,
+                   "a corner placed by the node's matrix");
+    EXPECT_FALSE(mesh.triangles[0].smooth) << "no NORMAL";
+    // The same placement as translation, rotation and scale (hierarchy.gltf's two nodes in one).
+    const TriangleMesh trs = load(dir.write("trs.gltf", triangleGltf(
+        R"("translation": [1, 2, 3], "rotation": [0, 0, 0.7071067811865476, 0.7071067811865476], "scale": [2, 0.5, 1])")));
+    ASSERT_EQ(trs.triangles.size(), 1u);
+    for (int k = 0; k < 3; ++k)
+        expectNear(glm::dvec3(trs.triangles[0].position[std::size_t(k)]), glm::dvec3(mesh.triangles[0].position[std::size_t(k)]),
+                   1e-5, "TRS and matrix agree");
+}
+
+TEST(MeshLoad, NormalizedTextureCoordinatesAreScaled) {
+    ScratchDir dir("uv");
+    const TriangleMesh bytes = load(dir.write("ubyte.gltf", triangleGltf("", bytesOf<std::uint8_t>({0, 255, 255, 0, 51, 102, 0, 0}), 5121)));
+    ASSERT_EQ(bytes.triangles.size(), 1u);
+    EXPECT_EQ(bytes.triangles[0].uv[0], glm::vec2(0.0f, 1.0f));
+    EXPECT_EQ(bytes.triangles[0].uv[1], glm::vec2(1.0f, 0.0f));
+    EXPECT_FLOAT_EQ(bytes.triangles[0].uv[2].x, 0.2f);
+    EXPECT_FLOAT_EQ(bytes.triangles[0].uv[2].y, 0.4f);
+    const TriangleMesh shorts = load(dir.write("ushort.gltf", triangleGltf("", bytesOf<std::uint16_t>({0, 65535, 65535, 0, 13107, 26214}), 5123)));
+    ASSERT_EQ(shorts.triangles.size(), 1u);
+    EXPECT_EQ(shorts.triangles[0].uv[1], glm::vec2(1.0f, 0.0f));
+    EXPECT_FLOAT_EQ(shorts.triangles[0].uv[2].x, 0.2f);
+    // Signed bytes are for quantized models (an extension): refused with the accessor's form.
+    GltfLoad r = loadGltf(dir.write("byte.gltf", triangleGltf("", bytesOf<std::int8_t>({0, 127, 127, 0, 0, 0, 0, 0}), 5120)));
+    EXPECT_FALSE(r.mesh);
+    EXPECT_NE(r.error.find("TEXCOORD_0 is VEC2 of normalized byte"), std::string::npos) << r.error;
+}
+
 TEST(MeshLoad, TheClaimingModelIsValidWhenItClaimsOneTriangle) {
     ScratchDir dir("claim");
     GltfLoad r = loadGltf(dir.write("one.gltf", claimingGltf(3, 2)));
@@ -467,7 +553,8 @@ TEST(MeshLoad, SparseAccessorsAndBadIndicesAreRefused) {
 TEST(MeshScene, MeshesAreLoadedWithTheirTransformsInOrder) {
     const std::string file = quoted(model("hierarchy.gltf"));
     LoadResult r = sceneWith("mesh a { file " + file + "  scale 3 2 1  rotate 0 1 0 30  translate 0 -1 0 }\n" +
-                             "mesh b { file " + file + "  material paint  translate 0 -1 0  scale 2 }\n");
+                             "mesh b { file " + file + "  material paint  translate 0 -1 0  scale 2 }\n" +
+                             "bounds { min -20 -20 -20  max 20 20 20 }\n");
     ASSERT_TRUE(r.ok()) << errors(r).front();
     ASSERT_EQ(r.scene->meshes.size(), 2u);
     const Mesh& a = r.scene->meshes[0];
@@ -653,4 +740,16 @@ TEST(MeshScene, OverridesSetAMeshsMaterialAndTransform) {
     r = parseSceneText(text, "t.scene", {setArgument("mesh.m.file=x")});
     ASSERT_EQ(errors(r).size(), 1u);
     EXPECT_NE(errors(r)[0].find("mesh 'm' has no 'file'"), std::string::npos) << errors(r)[0];
+}
+
+TEST(MeshScene, AMeshOutsideTheBoundsIsWarnedOf) {
+    const std::string mesh = "mesh m { file " + quoted(model("box.glb")) + " material paint translate 0 0 ";
+    LoadResult inside = sceneWith("bounds { min -2 -2 -2 max 2 2 2 }\n" + mesh + "1.9 }\n");
+    ASSERT_TRUE(inside.ok());
+    EXPECT_TRUE(warnings(inside).empty()) << warnings(inside).front();
+    LoadResult outside = sceneWith("bounds { min -2 -2 -2 max 2 2 2 }\n" + mesh + "2.6 }\n");
+    ASSERT_TRUE(outside.ok());
+    EXPECT_EQ(warnings(outside), std::vector<std::string>{
+                                     "t.scene:5:1: warning: mesh 'm' lies entirely outside the scene's bounds (min -2 -2 -2 "
+                                     "max 2 2 2): it is not drawn"});
 }

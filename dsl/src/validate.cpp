@@ -254,6 +254,11 @@ private:
                                              "drawn",
                                              o.name, bounds));
         }
+        for (const Mesh& m : scene_.meshes) {
+            if (!m.model || !missesBounds(m.model->boxMin, m.model->boxMax)) continue;
+            sink_.warning(m.loc, fmt::format("mesh '{}' lies entirely outside the scene's bounds ({}): it is not drawn",
+                                             m.name, bounds));
+        }
     }
 
     // ---- helpers -------------------------------------------------------------------------------
