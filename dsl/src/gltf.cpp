@@ -40,8 +40,10 @@ GltfProgress& progressHook() {
 bool readFileBytes(const std::string& path, std::vector<unsigned char>& bytes, std::string& error) {
     std::error_code ec;
     const fs::file_status status = fs::status(path, ec);
-    if (ec || !fs::exists(status)) {
-        error = fmt::format("cannot open '{}': {}", path, std::strerror(ENOENT));
+    if (!fs::exists(status) || ec) {
+        error = fmt::format("cannot open '{}': {}", path, fs::exists(status) || (ec && ec != std::errc::no_such_file_or_directory)
+                                                                ? ec.message()
+                                                                : std::strerror(ENOENT));
         return false;
     }
     if (fs::is_directory(status)) {
