@@ -683,6 +683,14 @@ TEST(MeshScene, ErrorsAreLocatedAtTheFileWithTheLoadersWords) {
     }
 }
 
+TEST(MeshScene, TheModelsErrorsComeWithTheStatementsOwn) {
+    LoadResult r = sceneWith("mesh m { file " + quoted(model("lines.glb")) + " material wood }");
+    const std::vector<std::string> e = errors(r);
+    ASSERT_EQ(e.size(), 2u);
+    EXPECT_NE(e[0].find("mode 1 (LINES)"), std::string::npos) << e[0];
+    EXPECT_NE(e[1].find("undefined material 'wood'"), std::string::npos) << e[1];
+}
+
 TEST(MeshScene, UnterminatedStringIsOneLocatedError) {
     LoadResult r = sceneWith("mesh m { file \"models/box.glb\n material paint }");
     EXPECT_EQ(errors(r), std::vector<std::string>{"t.scene:4:15: error: unterminated string: it needs its closing '\"' on the same line"});

@@ -652,16 +652,18 @@ private:
         } else if (p.given("material")) {
             ok = false;
         }
+        // The model is read even where the rest of the statement has errors, so that its own are
+        // reported with them.
         const SyntaxItem* file = p.good("file");
-        if (!file) {
-            ok = false;
-        } else if (syntaxErrorAt(file->args[0].loc)) {
-            ok = false;  // an unterminated string: the lexer said so, and it names no file
-        } else if (file->args[0].text.empty()) {
+        bool fileOk = file != nullptr;
+        if (file && syntaxErrorAt(file->args[0].loc)) {
+            fileOk = false;  // an unterminated string: the lexer said so, and it names no file
+        } else if (file && file->args[0].text.empty()) {
             sink_.error(file->args[0].loc, fmt::format("{}: 'file' must not be empty", label));
-            ok = false;
+            fileOk = false;
         }
-        if (ok) {
+        ok = ok && fileOk;
+        if (fileOk) {
             mesh.file = file->args[0].text;
             mesh.transform = transform.forward;
             const SyntaxValue& value = file->args[0];
