@@ -43,6 +43,12 @@ void setGltfProgress(GltfProgress progress);
 // hierarchy's transforms, then `transform` (world space) on the whole model. Every primitive of
 // every mesh must be triangles; a required extension is refused. Never throws for bad input: the
 // result's `error` says what is wrong.
+//
+// In the mesh: the triangles in the order of the nodes (depth first), their primitives and their
+// indices; `materials` are the file's in its order (a triangle's index is its glTF material's),
+// then glTF's default material where a primitive has none or the file has no materials;
+// `textures` one per image that a material's base colour uses, in the order first used. A flat
+// triangle's `normal`s are zero (the face's own is that of its corners' winding).
 GltfLoad loadGltf(const std::string& path, const glm::dmat4& transform = glm::dmat4(1.0));
 
 }  // namespace caustica
