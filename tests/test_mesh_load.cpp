@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -92,7 +94,8 @@ bool startsWith(const std::string& s, const std::string& prefix) { return s.comp
 // A scratch directory, removed afterwards.
 struct ScratchDir {
     fs::path path;
-    explicit ScratchDir(const std::string& name) : path(fs::temp_directory_path() / ("caustica-mesh-" + name)) {
+    explicit ScratchDir(const std::string& name)
+        : path(fs::temp_directory_path() / fmt::format("caustica-mesh-{}-{}", name, ::getpid())) {
         fs::remove_all(path);
         fs::create_directories(path);
     }
