@@ -32,6 +32,9 @@ endif()
 
 find_package(glm REQUIRED)
 find_package(fmt REQUIRED)
+# glTF models for the scene language's meshes (Debian's libtinygltf-dev: a shared library that
+# decodes the images with stb_image).
+find_package(TinyGLTF REQUIRED)
 find_package(Vulkan REQUIRED)
 # Embree's BVH builder makes the meshes' bounding volume hierarchy (engine/src/mesh_bvh.cpp);
 # Debian's libembree-dev has the package config, target `embree`.
