@@ -32,25 +32,29 @@ void main() {
     uint stop = firstSteppedPlane(t, light, first, last);  // from there on the light passes step it
     if (stop <= first) return;
 
-    // The planes where the column can meet a receiver: its line clipped by their boxes.
+    // The planes where the column can meet a functional receiver: its line clipped by their boxes.
     vec3 d = ray.dir, fwd = frame.forward.xyz;
     float cosIn = dot(d, fwd);
     if (cosIn <= 1e-3) return;
     vec3 origin = lightGridPoint(vec2(t), first - 1u, light);
+    // The meshes: the column's first triangle before the stepped planes, found at once (a mesh
+    // around everything, a room, would otherwise be probed on every plane).
+    int mesh = -1;
+    float tMesh = 3.0e38;
+    if (sceneHasMeshes()) {
+        float tEnd = (planeDepth(stop - 1u) - depthOf(origin)) / cosIn;
+        float tm = tEnd > 0.0 ? meshCrossing(origin, d, tEnd, mesh) : 0.0;
+        if (mesh >= 0) tMesh = tm;
+    }
     float margin = 1e-4 * length(frame.boundsMax.xyz - frame.boundsMin.xyz) + 1e-6;
     float zFrom = 3.0e38, zTo = -3.0e38;
-    for (uint o = 0u; o < frame.objectCount; ++o) {
+    for (uint o = 0u; o < fieldObjectCount(); ++o) {
         if (receiverSlot(int(o)) < 0 || !all(lessThanEqual(objectBoxMin(o).xyz, objectBoxMax(o).xyz))) continue;
-        float s0 = 0.0, s1 = 3.0e38;
+        float s0 = 0.0, s1 = min(tMesh, 3.0e38);
         if (!clipToBox(origin, d, objectBoxMin(o).xyz - margin, objectBoxMax(o).xyz + margin, s0, s1)) continue;
         zFrom = min(zFrom, depthOf(origin + d * s0));
         zTo = max(zTo, depthOf(origin + d * s1));
     }
-    if (zFrom > zTo) return;
-    // Plane step k covers the depths from plane k-1 to plane k.
-    float kFrom = max(float(first), floor((zFrom - frame.firstPlaneDepth) / frame.planeSpacing));
-    float kTo = min(float(stop - 1u), ceil((zTo - frame.firstPlaneDepth) / frame.planeSpacing) + 1.0);
-    float step = frame.planeSpacing / max(cosIn, 1e-3);
     // Its neighbours go straight too (a neighbour that may have been refracted would have put
     // this texel among the stepped ones): the footprint of light_splat.comp's straight rays.
     vec2 here = straightOn(ray, light);
@@ -59,28 +63,45 @@ void main() {
     nv.pos += vec2(0.0, 1.0);
     vec2 h = clamp(abs(straightOn(nu, light) - here) + abs(straightOn(nv, light) - here), vec2(1.0),
                    vec2(float(MAX_SPLAT_RADIUS)));
-    for (float k = kFrom; k <= kTo; k += 1.0) {
-        uint j = uint(k);
-        vec3 a = lightGridPoint(ray.pos, j - 1u, light);
-        vec3 b = a + d * step;
-        if (!nearReceiver(a, b, 1e-4 * frame.planeSpacing)) continue;
-        vec3 pa, pb;
-        int o = probeOwner(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
-        bool ends = false;
-        if (o >= 0) {
-            o = bisectOwner(pa, pb, -1, o, int(frame.bisectionSteps));
-            int slot = receiverSlot(o);
-            if (slot >= 0)
-                splatTent(receiverFluxBase(light, uint(slot)), false,
-                          snapToTexel(lightColumnCoord(0.5 * (pa + pb), light)), h, ray.flux, d);
-            ends = true;
+    bool ends = false;
+    if (zFrom <= zTo) {
+        // Plane step k covers the depths from plane k-1 to plane k.
+        float kFrom = max(float(first), floor((zFrom - frame.firstPlaneDepth) / frame.planeSpacing));
+        float kTo = min(float(stop - 1u), ceil((zTo - frame.firstPlaneDepth) / frame.planeSpacing) + 1.0);
+        float step = frame.planeSpacing / max(cosIn, 1e-3);
+        for (float k = kFrom; k <= kTo && !ends; k += 1.0) {
+            uint j = uint(k);
+            vec3 a = lightGridPoint(ray.pos, j - 1u, light);
+            vec3 b = a + d * step;
+            if (dot(a - origin, d) >= tMesh) break;  // the mesh comes first
+            if (!nearReceiver(a, b, 1e-4 * frame.planeSpacing)) continue;
+            vec3 pa, pb;
+            int o = probeFields(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
+            if (o >= 0) {
+                o = bisectOwner(pa, pb, -1, o, int(frame.bisectionSteps));
+                vec3 hit = 0.5 * (pa + pb);
+                if (dot(hit - origin, d) >= tMesh) break;  // behind the mesh
+                int slot = receiverSlot(o);
+                if (slot >= 0)
+                    splatTent(receiverFluxBase(light, uint(slot)), false, snapToTexel(lightColumnCoord(hit, light)), h,
+                              ray.flux, d);
+                ends = true;
+            } else if (isOpaque(classify(b)) && dot(b - origin, d) < tMesh) {
+                ends = true;  // it lands inside an opaque object
+            }
         }
-        if (ends || isOpaque(classify(b))) {
-            LightRay dead = ray;
-            dead.flux = vec3(0.0);
-            storeLightRay(t, light, 0u, dead);
-            storeLightRay(t, light, 1u, dead);
-            return;
-        }
+    }
+    if (!ends && mesh >= 0) {  // it meets the mesh first and deposits there
+        int slot = receiverSlot(mesh);
+        if (slot >= 0)
+            splatTent(receiverFluxBase(light, uint(slot)), false, snapToTexel(lightColumnCoord(origin + d * tMesh, light)),
+                      h, ray.flux, d);
+        ends = true;
+    }
+    if (ends) {
+        LightRay dead = ray;
+        dead.flux = vec3(0.0);
+        storeLightRay(t, light, 0u, dead);
+        storeLightRay(t, light, 1u, dead);
     }
 }
