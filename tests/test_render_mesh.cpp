@@ -128,6 +128,24 @@ TEST_F(MeshRender, FloorMeshRendersAsTheAnalyticFloor) {
     EXPECT_NEAR(pm / pa, 1.0, 0.1) << "caustic peak: analytic " << pa << ", mesh " << pm;
 }
 
+// The same through the scene language: the shipped tests/models/quad.glb (8 x 8 m at y = 0, no
+// material: glTF's default, a white diffuse receiver) in the place of the floor.
+TEST_F(MeshRender, GltfFloorFromTheSceneLanguageRendersAsTheAnalyticFloor) {
+    const double n = 1.2, height = n * kBallRadius / (2 * (n - 1)) * std::cos(glm::radians(45.0));
+    std::string text = ballOverFloor(0.0, n, height, 64, 32);
+    const Scene analytic = parseScene(text, "ball.scene");
+    const std::string floor = "object floor { material white  plane { point 0 0 0  normal 0 1 0 } }\n";
+    const std::size_t at = text.find(floor);
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, floor.size(), "mesh floor { file \"quad.glb\" }\n");
+    // Named as a file of tests/models, where its relative path resolves.
+    const Scene meshed = parseScene(text, std::string(CAUSTICA_SOURCE_DIR) + "/tests/models/ball.scene");
+    ASSERT_EQ(meshed.meshes.size(), 1u);
+    const ImageRGBA a = render(analytic), m = render(meshed);
+    EXPECT_LT(meanAbsDifference(a, m), 0.03 * meanLuminance(a));
+    EXPECT_NEAR(peak3x3(m) / peak3x3(a), 1.0, 0.1);
+}
+
 // An opaque mesh square above the floor shadows it along the light, and the floor beside the
 // shadow stays lit, under every light transport: deposits, the plane's light looked up, gather.
 namespace {

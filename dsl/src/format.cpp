@@ -145,6 +145,7 @@ std::string formatSyntax(const SyntaxTree& tree) {
 
 std::string formatSceneText(std::string_view text, const std::string& filename) {
     SyntaxTree tree = parseSyntax(text, filename);
+    tree.directory = sceneDirectory(filename);  // where its meshes' files are (checked with the rest)
     LoadResult result = buildScene(tree);
     if (!result.ok()) throw SceneError(std::move(result.diagnostics));
     return formatSyntax(tree);

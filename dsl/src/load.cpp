@@ -44,6 +44,7 @@ bool readSceneFile(const std::string& path, std::string& bytes, std::string& err
 
 LoadResult parseSceneText(std::string_view text, const std::string& filename) {
     SyntaxTree tree = parseSyntax(text, filename);
+    tree.directory = sceneDirectory(filename);
     return buildScene(tree);
 }
 

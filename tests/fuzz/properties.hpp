@@ -350,7 +350,7 @@ inline std::string checkFile(const std::string& path, std::string_view text, boo
     } catch (...) {
         return "packScene threw a non-standard exception";
     }
-    if (packed.objects.size() != r.scene->objects.size()) return "packScene lost objects";
+    if (packed.objects.size() != r.scene->objects.size() + r.scene->meshes.size()) return "packScene lost objects";
     gpu::FrameParams frame{};
     try {
         frame = makeFrameParams(*r.scene);

@@ -24,6 +24,8 @@ inline constexpr std::size_t kMaxSceneFileBytes = 16u << 20;
 // Validates a syntax tree and builds the scene model. `tree.diagnostics` are included.
 LoadResult buildScene(const SyntaxTree& tree);
 
+// `filename` names the text in diagnostics, and its directory is where the text's relative paths
+// (a mesh's `file`) are resolved: a bare name, the current directory.
 LoadResult parseSceneText(std::string_view text, const std::string& filename);
 LoadResult loadSceneFile(const std::string& path);
 
