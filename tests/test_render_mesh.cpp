@@ -118,6 +118,13 @@ TEST_F(MeshRender, FloorMeshRendersAsTheAnalyticFloor) {
     Scene meshed = without(analytic, "floor");
     meshed.meshes.push_back(test::meshOf("floor", test::floorModel(3.0), materialIndex(analytic, "white")));
     const ImageRGBA a = render(analytic), m = render(meshed);
+    // The hierarchy was built for the first render of the mesh and is kept for the next.
+    EXPECT_EQ(renderer().render(meshed).bvhBuildMs, 0.0);
+    Scene other = meshed;
+    other.meshes[0].model = std::make_shared<const TriangleMesh>(test::floorModel(3.0));
+    const RenderResult rebuilt = renderer().render(other);
+    EXPECT_GT(rebuilt.bvhBuildMs, 0.0) << "a new model needs its own hierarchy";
+    EXPECT_EQ(rebuilt.meshTriangles, 2u);
     const double mean = meanLuminance(a);
     ASSERT_GT(mean, 0.05);
     EXPECT_LT(meanAbsDifference(a, m), 0.03 * mean) << "the mesh floor's picture differs";

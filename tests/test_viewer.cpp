@@ -219,6 +219,28 @@ TEST_F(ViewSessionTest, IrradianceScalesTheFloor) {
     EXPECT_EQ(session.state().scene().lights[0].frame, other);
 }
 
+// A scene with a glTF mesh (the tiled floor of vessel-on-tiles) renders in the viewer; moving the
+// light renders again with the meshes' hierarchy kept from the first frame.
+TEST_F(ViewSessionTest, MeshScenesRenderAndKeepTheirHierarchyWhileEdited) {
+    ViewSession session = makeSession(samplePath("vessel-on-tiles.scene"));
+    const ImageRGBA first = render(session);
+    EXPECT_EQ(session.lastResult().meshTriangles, 2u);
+    EXPECT_GT(session.lastResult().bvhBuildMs, 0.0);
+    // The tiles: the floor in the bottom rows is light and dark in turn.
+    double lo = 1e9, hi = -1e9;
+    for (int x = 0; x < first.width; ++x) {
+        const double l = mean(first, double(x) / first.width, 0.9, double(x + 1) / first.width, 1.0);
+        lo = std::min(lo, l);
+        hi = std::max(hi, l);
+    }
+    EXPECT_GT(hi, 3.0 * lo) << "no tiles on the floor";
+    const Light light = session.state().scene().lights.at(0);
+    session.apply(SetLight{0, light.direction, light.irradiance * 0.5, light.frame});
+    const ImageRGBA dimmer = render(session);
+    EXPECT_GT(meanAbsDifference(dimmer, first), 1e-3);
+    EXPECT_EQ(session.lastResult().bvhBuildMs, 0.0) << "the hierarchy was built again";
+}
+
 TEST_F(ViewSessionTest, PerturbationCameraAndClipChangeThePicture) {
     ViewSession session = makeSession(samplePath("fig5-perturbed.scene"), 16);
     const ImageRGBA base = render(session);
