@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
 #include <caustica/bindings.hpp>
@@ -353,6 +355,19 @@ TEST_F(VulkanTest, CheckResourcesNamesTheLightGridAndTheMemory) {
     }
     s.lightWidth = 64;
     EXPECT_NO_THROW(checkResources(context(), s));
+
+    // A mesh too large for a storage buffer, or for the memory: the setting is `meshes`, and the
+    // message says how many triangles need how much.
+    SweepSize meshes = s;
+    meshes.bufferBytes[7] = std::uint64_t(context().limits().maxStorageBufferRange) + 48;
+    const std::uint64_t triangles = meshes.bufferBytes[7] / sizeof(gpu::GpuTriangle);
+    try {
+        checkResources(context(), meshes);
+        FAIL();
+    } catch (const ResourceError& e) {
+        EXPECT_EQ(e.setting(), "meshes");
+        EXPECT_NE(std::string(e.what()).find(fmt::format("{} triangles", triangles)), std::string::npos) << e.what();
+    }
 
     // Within the dimension limit but far beyond any memory heap: 16 Ki x 16 Ki view images with
     // a light grid of the same size and 8 lights is 4 x 4 GiB + 2 x 64 GiB.

@@ -169,6 +169,19 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
     if (layers > limits.maxImageArrayLayers)
         throw ResourceError("lights", fmt::format("{} lights need {} image layers, {} allows {}; use fewer lights",
                                                   s.lights, layers, device, limits.maxImageArrayLayers));
+    // The meshes' buffers (kSceneInputs 6-10): a model too large for the device.
+    std::uint64_t meshBytes = 0;
+    for (std::size_t i = 6; i < std::size(kSceneInputs); ++i) meshBytes += s.bufferBytes[i];
+    const std::uint64_t meshTriangles = s.bufferBytes[7] / sizeof(gpu::GpuTriangle);
+    auto tooLargeMeshes = [&](const std::string& limit) {
+        return ResourceError("meshes", fmt::format("the meshes' {} triangles need {} of buffers on the device, more than {} "
+                                                   "{}; use models with fewer triangles",
+                                                   meshTriangles, gib(meshBytes), device, limit));
+    };
+    for (std::size_t i = 6; i < std::size(kSceneInputs); ++i)
+        if (s.bufferBytes[i] > limits.maxStorageBufferRange)
+            throw tooLargeMeshes(fmt::format("allows in one storage buffer ({} bytes for the {})", limits.maxStorageBufferRange,
+                                             sweepBinding(kSceneInputs[i]).name));
     for (std::size_t i = 0; i < std::size(kSceneInputs); ++i)
         if (s.bufferBytes[i] > limits.maxStorageBufferRange)
             throw ResourceError(sweepBinding(kSceneInputs[i]).setting,
@@ -215,6 +228,9 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
     std::uint64_t onDeviceHeap = m.deviceBytes() + (deviceHeap == readbackHeap ? m.readback : 0);
     const double usable = 0.9;  // leave room for the driver and other programs
     const auto budget = std::uint64_t(usable * double(context.heapBudget(deviceHeap)));
+    if (onDeviceHeap > budget && meshBytes > std::max(m.viewImages, m.lightImages))
+        throw tooLargeMeshes(fmt::format("has available in memory heap {} ({}, the whole sweep needing {})", deviceHeap,
+                                         gib(budget), gib(onDeviceHeap)));
     if (onDeviceHeap > budget) {
         const std::string setting = m.viewImages >= m.lightImages ? bigSide : "light_scale";
         throw ResourceError(setting,
