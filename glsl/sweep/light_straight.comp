@@ -55,6 +55,7 @@ void main() {
         zFrom = min(zFrom, depthOf(origin + d * s0));
         zTo = max(zTo, depthOf(origin + d * s1));
     }
+    if (zFrom > zTo && mesh < 0) return;  // it meets no receiver before the light passes take it
     // Its neighbours go straight too (a neighbour that may have been refracted would have put
     // this texel among the stepped ones): the footprint of light_splat.comp's straight rays.
     vec2 here = straightOn(ray, light);
@@ -73,20 +74,20 @@ void main() {
             uint j = uint(k);
             vec3 a = lightGridPoint(ray.pos, j - 1u, light);
             vec3 b = a + d * step;
-            if (dot(a - origin, d) >= tMesh) break;  // the mesh comes first
+            if (sceneHasMeshes() && dot(a - origin, d) >= tMesh) break;  // the mesh comes first
             if (!nearReceiver(a, b, 1e-4 * frame.planeSpacing)) continue;
             vec3 pa, pb;
             int o = probeFields(a, d, step, -1, kLightProbes, lightSolvesCrossings(), pa, pb);
             if (o >= 0) {
                 o = bisectOwner(pa, pb, -1, o, int(frame.bisectionSteps));
                 vec3 hit = 0.5 * (pa + pb);
-                if (dot(hit - origin, d) >= tMesh) break;  // behind the mesh
+                if (sceneHasMeshes() && dot(hit - origin, d) >= tMesh) break;  // behind the mesh
                 int slot = receiverSlot(o);
                 if (slot >= 0)
                     splatTent(receiverFluxBase(light, uint(slot)), false, snapToTexel(lightColumnCoord(hit, light)), h,
                               ray.flux, d);
                 ends = true;
-            } else if (isOpaque(classify(b)) && dot(b - origin, d) < tMesh) {
+            } else if (isOpaque(classify(b)) && (!sceneHasMeshes() || dot(b - origin, d) < tMesh)) {
                 ends = true;  // it lands inside an opaque object
             }
         }

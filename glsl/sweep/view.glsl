@@ -112,10 +112,16 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
     int reflections = 0;
     for (int k = 0; k < 1024; ++k) {
         vec3 y = x + d * h;
-        vec3 a, b;
-        int objectY = probeOwner(x, d, h, medium, 1, false, a, b);  // the owner at y, or a mesh before it
-        if (objectY == medium) {
+        vec3 a = x, b = y;
+        int objectY;
+        if (sceneHasMeshes()) {
+            objectY = probeOwner(x, d, h, medium, 1, false, a, b);  // the owner at y, or a mesh before it
+            if (objectY == medium && !inBounds(y)) return sum + beta * env * envInMedium(medium);
+        } else {
             if (!inBounds(y)) return sum + beta * env * envInMedium(medium);
+            objectY = classify(y);
+        }
+        if (objectY == medium) {
             beta *= exp(-absorptionOf(medium) * h);
             x = y;
             continue;

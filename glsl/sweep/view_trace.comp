@@ -62,7 +62,7 @@ void main() {
                     j = lastPlane + 1u;
                     break;
                 }
-                objectY = probeOwner(x, d, tEnd, medium, 0, true, a, b);
+                objectY = sceneHasMeshes() ? probeOwner(x, d, tEnd, medium, 0, true, a, b) : solvedOwner(x, d, tEnd, medium, a, b);
                 if (objectY == medium) {
                     throughput *= exp(-absorptionOf(medium) * tEnd);
                     x += d * tEnd;
