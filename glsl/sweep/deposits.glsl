@@ -58,8 +58,11 @@ DepositSample depositedLight(vec3 p, vec3 nOut, int o, uint light) {
             fl = vec3(0.0);
             ds = vec3(0.0);
         }
+        // (A mesh's texel that holds flux met the mesh on this column: only its dark texels need
+        // the query, which costs a traversal of the hierarchy.)
+        bool meets = isMeshObject(o) && any(greaterThan(fl, vec3(0.0)));
         for (int set = 0; set < 2; ++set) {
-            if (set == 1 && !columnMeetsReceiver(t, p, nOut, o, light)) continue;
+            if (set == 1 && !meets && !columnMeetsReceiver(t, p, nOut, o, light)) continue;
             flux[set] += bw * fl;
             dsum[set] += bw * ds;
             sumW[set] += bw;
