@@ -623,6 +623,24 @@ TEST(GallerySlurm, TwoShardsOnALocalClusterMergeIntoOnePage) {
     EXPECT_NE(slurp(out / "slurm" / "merge.log").find("merged 2 parts"), std::string::npos);
 }
 
+// A scene whose mesh model changes renders again, though its text is the same.
+TEST(Gallery, AChangedMeshModelRendersAgain) {
+    TempDir tmp("mesh");
+    const fs::path scenes = tmp.path / "scenes", out = tmp.path / "out";
+    fs::create_directories(scenes);
+    const fs::path models = fs::path(CAUSTICA_SOURCE_DIR) / "tests" / "models";
+    fs::copy_file(models / "box.glb", scenes / "model.glb");
+    write(scenes / "boxed.scene", tinyScene("A mesh.", kRed) + "mesh box { file \"model.glb\"  scale 0.3 }\n");
+    const std::string command = "gallery " + shellArg(scenes) + " --out " + shellArg(out) + " --slices 8";
+    RunResult first = runCaustica(command);
+    ASSERT_EQ(first.exitCode, 0) << first.output;
+    RunResult same = runCaustica(command);
+    EXPECT_NE(same.output.find("0 rendered, 1 up to date"), std::string::npos) << same.output;
+    fs::copy_file(models / "ball-flat.glb", scenes / "model.glb", fs::copy_options::overwrite_existing);
+    RunResult changed = runCaustica(command);
+    EXPECT_NE(changed.output.find("1 rendered, 0 up to date"), std::string::npos) << changed.output;
+}
+
 TEST(Gallery, LinksToAnOddlyNamedSceneAreUrlEncoded) {
     TempDir tmp("names");
     const fs::path scenes = tmp.path / "scenes", out = tmp.path / "out";

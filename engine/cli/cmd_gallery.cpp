@@ -289,6 +289,29 @@ std::string renderSettings(const GalleryCliOptions& options, const std::string& 
     return settings;
 }
 
+// What a scene's meshes read from their files (the models, in world space: the triangles, their
+// materials and textures), so that a changed model renders again though the scene's text did not
+// change. Empty where the scene has no meshes or does not load (it fails on its own then).
+std::string meshContents(const std::string& path) {
+    LoadResult r = loadSceneFile(path);
+    if (!r.ok() || r.scene->meshes.empty()) return {};
+    std::string bytes;
+    auto add = [&bytes](const void* data, std::size_t size) { bytes.append(static_cast<const char*>(data), size); };
+    for (const Mesh& mesh : r.scene->meshes) {
+        if (!mesh.model) continue;
+        const TriangleMesh& m = *mesh.model;
+        bytes += "mesh " + mesh.name + "\n";
+        add(m.triangles.data(), m.triangles.size() * sizeof(MeshTriangle));
+        add(m.materials.data(), m.materials.size() * sizeof(MeshMaterial));
+        for (const MeshTexture& t : m.textures) {
+            add(&t.width, sizeof t.width);
+            add(&t.height, sizeof t.height);
+            add(t.rgba.data(), t.rgba.size());
+        }
+    }
+    return contentHash(bytes);
+}
+
 // One scene of the batch: its earlier entry when that is up to date, else rendered now (or failed).
 Entry galleryEntry(const GalleryCliOptions& options, const fs::path& out, const Item& item, const std::string& settings,
                    const Entry* old, Device& device, const std::string& prefix, int& rendered, int& skipped) {
@@ -298,7 +321,7 @@ Entry galleryEntry(const GalleryCliOptions& options, const fs::path& out, const 
     std::string error;
     const bool readable = readSceneFile(item.path, e.text, error);
     e.title = gallery::sceneTitle(e.text, item.name);
-    e.hash = contentHash(settings + e.text);
+    e.hash = contentHash(settings + e.text + (readable ? meshContents(item.path) : std::string()));
     if (!readable) {
         fmt::print(stderr, "caustica gallery: error: {}\n", error);
         return failed(std::move(e), kExitInvalid, error);
