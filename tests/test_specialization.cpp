@@ -109,6 +109,38 @@ TEST_P(SampleSpecialization, SpecializedEqualsGeneral) {
     expectSame(reference.image, specialized.image, GetParam());
 }
 
+namespace {
+// A wax floor (a coat over a scattering medium) lit at 30 degrees, under a dim environment.
+std::string coatedFloor(const std::string& material, double env) {
+    return fmt::format(R"(
+render {{ width 64 height 48 slices 16 }}
+camera {{ eye 0 3 1.2  target 0 0 0  up 0 1 0  fov 30 }}
+light {{ direction 0 -0.8660254 -0.5  irradiance 2 2 2 }}
+environment {{ radiance {} {} {} }}
+bounds {{ min -1.5 -0.1 -1.5  max 1.5 0.5 1.5 }}
+material floor {{ {} }}
+object floor {{ material floor  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                       env, env, env, material);
+}
+}  // namespace
+
+// The specialization leaves the layered code out of scenes without coats and keeps it (the same
+// image as the general shaders) in a scene with one.
+TEST_F(Specialization, CoatedReceiversSpecializedEqualGeneral) {
+    const Scene coated = parseScene(coatedFloor("albedo 0.9 0.8 0.6  subsurface 1  coat 1.4", 0.3), "floor.scene");
+    EXPECT_TRUE(deriveFeatures(coated).hasCoated);
+    EXPECT_FALSE(deriveFeatures(parseScene(coatedFloor("albedo 0.5 0.5 0.5", 0.0), "floor.scene")).hasCoated);
+    const ImageRGBA a = render(coated, general()).image, b = render(coated, RenderOptions{}).image;
+    expectSame(a, b, "coated floor");
+    // And the coat does show: the same floor specialized as uncoated (the constant off) differs.
+    const Scene plain = parseScene(coatedFloor("albedo 0.9 0.8 0.6", 0.3), "floor.scene");
+    const ImageRGBA c = render(plain, RenderOptions{}).image;
+    double differs = 0.0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) differs = std::max(differs, double(std::abs(a.pixels[i] - c.pixels[i])));
+    EXPECT_GT(differs, 0.01);
+}
+
 // The general sweep with one optimisation switched on, for each sample and each optimisation.
 namespace {
 

@@ -508,7 +508,7 @@ private:
         if (auto* it = p.good("roughness"))
             if (inRange(it, 0.0, true, 1.0, false)) m.roughness = num(*it);
         if (m.transparent) {
-            for (const char* k : {"albedo", "schlick"})
+            for (const char* k : {"albedo", "schlick", "coat", "subsurface"})
                 if (auto* it = p.item(k))
                     sink_.error(it->loc, fmt::format("parameter '{}' is not used by a transparent material "
                                                      "(one with 'ior')", k));
@@ -521,6 +521,22 @@ private:
                 if (inRange(it, 0.0, false, 1.0, false)) m.albedo = vec(*it);
             if (auto* it = p.good("schlick"))
                 if (inRange(it, 0.0, false, 1.0, false)) m.schlick = num(*it);
+            if (auto* it = p.good("coat")) {
+                if (inRange(it, 1.0, true, 3.0, false)) m.coat = num(*it);
+                if (auto* s = p.item("schlick"))
+                    sink_.error(s->loc, "parameter 'schlick' is not used by a coated material (one with 'coat': "
+                                        "its highlight is the coat's, of 'roughness')");
+            }
+            if (auto* it = p.good("subsurface")) {
+                const double v = num(*it);
+                if (v != 0.0 && v != 1.0)
+                    sink_.error(it->args[0].loc, fmt::format("'subsurface' must be 0 or 1, got {}", it->args[0].text));
+                else if (v == 1.0 && !p.given("coat"))
+                    sink_.error(it->loc, "'subsurface 1' needs a coat over the medium: add 'coat N' (1 < N <= 3, "
+                                         "e.g. coat 1.4 for wax)");
+                else
+                    m.subsurface = v == 1.0;
+            }
         }
         if (name.empty()) return;
         if (auto found = materialIndex_.find(name); found != materialIndex_.end()) {
@@ -981,7 +997,8 @@ std::vector<ParamSpec> blockSpecs(const std::string& keyword) {
     if (keyword == "bounds") return {{"min", 3, -1, true}, {"max", 3, -1, true}};
     if (keyword == "material")
         return {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
-                {"albedo", 3, -1, false}, {"schlick", 1, -1, false}};
+                {"albedo", 3, -1, false}, {"schlick", 1, -1, false}, {"coat", 1, -1, false},
+                {"subsurface", 1, -1, false}};
     if (keyword == "object") return {{"material", 1, -1, true, true}};
     if (keyword == "mesh") return {{"file", 1, -1, true, false, true}, {"material", 1, -1, false, true}};
     if (keyword == "sphere") return {{"center", 3, -1, true}, {"radius", 1, -1, true}};

@@ -44,6 +44,7 @@ SceneFeatures deriveFeatures(const Scene& scene) {
             f.transparent = m.transparent;
             f.changesIndex = m.transparent && m.ior != 1.0;
             f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0);
+            f.coated = !m.transparent && m.coat > 1.0;
         }
         s.maxPerturbations = std::max(s.maxPerturbations, f.maxPerturbations);
         s.totalPerturbations += f.totalPerturbations;
@@ -53,6 +54,7 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         s.hasTransparent |= f.transparent;
         s.hasRefraction |= f.changesIndex;
         s.hasAbsorption |= f.absorbs;
+        s.hasCoated |= f.coated;
         s.hasOpaque |= !f.transparent;
         s.clipped |= f.unbounded;
         s.objects.push_back(std::move(f));
@@ -62,6 +64,8 @@ SceneFeatures deriveFeatures(const Scene& scene) {
     s.boundsGiven = scene.bounds.given;
     for (const Mesh& mesh : scene.meshes) {
         if (mesh.model) s.meshTriangles += mesh.model->triangles.size();
+        if (mesh.material >= 0 && std::size_t(mesh.material) < scene.materials.size())
+            s.hasCoated |= scene.materials[std::size_t(mesh.material)].coat > 1.0;
         s.hasOpaque = true;
     }
     return s;
@@ -76,6 +80,7 @@ vk::SpecConstants specializationConstants(const SceneFeatures& f) {
     c.set(gpu::SPEC_HAS_ABSORPTION, f.hasAbsorption);
     c.set(gpu::SPEC_LIGHT_COUNT, std::uint32_t(f.lights));
     c.set(gpu::SPEC_HAS_MESHES, f.meshTriangles > 0);
+    c.set(gpu::SPEC_HAS_COATED, f.hasCoated);
     return c;
 }
 

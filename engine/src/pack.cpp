@@ -234,6 +234,8 @@ PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
         g.albedo = glm::vec3(m.albedo);
         g.schlick = float(m.schlick);
         g.roughness = float(m.roughness);
+        g.coat = m.transparent ? 0.0f : float(m.coat);
+        g.subsurface = !m.transparent && m.subsurface ? 1.0f : 0.0f;
         out.materials.push_back(g);
     }
     Packer packer(scene, out);

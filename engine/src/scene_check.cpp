@@ -144,7 +144,10 @@ void checkSceneModel(const Scene& s) {
         } else {
             checkColour(name + " albedo", m.albedo, 1.0);
             checkRange(name + " schlick", m.schlick, 0.0, 1.0);
+            if (m.coat != 0.0) checkRange(name + " coat", m.coat, 1.0, 3.0, true);
+            if (m.subsurface && m.coat == 0.0) fail(name + " has subsurface but no coat");
         }
+        if (m.transparent && (m.coat != 0.0 || m.subsurface)) fail(name + " is transparent and has a coat");
         checkRange(name + " roughness", m.roughness, 0.0, 1.0, true);
     }
     for (std::size_t i = 0; i < s.objects.size(); ++i) {

@@ -35,6 +35,10 @@ using glm::length;
 using glm::max;
 using glm::min;
 using glm::normalize;
+using std::cos;
+using std::exp;
+using std::log;
+using std::sin;
 using std::sqrt;
 }  // namespace caustica::math
 

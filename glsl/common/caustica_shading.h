@@ -61,6 +61,114 @@ CAUSTICA_SHARED_FN real3 receiverBrdfCos(real3 albedo, real s, real3 n, real3 v,
     return albedo * (s / PI + (1.0 - s) * glossy) * nl;
 }
 
+// ---- Layered receivers (docs/method.md, "Layered receivers (eq. 5-7)") -------------------------
+// A receiver under a smooth-on-average dielectric coat of index `coat` (relative to the outside):
+// the coat reflects its Cook-Torrance highlight (the material's roughness) and transmits
+// E = (1 - F(a_i)) (1 - F(a_o)) (eq. 5) to the layer below, a diffuse albedo (eq. 6, the plastic) or
+// a scattering medium of single-scattering albedo `albedo` (eq. 7, subsurface). coat <= 1: no coat.
+
+// The diffuse Fresnel reflectance met by light inside a coat of relative index eta > 1 (the
+// fraction of a uniform inner radiance the coat reflects back down): by reciprocity
+// 1 - (1 - F_ext) / eta^2, F_ext = integral_0^1 F(mu) 2 mu dmu the coat's reflectance of uniform
+// outside light, a 4-point Gauss-Legendre quadrature (smooth outside: no total reflection).
+CAUSTICA_SHARED_FN real diffuseFresnelInside(real eta) {
+    real outside = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        real node = k == 0 ? -0.8611363115940526 : k == 1 ? -0.3399810435848563 : k == 2 ? 0.3399810435848563 : 0.8611363115940526;
+        real w = k == 0 || k == 3 ? 0.3478548451374538 : 0.6521451548625461;
+        real mu = 0.5 + 0.5 * node;
+        outside += 0.5 * w * 2.0 * mu * fresnelDielectric(mu, 1.0, eta);
+    }
+    return 1.0 - (1.0 - outside) / (eta * eta);
+}
+
+// cos of the angle refracted into the coat for cos c outside.
+CAUSTICA_SHARED_FN real refractedCos(real c, real eta) {
+    return sqrt(max(1.0 - (1.0 - c * c) / (eta * eta), 0.0));
+}
+
+// Jensen's total diffuse reflectance of the dipole, R_d(a), for a medium under a coat of diffuse
+// Fresnel reflectance fdr (from inside).
+CAUSTICA_SHARED_FN real dipoleReflectance(real a, real fdr) {
+    real bigA = (1.0 + fdr) / (1.0 - fdr);
+    real s = sqrt(3.0 * max(1.0 - a, 0.0));
+    return 0.5 * a * (1.0 + exp(-(4.0 / 3.0) * bigA * s)) * exp(-s);
+}
+
+// The share of the single-scattering term that light entering at refracted cos c can take at most:
+// (1/eta^2)/2 * integral_0^1 mu / (c + mu) dmu, an upper bound of its directional albedo.
+CAUSTICA_SHARED_FN real singleScatterBound(real c, real eta) {
+    c = max(c, 1e-6);
+    return 0.5 / (eta * eta) * (1.0 - c * log(1.0 + 1.0 / c));
+}
+
+// The layer below the coat (times n.l), for cosines nl, nv > 0: eq. 6 or eq. 7 as docs/method.md
+// writes them (the subsurface term's multiple scattering gives up the share the single scattering
+// can take, so that the two never return more than enters). Depends on the two cosines only.
+CAUSTICA_SHARED_FN real3 coatedLayerCosWith(real3 albedo, real coat, bool subsurface, real fdr, real nl, real nv) {
+    real e = (1.0 - fresnelDielectric(nl, 1.0, coat)) * (1.0 - fresnelDielectric(nv, 1.0, coat));
+    real inv2 = 1.0 / (coat * coat);
+    if (!subsurface) {
+        return e * inv2 * albedo / (PI * (real3(1.0) - albedo * fdr)) * nl;
+    }
+    real ci = refractedCos(nl, coat), co = refractedCos(nv, coat);
+    real kappa = max(singleScatterBound(ci, coat), singleScatterBound(co, coat));
+    real3 single = albedo * (inv2 / (4.0 * PI * (ci + co)));
+    real3 multiple = real3(dipoleReflectance(albedo.r, fdr), dipoleReflectance(albedo.g, fdr),
+                           dipoleReflectance(albedo.b, fdr)) / PI;
+    return e * (single + (real3(1.0) - albedo * kappa) * multiple) * nl;
+}
+CAUSTICA_SHARED_FN real3 coatedLayerCos(real3 albedo, real coat, bool subsurface, real nl, real nv) {
+    return coatedLayerCosWith(albedo, coat, subsurface, diffuseFresnelInside(coat), nl, nv);
+}
+
+// A receiver with a coat (coat > 1) or without (today's receiverBrdfCos, s = Schlick parameter):
+// coat highlight + layer, times n.l.
+CAUSTICA_SHARED_FN real3 receiverLayeredBrdfCos(real3 albedo, real s, real roughness, real coat, bool subsurface,
+                                                real3 n, real3 v, real3 l) {
+    if (coat <= 1.0) return receiverBrdfCos(albedo, s, n, v, l);
+    real nl = dot(n, l), nv = dot(n, v);
+    if (nl <= 0.0 || nv <= 0.0) return real3(0.0);
+    return real3(cookTorrance(n, v, l, roughness, 1.0, coat)) + coatedLayerCos(albedo, coat, subsurface, nl, nv);
+}
+
+// The receiver's directional albedo for view cos nv (integral of the BRDF times n.l over the
+// hemisphere of light directions): what a constant environment of radiance 1 gives. Without a coat
+// the albedo (receiverBrdfCos integrates to it). With one, the layer by an 8-point Gauss-Legendre
+// quadrature over n.l (it depends on n.l and n.v only), and the coat's highlight over 8 x 4 half
+// vectors spread as GGX spreads them (the integrand left, F G1 G1 v.h / (n.v n.h), is smooth).
+CAUSTICA_SHARED_FN real3 receiverDirectionalAlbedo(real3 albedo, real roughness, real coat, bool subsurface, real nv) {
+    if (coat <= 1.0) return albedo;
+    nv = clamp(nv, 1e-4, 1.0);
+    real fdr = diffuseFresnelInside(coat);
+    real3 sum = real3(0.0);
+    for (int k = 0; k < 8; ++k) {
+        real x = k < 4 ? -1.0 : 1.0;
+        int j = k < 4 ? 3 - k : k - 4;
+        real node = j == 0 ? 0.1834346424956498 : j == 1 ? 0.5255324099163290 : j == 2 ? 0.7966664774136267 : 0.9602898564975363;
+        real w = j == 0 ? 0.3626837833783620 : j == 1 ? 0.3137066458778873 : j == 2 ? 0.2223810344533745 : 0.1012285362903763;
+        real nl = 0.5 + 0.5 * x * node;
+        sum += (0.5 * w * 2.0 * PI) * coatedLayerCosWith(albedo, coat, subsurface, fdr, nl, nv);
+    }
+    real alpha = max(roughness, 1e-3);
+    real3 v = real3(sqrt(1.0 - nv * nv), 0.0, nv);
+    real highlight = 0.0;
+    for (int i = 0; i < 8; ++i) {
+        real u = (real(i) + 0.5) / 8.0;
+        real cos2 = (1.0 - u) / (1.0 + (alpha * alpha - 1.0) * u);
+        real nh = sqrt(cos2), sh = sqrt(max(1.0 - cos2, 0.0));
+        for (int k = 0; k < 4; ++k) {  // half the azimuths: the lobe is symmetric about v's plane
+            real phi = PI * (real(k) + 0.5) / 4.0;
+            real3 h = real3(sh * cos(phi), sh * sin(phi), nh);
+            real vh = dot(v, h);
+            real nl = 2.0 * vh * nh - nv;  // n.l for l = reflect(-v, h)
+            if (vh <= 0.0 || nl <= 0.0) continue;
+            highlight += fresnelDielectric(vh, 1.0, coat) * smithG1(nl, alpha) * smithG1(nv, alpha) * vh / (nv * nh);
+        }
+    }
+    return real3(highlight / 32.0) + sum;
+}
+
 CAUSTICA_SHARED_END
 
 #endif  // CAUSTICA_SHADING_H

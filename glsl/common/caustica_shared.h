@@ -133,6 +133,7 @@ CAUSTICA_CONST SPEC_LIGHT_COUNT = 105;        // uint: lights of the sweep (defa
 CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can meet no object box (default off)
 CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
 CAUSTICA_CONST SPEC_HAS_MESHES = 109;         // bool: the scene has triangle meshes (default true)
+CAUSTICA_CONST SPEC_HAS_COATED = 110;         // bool: some receiver has a coat (default true)
 CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)
 
 // Node opcodes of an object's postfix program.
@@ -189,8 +190,10 @@ struct GpuMaterial {
     float ior;        // 0 for an opaque receiver
     vec3 albedo;      // rgb
     float schlick;    // Schlick parameter (1 diffuse .. 0 mirror)
-    float roughness;  // Cook-Torrance roughness of a transparent surface
-    float pad0, pad1, pad2;
+    float roughness;  // Cook-Torrance roughness of a transparent surface or a receiver's coat
+    float coat;       // index of a receiver's dielectric coat (0: none)
+    float subsurface; // 1: the coat covers a scattering medium (eq. 7); 0: a diffuse layer (eq. 6)
+    float pad0;
 };
 
 // Triangle meshes. The triangles of every mesh lie in one bounding volume hierarchy; each mesh is

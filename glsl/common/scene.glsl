@@ -8,7 +8,8 @@
 #include "caustica_shared.h"
 // The functions the C++ engine runs too: quadrics, perturbations and the postfix programs'
 // operations (quadricEval, addPerturbation, csgCombine), Fresnel and the BRDFs
-// (fresnelDielectric, ggx, smithG1, cookTorrance, schlickZ, receiverBrdfCos) and PI.
+// (fresnelDielectric, ggx, smithG1, cookTorrance, schlickZ, receiverBrdfCos, receiverLayeredBrdfCos,
+// receiverDirectionalAlbedo) and PI.
 #include "caustica_field.h"
 #include "caustica_shading.h"
 
@@ -58,6 +59,8 @@ float materialIor(uint i) { return SCENE_MEMBER(materialsU, materials, i, ior); 
 vec3 materialAlbedo(uint i) { return SCENE_MEMBER(materialsU, materials, i, albedo); }
 float materialSchlick(uint i) { return SCENE_MEMBER(materialsU, materials, i, schlick); }
 float materialRoughness(uint i) { return SCENE_MEMBER(materialsU, materials, i, roughness); }
+float materialCoat(uint i) { return SCENE_MEMBER(materialsU, materials, i, coat); }
+float materialSubsurface(uint i) { return SCENE_MEMBER(materialsU, materials, i, subsurface); }
 
 // Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
 // pipeline built without constants (the reference shaders, the general sweep) handles any scene.
@@ -66,6 +69,7 @@ layout(constant_id = SPEC_HAS_CSG) const bool HAS_CSG = true;
 layout(constant_id = SPEC_HAS_TRANSPARENT) const bool HAS_TRANSPARENT = true;
 layout(constant_id = SPEC_HAS_REFRACTION) const bool HAS_REFRACTION = true;
 layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
+layout(constant_id = SPEC_HAS_COATED) const bool HAS_COATED = true;
 
 #include "mesh.glsl"
 
@@ -120,7 +124,19 @@ int classify(vec3 p) {
 
 GpuMaterial materialAt(uint i) {
     return GpuMaterial(materialAbsorption(i), materialIor(i), materialAlbedo(i), materialSchlick(i), materialRoughness(i),
-                       0.0, 0.0, 0.0);
+                       HAS_COATED ? materialCoat(i) : 0.0, HAS_COATED ? materialSubsurface(i) : 0.0, 0.0);
+}
+
+// Receiver m's BRDF times n.l (caustica_shading.h's receiverLayeredBrdfCos: receiverBrdfCos where
+// it has no coat; scenes without coats compile the layered code out, HAS_COATED).
+vec3 materialBrdfCos(GpuMaterial m, vec3 n, vec3 v, vec3 l) {
+    if (!HAS_COATED || m.coat <= 1.0) return receiverBrdfCos(m.albedo, m.schlick, n, v, l);
+    return receiverLayeredBrdfCos(m.albedo, m.schlick, m.roughness, m.coat, m.subsurface > 0.5, n, v, l);
+}
+// What receiver m returns of a constant environment of radiance 1 toward view cos nv.
+vec3 materialEnvAlbedo(GpuMaterial m, float nv) {
+    if (!HAS_COATED || m.coat <= 1.0) return m.albedo;
+    return receiverDirectionalAlbedo(m.albedo, m.roughness, m.coat, m.subsurface > 0.5, nv);
 }
 
 uint materialOf(int o) { return objectMaterial(o); }

@@ -218,8 +218,9 @@ bool unoccluded(vec3 x, vec3 d, int medium, float distance) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The receiver BRDF (scene.glsl's receiverBrdfCos) and its sampling: a mixture of the cosine
-// lobe (weight s) and Schlick's distribution of half vectors, which is GGX with alpha^2 = s.
+// The receiver BRDF (scene.glsl's materialBrdfCos) and its sampling: a mixture of the cosine
+// lobe (weight s) and Schlick's distribution of half vectors, which is GGX with alpha^2 = s
+// (for a coated receiver s = roughness^2, its coat's highlight).
 
 vec3 tangentToWorld(vec3 n, vec3 local) {
     vec3 a = abs(n.x) > 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
@@ -251,9 +252,10 @@ float receiverPdf(float s, vec3 n, vec3 v, vec3 l) {
 }
 
 // Samples a direction l for the receiver at normal n seen from v (both unit, n.v > 0); returns
-// receiverBrdfCos / pdf, zero where the sample falls below the surface. The BRDF is symmetric,
+// materialBrdfCos / pdf, zero where the sample falls below the surface. The BRDF is symmetric,
 // so light paths use it with v = the direction the light came from.
-vec3 sampleReceiver(vec3 albedo, float s, vec3 n, vec3 v, out vec3 l) {
+vec3 sampleReceiver(GpuMaterial m, vec3 n, vec3 v, out vec3 l) {
+    float s = HAS_COATED && m.coat > 1.0 ? m.roughness * m.roughness : m.schlick;
     float pd = cosineLobeWeight(s);
     if (rand() < pd) {
         l = sampleCosine(n);
@@ -268,7 +270,7 @@ vec3 sampleReceiver(vec3 albedo, float s, vec3 n, vec3 v, out vec3 l) {
     }
     float pdf = receiverPdf(s, n, v, l);
     if (!(pdf > 0.0)) return vec3(0.0);
-    vec3 w = receiverBrdfCos(albedo, s, n, v, l) / pdf;
+    vec3 w = materialBrdfCos(m, n, v, l) / pdf;
     return all(lessThan(abs(w), vec3(1e30))) ? w : vec3(0.0);
 }
 

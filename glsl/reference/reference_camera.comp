@@ -80,7 +80,7 @@ void main() {
         for (; neeLight < lights; ++neeLight) {
             toLight = -frame.lights[neeLight].direction.xyz;
             if (dot(neeN, toLight) <= 0.0) continue;
-            vec3 f = neeReceiver ? receiverBrdfCos(neeMaterial.albedo.rgb, neeMaterial.schlick, neeN, neeV, toLight)
+            vec3 f = neeReceiver ? materialBrdfCos(neeMaterial, neeN, neeV, toLight)
                                  : vec3(cookTorrance(neeN, neeV, toLight, neeMaterial.roughness, neeN1, neeN2));
             carried = neeBeta * frame.lights[neeLight].irradiance.rgb * f;
             if (any(greaterThan(carried, vec3(0.0)))) {
@@ -130,7 +130,7 @@ void main() {
                 neeBeta = beta;
             }
             vec3 l;
-            beta *= sampleReceiver(m.albedo.rgb, m.schlick, n, v, l);
+            beta *= sampleReceiver(m, n, v, l);
             d = l;
             x = origin;
         } else {

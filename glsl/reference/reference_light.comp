@@ -53,7 +53,7 @@ bool eyeConnection(vec3 p, vec3 n, vec3 toLight, int medium, GpuMaterial m, vec3
     vec2 pix = (ndc * 0.5 + 0.5) * vec2(uvec2(frame.width, frame.height));
     if (any(lessThan(pix, vec2(0.0))) || any(greaterThanEqual(pix, vec2(uvec2(frame.width, frame.height))))) return false;
     uvec2 px = min(uvec2(pix), uvec2(frame.width, frame.height) - 1u);
-    vec3 f = receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, toLight) / nl;
+    vec3 f = materialBrdfCos(m, n, v, toLight) / nl;
     float cosTheta = cz / r;
     value = flux * f * (nv / (r * r * cosTheta * cosTheta * cosTheta * ref.pixelArea));
     if (!any(greaterThan(value, vec3(0.0)))) return false;
@@ -100,7 +100,7 @@ void gatherAt(uint kind, int object, vec3 p, vec3 n, vec3 toLight, vec3 flux, ui
                     vec3 f;
                     if (kind == REF_VISIBLE_RECEIVER) {
                         GpuMaterial m = materialAt(materialOf(object));
-                        f = receiverBrdfCos(m.albedo.rgb, m.schlick, vp.normal, vp.view, toLight) / nl;
+                        f = materialBrdfCos(m, vp.normal, vp.view, toLight) / nl;
                     } else {
                         float alpha = materialRoughness(materialOf(object));
                         f = vec3(cookTorrance(vp.normal, vp.view, toLight, alpha, vp.iorSide, vp.iorBeyond) / nl);
@@ -172,7 +172,7 @@ void main() {
             // The eye may lie outside the bounds: the segment then only needs to be clear inside them.
             connectDistance = max(r - offset, 0.0);
             vec3 l;
-            beta *= sampleReceiver(m.albedo.rgb, m.schlick, n, toLight, l);
+            beta *= sampleReceiver(m, n, toLight, l);
             d = l;
             x = origin;
         } else {

@@ -131,10 +131,10 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
         vec3 n = c.n;
         if (isOpaque(c.objectB)) {
             GpuMaterial m = receiverMaterial(c.objectB);
-            vec3 lit = m.albedo.rgb * env;
+            vec3 lit = materialEnvAlbedo(m, dot(n, -d)) * env;
             for (uint l = 0u; l < lightCount(); ++l)
                 lit += frame.lights[l].irradiance.rgb * straightLight(a + n * (0.5 * h), l, h) *
-                       receiverBrdfCos(m.albedo.rgb, m.schlick, n, -d, -frame.lights[l].direction.xyz);
+                       materialBrdfCos(m, n, -d, -frame.lights[l].direction.xyz);
             return sum + beta * lit;
         }
         float n1 = iorOf(medium), n2 = iorOf(c.objectB);

@@ -21,7 +21,7 @@ void main() {
         for (uint l = 0u; l < lightCount(); ++l) {
             if (lightDeposits(l) && receiverSlot(into) >= 0) continue;  // view_finish.comp adds its light
             LightSample s = lightAt(a, l, j, medium);
-            lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, -s.direction);
+            lit += s.intensity * materialBrdfCos(m, n, v, -s.direction);
         }
     } else {
         float n1 = iorOf(medium), n2 = iorOf(into);

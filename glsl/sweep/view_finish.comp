@@ -32,7 +32,7 @@ vec3 shadeReceiver(vec3 p, vec3 d, int o, int surface) {
             toLight = normalize(toLight + (1e-2 - nl) * n);
             nl = dot(n, toLight);
         }
-        lit += s.irradiance * receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, toLight) / max(nl, 1e-3);
+        lit += s.irradiance * materialBrdfCos(m, n, v, toLight) / max(nl, 1e-3);
     }
     return lit;
 }

@@ -52,7 +52,7 @@ void main() {
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
             GpuMaterial m = receiverMaterial(objectB);
-            vec3 lit = m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
+            vec3 lit = materialEnvAlbedo(m, dot(n, v)) * env;  // a constant environment, integrated over the BRDF
             // The lights that deposit their flux on it are added by view_finish.comp, once every
             // light ray has met the receiver: the light that meets the surface between planes
             // j-1 and j need not be the light of plane j-1 around it (a focus just in front of
@@ -64,7 +64,7 @@ void main() {
                     continue;
                 }
                 LightSample s = lightAt(a, l, j, medium);
-                lit += s.intensity * receiverBrdfCos(m.albedo.rgb, m.schlick, n, v, -s.direction);
+                lit += s.intensity * materialBrdfCos(m, n, v, -s.direction);
             }
             radiance.rgb += throughput * lit;
             radiance.a = 1.0;

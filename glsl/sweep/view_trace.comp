@@ -117,7 +117,7 @@ void main() {
 
         if (isOpaque(objectB)) {  // a receiver: shade and stop
             GpuMaterial m = receiverMaterial(objectB);
-            radiance += throughput * m.albedo.rgb * env;  // a constant environment, integrated over the BRDF
+            radiance += throughput * materialEnvAlbedo(m, dot(n, v)) * env;  // a constant environment, integrated over the BRDF
             // The lights that deposit on it are added by view_finish.comp; the others are looked
             // up on plane j-1 (a record).
             bool deferred = false, looked = false;

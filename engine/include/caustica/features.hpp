@@ -26,6 +26,7 @@ struct ObjectFeatures {
     bool transparent = false;      // its material has an index of refraction
     bool changesIndex = false;     // transparent with ior != 1
     bool absorbs = false;          // transparent with a non-zero absorption
+    bool coated = false;           // an opaque receiver under a coat
     bool unbounded = false;        // a shape without a box of its own: clipped by the bounds
     bool csg() const { return hasUnion || hasIntersect || hasSubtract; }
 };
@@ -38,6 +39,7 @@ struct SceneFeatures {
     bool hasTransparent = false;   // any transparent medium
     bool hasRefraction = false;    // any transparent medium with ior != 1
     bool hasAbsorption = false;
+    bool hasCoated = false;        // any receiver with a coat (layered shading)
     bool hasOpaque = false;        // any receiver
     int lights = 0;                // lights the sweep carries (at most gpu::MAX_LIGHTS)
     bool environment = false;      // non-zero environment radiance

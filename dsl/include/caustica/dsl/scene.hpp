@@ -69,6 +69,8 @@ struct Material {
     double roughness = 0.3;       // Cook-Torrance parameter, (0, 1]
     glm::dvec3 albedo{0.8};       // opaque receivers
     double schlick = 1.0;         // 1 diffuse ... 0 mirror (opaque receivers)
+    double coat = 0.0;            // index of a dielectric coat over an opaque receiver, (1, 3]; 0: none
+    bool subsurface = false;      // the coat covers a scattering medium (eq. 7), not a diffuse layer (eq. 6)
     FileLoc loc;
 };
 
