@@ -104,7 +104,7 @@ TEST(Layered, WithoutACoatItIsTheReceiverBrdf) {
 // The quadrature against the diffuse reflectance of the coat met from inside: integral of
 // F(cos, n -> 1) 2 cos over the hemisphere (total internal reflection included); and
 // Egan-Hilgeman's polynomial, which is off by more where the coat is dense (docs/method.md).
-TEST(Layered, DiffuseFresnelFitMatchesTheIntegral) {
+TEST(Layered, DiffuseFresnelInsideMatchesTheIntegral) {
     for (double n : {1.2, 1.33, 1.4, 1.5, 1.8, 2.0, 2.5, 3.0}) {
         double sum = 0.0;
         const int steps = 200000;
@@ -377,6 +377,29 @@ TEST_F(LayeredRender, ReferenceAgreesWithTheSweep) {
             }
         EXPECT_NEAR(sumRef, sumSweep, 0.01 * sumSweep) << c.name;
         std::printf("[layered] %s floor: reference mean / sweep mean %.4f\n", c.name, sumRef / sumSweep);
+    }
+}
+
+// Under a constant environment alone the reference's light comes from the BRDF's samples
+// (sampleReceiver: Schlick's lobe with s = roughness^2 for the coat, weighted by the layered BRDF):
+// its mean within 2% of the directional albedo's, as the sweep renders it.
+TEST_F(LayeredRender, ReferenceSamplesTheCoatedBrdfUnderTheEnvironment) {
+    for (const FloorCase& c : kFloors) {
+        Scene scene = parseScene(coatedFloor(c.material, 0.5, 0.0), "floor.scene");
+        scene.render.width = 32;
+        scene.render.height = 24;
+        ReferenceOptions options;
+        options.spp = 64;
+        const ImageRGBA ref = referenceRenderer().render(scene, options);
+        const ImageRGBA sweep = renderer().render(scene).image;
+        double sumRef = 0.0, sumSweep = 0.0;
+        for (int y = 2; y < ref.height - 2; ++y)
+            for (int x = 2; x < ref.width - 2; ++x) {
+                sumRef += ref.at(x, y)[0];
+                sumSweep += sweep.at(x, y)[0];
+            }
+        EXPECT_NEAR(sumRef, sumSweep, 0.02 * sumSweep) << c.name;
+        std::printf("[layered] %s floor under the environment: reference mean / sweep mean %.4f\n", c.name, sumRef / sumSweep);
     }
 }
 
