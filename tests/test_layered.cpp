@@ -433,6 +433,15 @@ TEST(LayeredLanguage, CoatAndSubsurfaceReachTheModel) {
     EXPECT_EQ(packed.materials[0].coat, 1.4f);
     EXPECT_EQ(packed.materials[0].subsurface, 1.0f);
     EXPECT_EQ(packScene(plain).materials[0].coat, 0.0f);
+    // A model built in code is checked as a file's is (scene_check.cpp).
+    Scene bad = wax;
+    bad.materials[0].coat = 4.0;
+    EXPECT_THROW(packScene(bad), std::invalid_argument);
+    bad.materials[0].coat = 0.0;
+    EXPECT_THROW(packScene(bad), std::invalid_argument);  // subsurface without a coat
+    bad = plastic;
+    bad.materials[0].transparent = true;
+    EXPECT_THROW(packScene(bad), std::invalid_argument);  // a coat on glass
 }
 
 TEST(LayeredLanguage, BadKeysAreLocatedErrors) {
