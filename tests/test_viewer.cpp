@@ -451,3 +451,34 @@ TEST_F(ViewSessionTest, RefusesToSaveASceneThatWouldNotLoad) {
 
 }  // namespace
 }  // namespace caustica::test
+
+namespace caustica::test {
+namespace {
+
+using namespace caustica::view;
+
+// A coated material's coat and subsurface flag are edited (the viewer's material panel) and saved
+// into the scene text, which loads back with them; a subsurface flag without a coat is refused.
+TEST(ViewStateLayered, SavesCoatAndSubsurfaceEdits) {
+    const std::string text = "light { direction 0 -1 -1 irradiance 1 1 1 }\n"
+                             "material m { albedo 0.7 0.05 0.05  coat 1.5 }\n"
+                             "object o { material m  sphere { center 0 0 0  radius 1 } }\n";
+    SyntaxTree source;
+    LoadResult loaded = parseSceneText(text, "t.scene", {}, &source);
+    ASSERT_TRUE(loaded.ok());
+    ViewState state(*loaded.scene);
+    state.setSource(source);
+    Material m = state.scene().materials[0];
+    m.coat = 1.8;
+    m.subsurface = true;
+    state.apply(SetMaterial{0, m});
+    const LoadResult back = parseSceneText(state.sceneText(), "edited.scene");
+    ASSERT_TRUE(back.ok()) << state.sceneText();
+    EXPECT_EQ(back.scene->materials[0].coat, 1.8);
+    EXPECT_TRUE(back.scene->materials[0].subsurface);
+    m.coat = 0.0;
+    EXPECT_THROW(state.apply(SetMaterial{0, m}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace caustica::test

@@ -239,7 +239,12 @@ void materialSection(const Scene& scene, std::vector<Edit>& edits) {
                 changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
             } else {
                 changed |= color3("albedo", m.albedo);
-                changed |= dragDouble("schlick", m.schlick, 0.005, 0.0, 1.0);
+                if (m.coat > 1.0) {  // the coat's highlight replaces Schlick's lobe
+                    changed |= dragDouble("coat", m.coat, 0.002, 1.001, 3.0);
+                    changed |= ImGui::Checkbox("subsurface", &m.subsurface);
+                } else {
+                    changed |= dragDouble("schlick", m.schlick, 0.005, 0.0, 1.0);
+                }
             }
             changed |= dragDouble("roughness", m.roughness, 0.002, 0.001, 1.0);
             if (changed) edits.push_back(SetMaterial{int(i), m});

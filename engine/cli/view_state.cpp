@@ -43,6 +43,9 @@ void checkMaterial(const Material& m) {
                 glm::all(glm::lessThanEqual(m.albedo, glm::dvec3(1.0))),
             "albedo must be in [0, 1]");
     require(std::isfinite(m.schlick) && m.schlick >= 0.0 && m.schlick <= 1.0, "schlick must be in [0, 1]");
+    require(m.coat == 0.0 || (std::isfinite(m.coat) && m.coat > 1.0 && m.coat <= 3.0), "coat must be in (1, 3] or 0");
+    require(!m.subsurface || m.coat != 0.0, "subsurface needs a coat");
+    require(!m.transparent || (m.coat == 0.0 && !m.subsurface), "a transparent material has no coat");
 }
 
 Shape* findShapeIn(Node& node, int& remaining) {
@@ -158,6 +161,8 @@ void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
         } else {
             if (m.albedo != fm.albedo) setVector(item, "albedo", m.albedo);
             if (m.schlick != fm.schlick) setNumber(item, "schlick", m.schlick);
+            if (m.coat != fm.coat) setNumber(item, "coat", m.coat);
+            if (m.subsurface != fm.subsurface) setNumber(item, "subsurface", m.subsurface ? 1.0 : 0.0);
         }
         if (m.roughness != fm.roughness) setNumber(item, "roughness", m.roughness);
     }
