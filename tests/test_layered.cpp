@@ -323,8 +323,12 @@ const FloorCase kFloors[] = {{"Plastic", "albedo 0.7 0.05 0.05  coat 1.5", {0.7,
 TEST_F(LayeredRender, CoatedFloorRendersAtItsBrdf) {
     const glm::dvec3 up(0, 1, 0), toLight = glm::normalize(glm::dvec3(0, 0.8660254, 0.5));
     for (const FloorCase& c : kFloors) {
-        for (bool environment : {false, true}) {
-            const Scene scene = parseScene(coatedFloor(c.material, environment ? 0.5 : 0.0, environment ? 0.0 : 2.0), "floor.scene");
+        for (int mode = 0; mode < 3; ++mode) {
+            // 0: the light deposited on the receiver (view_finish.comp); 1: looked up on the plane
+            // before it (view_answer.comp, render { deposits 0 }); 2: the environment alone.
+            const bool environment = mode == 2;
+            Scene scene = parseScene(coatedFloor(c.material, environment ? 0.5 : 0.0, environment ? 0.0 : 2.0), "floor.scene");
+            scene.render.deposits = mode != 1;
             const RenderResult r = renderer().render(scene);
             const ImageRGBA& img = r.image;
             int checked = 0;
@@ -344,12 +348,11 @@ TEST_F(LayeredRender, CoatedFloorRendersAtItsBrdf) {
                 }
             EXPECT_GT(checked, 1500);
             // Not the uncoated floor: the coat takes its share (the test can tell).
-            const glm::dvec3 v = -test::pixelRay(scene, img.width / 2, img.height / 2).dir;
             const double lambert = environment ? 0.5 * c.albedo.r : 2.0 * c.albedo.r / kPi * glm::dot(up, toLight);
             EXPECT_GT(std::abs(img.at(img.width / 2, img.height / 2)[0] - lambert), 0.05 * lambert) << c.name;
-            (void)v;
             std::printf("[layered] %s floor%s: worst relative error %.2g over %d pixels\n", c.name,
-                        environment ? " under the environment" : " under the light", worst, checked);
+                        environment ? " under the environment" : mode == 1 ? " under the light, looked up" : " under the light",
+                        worst, checked);
         }
     }
 }
