@@ -549,6 +549,20 @@ private:
         materialUsed_.push_back(false);
     }
 
+    // The index of the material a `material NAME` argument names, marked used; -1 with a located
+    // error where no material has that name.
+    int namedMaterial(const SyntaxValue& name) {
+        auto found = materialIndex_.find(name.text);
+        if (found == materialIndex_.end()) {
+            std::vector<std::string> known;
+            for (auto& mat : scene_.materials) known.push_back(mat.name);
+            sink_.error(name.loc, fmt::format("undefined material '{}'{}", name.text, didYouMean(name.text, known)));
+            return -1;
+        }
+        materialUsed_[found->second] = true;
+        return found->second;
+    }
+
     // ---- objects, trees and shapes -------------------------------------------------------------
 
     void object(const SyntaxItem& item) {
@@ -579,16 +593,8 @@ private:
         }
         p.requireAll(label);
         if (auto* it = p.good("material")) {
-            const std::string& m = it->args[0].text;
-            auto found = materialIndex_.find(m);
-            if (found == materialIndex_.end()) {
-                std::vector<std::string> known;
-                for (auto& mat : scene_.materials) known.push_back(mat.name);
-                sink_.error(it->args[0].loc, fmt::format("undefined material '{}'{}", m, didYouMean(m, known)));
-            } else {
-                obj.material = found->second;
-                materialUsed_[found->second] = true;
-            }
+            const int found = namedMaterial(it->args[0]);
+            if (found >= 0) obj.material = found;
         }
         if (!shapeItem) {
             sink_.error(item.loc, fmt::format("{} has no shape", label));
@@ -649,21 +655,16 @@ private:
         p.requireAll(label);
         if (auto* it = p.good("material")) {
             const std::string& m = it->args[0].text;
-            auto found = materialIndex_.find(m);
-            if (found == materialIndex_.end()) {
-                std::vector<std::string> known;
-                for (auto& mat : scene_.materials) known.push_back(mat.name);
-                sink_.error(it->args[0].loc, fmt::format("undefined material '{}'{}", m, didYouMean(m, known)));
+            const int found = namedMaterial(it->args[0]);
+            if (found < 0) {
                 ok = false;
-            } else if (scene_.materials[std::size_t(found->second)].transparent) {
+            } else if (scene_.materials[std::size_t(found)].transparent) {
                 sink_.error(it->args[0].loc, fmt::format("{}: material '{}' is transparent (it has 'ior'); a mesh is "
                                                          "opaque and takes an opaque material",
                                                          label, m));
-                materialUsed_[found->second] = true;
                 ok = false;
             } else {
-                mesh.material = found->second;
-                materialUsed_[found->second] = true;
+                mesh.material = found;
             }
         } else if (p.given("material")) {
             ok = false;

@@ -105,16 +105,22 @@ Event noEvent() {
     return e;
 }
 
-Event faceEvent(vec3 x, vec3 d, float t, int medium, int owner) {
+// An interaction at t without a bracket around it (a clipped face, a mesh triangle), with the
+// normal facing the ray.
+Event eventAt(float t, int owner, vec3 normalFacingRay) {
     Event e;
     e.hit = true;
     e.t = t;
     e.tBefore = t;
     e.tAfter = t;
     e.owner = owner;
-    vec3 n = boundsFaceNormal(x + d * t);
-    e.normal = dot(n, d) < 0.0 ? n : -n;
+    e.normal = normalFacingRay;
     return e;
+}
+
+Event faceEvent(vec3 x, vec3 d, float t, int medium, int owner) {
+    vec3 n = boundsFaceNormal(x + d * t);
+    return eventAt(t, owner, dot(n, d) < 0.0 ? n : -n);
 }
 
 const int kMaxCrossingsPerSearch = 64;
@@ -183,16 +189,7 @@ Event traceEvent(vec3 x, vec3 d, int medium, float tMax, bool entering) {
         candidateFace = false;
         t = best;
     }
-    if (meshOwner >= 0) {
-        Event e;
-        e.hit = true;
-        e.t = tExit;
-        e.tBefore = tExit;
-        e.tAfter = tExit;
-        e.owner = meshOwner;
-        e.normal = meshHitSurface.nOut;  // on the ray's side
-        return e;
-    }
+    if (meshOwner >= 0) return eventAt(tExit, meshOwner, meshHitSurface.nOut);  // nOut: on the ray's side
     // No interface before tExit: the ray leaves the bounds (or reaches tMax). Leaving them from
     // inside an object is crossing its clipped face.
     if (medium >= 0 && slab.y <= tMax) return faceEvent(x, d, max(slab.y, 0.0), medium, -1);
