@@ -62,7 +62,7 @@ CAUSTICA_CONST SCENE_UBO_SHAPES = 800;         // x 80 bytes
 CAUSTICA_CONST SCENE_UBO_PERTURBATIONS = 800;  // x 80 bytes
 CAUSTICA_CONST SCENE_UBO_NODES = 4096;         // x 16 bytes
 CAUSTICA_CONST SCENE_UBO_OBJECTS = 1024;       // x 48 bytes
-CAUSTICA_CONST SCENE_UBO_MATERIALS = 1024;     // x 48 bytes
+CAUSTICA_CONST SCENE_UBO_MATERIALS = 512;      // x 80 bytes
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;
@@ -194,6 +194,10 @@ struct GpuMaterial {
     float coat;       // index of a receiver's dielectric coat (0: none)
     float subsurface; // 1: the coat covers a scattering medium (eq. 7); 0: a diffuse layer (eq. 6)
     float pad0;
+    vec3 scattering;  // rgb scattering coefficient per metre of a participating medium
+    float phase;      // Henyey-Greenstein mean cosine g of its phase function, -1 < g < 1
+    vec3 emission;    // rgb radiance emitted per metre
+    uint transfer;    // 0: homogeneous; else 1 + the first of its transfer function's entries
 };
 
 // Triangle meshes. The triangles of every mesh lie in one bounding volume hierarchy; each mesh is
@@ -321,7 +325,8 @@ static_assert(offsetof(GpuLight, deposits) == 12 && offsetof(GpuLight, irradianc
 static_assert(sizeof(GpuPerturbation) == 80);
 static_assert(sizeof(GpuNode) == 16);
 static_assert(sizeof(GpuObject) == 48);
-static_assert(sizeof(GpuMaterial) == 48);
+static_assert(sizeof(GpuMaterial) == 80 && offsetof(GpuMaterial, scattering) == 48 &&
+              offsetof(GpuMaterial, emission) == 64);
 static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, firstPlaneDepth) == 80 && offsetof(FrameParams, lightTexel) == 104 &&
               offsetof(FrameParams, boundsMin) == 128 && offsetof(FrameParams, width) == 160 &&

@@ -61,6 +61,10 @@ float materialSchlick(uint i) { return SCENE_MEMBER(materialsU, materials, i, sc
 float materialRoughness(uint i) { return SCENE_MEMBER(materialsU, materials, i, roughness); }
 float materialCoat(uint i) { return SCENE_MEMBER(materialsU, materials, i, coat); }
 float materialSubsurface(uint i) { return SCENE_MEMBER(materialsU, materials, i, subsurface); }
+vec3 materialScattering(uint i) { return SCENE_MEMBER(materialsU, materials, i, scattering); }
+float materialPhase(uint i) { return SCENE_MEMBER(materialsU, materials, i, phase); }
+vec3 materialEmission(uint i) { return SCENE_MEMBER(materialsU, materials, i, emission); }
+uint materialTransfer(uint i) { return SCENE_MEMBER(materialsU, materials, i, transfer); }
 
 // Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
 // pipeline built without constants (the reference shaders, the general sweep) handles any scene.
@@ -124,7 +128,8 @@ int classify(vec3 p) {
 
 GpuMaterial materialAt(uint i) {
     return GpuMaterial(materialAbsorption(i), materialIor(i), materialAlbedo(i), materialSchlick(i), materialRoughness(i),
-                       HAS_COATED ? materialCoat(i) : 0.0, HAS_COATED ? materialSubsurface(i) : 0.0, 0.0);
+                       HAS_COATED ? materialCoat(i) : 0.0, HAS_COATED ? materialSubsurface(i) : 0.0, 0.0,
+                       materialScattering(i), materialPhase(i), materialEmission(i), materialTransfer(i));
 }
 
 // Receiver m's BRDF times n.l (caustica_shading.h's receiverLayeredBrdfCos: receiverBrdfCos where
@@ -162,6 +167,16 @@ float envInMedium(int o) {
 }
 float radianceRatio(float n1, float n2) { return (n1 / n2) * (n1 / n2); }
 vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materialAbsorption(materialOf(o)); }
+
+// The medium of object o at point x inside it. Homogeneous media return their material's
+// constants; a material with a transfer function evaluates it at x (through F'(x)).
+vec3 absorptionAt(int o, vec3 x) { return absorptionOf(o); }
+vec3 scatteringAt(int o, vec3 x) { return o < 0 ? vec3(0.0) : materialScattering(materialOf(o)); }
+vec3 emissionAt(int o, vec3 x) { return o < 0 ? vec3(0.0) : materialEmission(materialOf(o)); }
+float phaseOf(int o) { return o < 0 ? 0.0 : materialPhase(materialOf(o)); }
+// An upper bound of o's extinction (absorption + scattering) anywhere inside it, per channel: the
+// majorant of delta tracking.
+vec3 extinctionBound(int o) { return absorptionOf(o) + scatteringAt(o, vec3(0.0)); }
 
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
 int interfaceObject(int from, int to) { return to > from ? to : from; }
