@@ -21,7 +21,8 @@ namespace {
 // after them (shapes, trees and perturbations), then come the transforms in their written order.
 const std::map<std::string, std::vector<std::string>>& parameterOrder() {
     static const std::map<std::string, std::vector<std::string>> order = {
-        {"render", {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits"}},
+        {"render", {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits", "quality",
+                    "error", "budget"}},
         {"camera", {"eye", "target", "up", "fov"}},
         {"light", {"direction", "irradiance", "frame"}},
         {"environment", {"radiance"}},

@@ -15,7 +15,8 @@
 namespace caustica {
 
 const std::vector<std::string>& overrideKeys() {
-    static const std::vector<std::string> keys = {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits"};
+    static const std::vector<std::string> keys = {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits",
+                                                  "quality", "error", "budget"};
     return keys;
 }
 
@@ -23,7 +24,7 @@ namespace detail {
 
 std::vector<ParamSpec> renderSpecs() {
     std::vector<ParamSpec> s;
-    for (auto& k : overrideKeys()) s.push_back({k.c_str(), 1});
+    for (auto& k : overrideKeys()) s.push_back({k.c_str(), 1, -1, false, k == "quality"});
     return s;
 }
 
@@ -48,6 +49,8 @@ std::string applyRenderValue(RenderSettings& r, const std::string& key, double v
     if (key == "filter") return real(r.filter, 0.0, false, kMaxFilter);
     if (key == "light_scale") return real(r.lightScale, 0.0, true, kMaxLightScale);
     if (key == "max_gain") return real(r.maxGain, 0.0, true, kMaxGain);
+    if (key == "error") return real(r.targetError, 0.0, true, kMaxTargetError);
+    if (key == "budget") return real(r.budgetMs, 0.0, true, kMaxBudgetMs);
     if (key == "gather") {
         if (value != 0.0 && value != 1.0) return fmt::format("'gather' must be 0 or 1, got {}", spelling);
         r.gather = value == 1.0;
@@ -61,6 +64,14 @@ std::string applyRenderValue(RenderSettings& r, const std::string& key, double v
     return fmt::format("unknown render parameter '{}'", key);
 }
 
+std::string applyQualityName(RenderSettings& r, const std::string& name) {
+    if (name == "auto" || name == "fixed") {
+        r.autoQuality = name == "auto";
+        return {};
+    }
+    return fmt::format("'quality' must be auto or fixed, got '{}'{}", name, didYouMean(name, {"auto", "fixed"}));
+}
+
 }  // namespace detail
 
 void applyOverride(Scene& scene, const std::string& key, const std::string& value) {
@@ -70,6 +81,13 @@ void applyOverride(Scene& scene, const std::string& key, const std::string& valu
         for (auto& k : keys) known += (known.empty() ? "" : ", ") + k;
         throw std::invalid_argument(fmt::format("--set {}: unknown key '{}'{} (known keys: {})", key, key,
                                                 didYouMean(key, keys), known));
+    }
+    if (key == "quality") {
+        RenderSettings r = scene.render;
+        std::string problem = detail::applyQualityName(r, value);
+        if (!problem.empty()) throw std::invalid_argument(fmt::format("--set {}={}: {}", key, value, problem));
+        scene.render = r;
+        return;
     }
     double number = 0.0;
     const char* first = value.data();
@@ -183,7 +201,8 @@ public:
 
 private:
     static constexpr const char* kPaths =
-        "a path is a render key (width, height, slices, filter, light_scale, max_gain, gather, deposits) or "
+        "a path is a render key (width, height, slices, filter, light_scale, max_gain, gather, deposits, quality, "
+        "error, budget) or "
         "render.KEY, camera.KEY, light.N.KEY, environment.radiance, bounds.min, bounds.max, material.NAME.KEY, "
         "object.NAME.KEY, object.NAME.shape.N.KEY, mesh.NAME.KEY";
 

@@ -355,12 +355,20 @@ private:
         for (auto& c : item.children)
             if (!p.take(c)) unknown(c, p.names(), "in 'render'");
         auto& r = scene_.render;
+        if (auto* it = p.good("quality")) {
+            std::string problem = detail::applyQualityName(r, it->args[0].text);
+            if (!problem.empty()) sink_.error(it->args[0].loc, problem);
+        }
         for (auto& key : overrideKeys()) {
+            if (key == "quality") continue;
             if (auto* it = p.good(key)) {
                 std::string problem = detail::applyRenderValue(r, key, it->args[0].number, it->args[0].text);
                 if (!problem.empty()) sink_.error(it->args[0].loc, problem);
             }
         }
+        for (const char* key : {"error", "budget"})
+            if (!r.autoQuality && p.given(key))
+                sink_.warning(p.item(key)->loc, fmt::format("'{}' has no effect without 'quality auto'", key));
     }
 
     void camera(const SyntaxItem& item) {

@@ -29,5 +29,7 @@ bool isTreeKeyword(const std::string& keyword);
 // Sets render parameter `key` (one of overrideKeys()) to `value` when it is in range and returns "";
 // otherwise returns the message "'width' must be ..., got <spelling>" and leaves `r` unchanged.
 std::string applyRenderValue(RenderSettings& r, const std::string& key, double value, const std::string& spelling);
+// Sets render.autoQuality from the name of `quality` (auto or fixed) and returns ""; otherwise the message.
+std::string applyQualityName(RenderSettings& r, const std::string& name);
 
 }  // namespace caustica::detail

@@ -47,7 +47,8 @@ LoadResult loadSceneFile(const std::string& path, const std::vector<Override>& o
 LoadResult parseSceneText(std::string_view text, const std::string& filename, const std::vector<Override>& overrides,
                           SyntaxTree* edited = nullptr);
 
-// The render keys: width, height, slices, filter, light_scale, max_gain, gather, deposits.
+// The render keys: width, height, slices, filter, light_scale, max_gain, gather, deposits, quality
+// (a name: auto or fixed), error, budget.
 const std::vector<std::string>& overrideKeys();
 
 // Render keys set directly on a validated scene model (the programs' own size choices, tests).

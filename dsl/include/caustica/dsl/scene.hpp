@@ -115,6 +115,9 @@ inline constexpr int kMaxLights = 8;
 inline constexpr double kMaxFilter = 8.0;
 inline constexpr double kMaxLightScale = 4.0;  // render.lightScale in (0, kMaxLightScale]
 inline constexpr double kMaxGain = 1e6;        // render.maxGain in (0, kMaxGain]
+inline constexpr double kMaxTargetError = 1.0;  // render.targetError in (0, kMaxTargetError]
+inline constexpr double kMaxBudgetMs = 1e6;     // render.budgetMs in (0, kMaxBudgetMs]
+inline constexpr double kDefaultTargetError = 0.02;  // quality auto without `error` or `budget`
 // No number in the file or in the validated model (quadric coefficients, boxes) exceeds this in
 // magnitude, so that everything stays finite in the GPU's single precision.
 inline constexpr double kMaxMagnitude = 1e30;
@@ -128,6 +131,11 @@ struct RenderSettings {
     double maxGain = 64.0;   // bound on the caustic gain of the gather transport: per plane, and in total
     bool gather = false;     // light transport: false = forward splat (conserves energy), true = the paper's backward gather
     bool deposits = true;    // forward transport: receivers lit by the flux the light rays deposit where they meet them
+    // quality auto: slices, light_scale and filter are chosen for a target error or a frame time
+    // (caustica/quality.hpp, docs/quality.md) rather than taken from the file.
+    bool autoQuality = false;
+    double targetError = 0.0;  // error: target mean relative error against the converged sweep (0: none given)
+    double budgetMs = 0.0;     // budget: GPU time of a frame in milliseconds (0: none given)
 };
 
 struct Bounds {
