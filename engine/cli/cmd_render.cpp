@@ -1,5 +1,5 @@
-// `caustica render SCENE [-o FILE] [--width W --height H --slices N] [--set key=value]...
-//  [--device D] [--validate] [--quiet]`: renders a scene file with the GPU plane sweep and writes
+// `caustica render SCENE [-o FILE] [--width W --height H --slices N] [--quality auto|fixed]
+//  [--error E] [--budget MS] [--set key=value]... [--device D] [--validate] [--quiet]`: renders a scene file with the GPU plane sweep and writes
 // the image (EXR, HDR, PFM: linear floats; PNG and the others: 8-bit sRGB). Exit codes: 0 rendered;
 // 2 the scene, an option, the output's extension or the requested size is invalid for this device;
 // 1 the device or the file failed, or validation (--validate, CAUSTICA_VALIDATE=1) reported anything.
@@ -19,6 +19,7 @@
 #include <caustica/dsl/overrides.hpp>
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
+#include <caustica/quality.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica/vk/context.hpp>
 
@@ -33,6 +34,7 @@ struct RenderCliOptions {
     std::string scene;
     std::string output;
     std::optional<int> width, height, slices;
+    std::optional<std::string> quality, error, budget;  // checked as the scene's values are
     std::vector<std::string> sets;
     std::string device;
     bool validate = false;
@@ -75,12 +77,43 @@ void printLedger(const RenderResult& result) {
     }
 }
 
+// --quality, --error and --budget as the scene's render.quality, .error and .budget, labelled as
+// typed, before the --set arguments (which have the last word). --error or --budget alone turn
+// quality auto on; with --quality fixed they are refused.
+std::optional<std::vector<std::string>> qualityOverrides(const RenderCliOptions& options) {
+    if (options.quality && *options.quality == "fixed" && (options.error || options.budget)) {
+        fmt::print(stderr, "caustica render: error: --quality fixed with {}: a target error or a budget needs "
+                           "--quality auto\n",
+                   options.error ? "--error" : "--budget");
+        return std::nullopt;
+    }
+    std::vector<std::string> sets;
+    if (options.quality) sets.push_back("quality=" + *options.quality);
+    else if (options.error || options.budget) sets.push_back("quality=auto");
+    if (options.error) sets.push_back("error=" + *options.error);
+    if (options.budget) sets.push_back("budget=" + *options.budget);
+    return sets;
+}
+
 int runRender(const RenderCliOptions& options) {
     // Scene and overrides: anything wrong here is the input's fault (exit 2).
-    std::optional<Scene> loaded =
-        loadSceneWithOverrides("render", options.scene, options.width, options.height, options.slices, options.sets);
-    if (!loaded) return kExitInvalid;
-    Scene scene = std::move(*loaded);
+    const std::optional<std::vector<std::string>> qualitySets = qualityOverrides(options);
+    if (!qualitySets) return kExitInvalid;
+    std::vector<Override> overrides = commandOverrides(options.width, options.height, options.slices, {});
+    const std::pair<const char*, const std::optional<std::string>*> labelled[] = {
+        {"quality", &options.quality}, {"error", &options.error}, {"budget", &options.budget}};
+    for (const std::string& set : *qualitySets) {
+        const std::string key = set.substr(0, set.find('='));
+        std::string label = "--quality auto";  // implied by --error or --budget
+        for (auto& [name, value] : labelled)
+            if (key == name && *value) label = fmt::format("--{} {}", name, **value);
+        overrides.push_back({"render." + key, set.substr(set.find('=') + 1), label});
+    }
+    for (const auto& s : options.sets) overrides.push_back(setArgument(s));
+    LoadResult loadedScene = loadSceneFile(options.scene, overrides);
+    for (const auto& d : loadedScene.diagnostics) fmt::print(stderr, "{}\n", d.str());
+    if (!loadedScene.ok()) return kExitInvalid;
+    Scene scene = std::move(*loadedScene.scene);
 
     std::string output = options.output;
     if (output.empty()) output = "out/" + (scene.name.empty() ? std::string("render") : scene.name) + ".png";
@@ -101,7 +134,18 @@ int runRender(const RenderCliOptions& options) {
         ProgressBar bar(!options.quiet && isatty(STDERR_FILENO));
         RenderOptions renderOptions;
         renderOptions.progress = [&bar](int done, int total) { bar.update(done, total); };
-        result = renderer.render(scene, renderOptions);
+        if (scene.render.autoQuality) {
+            if (!options.quiet && isatty(STDERR_FILENO)) fmt::print(stderr, "quality auto: calibrating\n");
+            QualityChoice choice = chooseQuality(renderer, scene, {scene.render.targetError, scene.render.budgetMs},
+                                                 renderOptions);
+            applyQualitySetting(scene, choice.setting);
+            result = choice.result ? std::move(*choice.result) : renderer.render(scene, renderOptions);
+            bar.finish();
+            if (!options.quiet) fmt::print("{}\n", describeQualityChoice(choice));
+            for (const std::string& w : choice.warnings) fmt::print(stderr, "caustica render: warning: {}\n", w);
+        } else {
+            result = renderer.render(scene, renderOptions);
+        }
         bar.finish();
     } catch (const ResourceError& e) {
         fmt::print(stderr, "caustica render: error: {}\n", e.what());
@@ -156,6 +200,15 @@ const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int(
     sub->add_option("--width", options->width, "Image width in pixels (overrides the scene)");
     sub->add_option("--height", options->height, "Image height in pixels (overrides the scene)");
     sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");
+    sub->add_option("--quality", options->quality,
+                    "auto: choose slices, light_scale and filter for --error or --budget (docs/quality.md); fixed: "
+                    "the scene's own (overrides the scene's render.quality)");
+    sub->add_option("--error", options->error,
+                    "Target mean relative error against the converged sweep, in (0, 1] (implies --quality auto; "
+                    "default 0.02)");
+    sub->add_option("--budget", options->budget,
+                    "GPU time of the render in milliseconds (implies --quality auto); with --error the budget wins "
+                    "where the error would need more");
     sub->add_option("--set", options->sets,
                     "Override any scene value, PATH=VALUE: a render key (width, slices, ...), render.KEY, camera.fov, "
                     "camera.eye=0,2,3, light.N.KEY, environment.radiance, bounds.min, material.NAME.KEY, "
