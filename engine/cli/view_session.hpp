@@ -11,6 +11,7 @@
 
 #include <caustica/dsl/overrides.hpp>
 #include <caustica/image.hpp>
+#include <caustica/quality.hpp>
 #include <caustica/renderer.hpp>
 
 #include "view_state.hpp"
@@ -25,6 +26,10 @@ struct FrameQuality {
     int width = 0, height = 0;  // render size
     int slices = 0;
     double scale = 1.0;         // render size relative to the viewport
+    // quality auto (caustica/quality.hpp): the ladder's level and its light grid; -1 otherwise.
+    int level = -1;
+    double lightScale = 1.0, filter = 1.0;
+    double predictedError = -1.0;  // when refined: the error estimated from the refinement's frames
     std::string status;         // e.g. "moving: resolution x0.25 (160x120), 64 of 256 slices"
 };
 
@@ -81,6 +86,9 @@ public:
 
 private:
     FrameQuality choose() const;
+    FrameQuality chooseAuto() const;
+    // After a frame of quality auto: its time joins the model, a still frame its image the refinement.
+    void learnAuto(const FrameQuality& q);
 
     vk::Context* context_;
     std::unique_ptr<Renderer> renderer_;
@@ -99,6 +107,17 @@ private:
     double movingFactor_ = 1.0;  // adapts so that moving frames keep ViewSettings::targetFps
     int level_ = 0;              // refinement level of the next still frame
     bool converged_ = false;
+    // quality auto: the last frames' times (for the moving frames' budget), the still frames of the
+    // error calibration so far, and the level they chose.
+    struct AutoSample {
+        TimeSample time;
+        QualitySetting setting;
+        int width = 0, height = 0;
+    };
+    std::vector<AutoSample> autoSamples_;
+    std::vector<ImageRGBA> autoCalibration_;
+    int autoChosen_ = -1;
+    double autoPredictedError_ = -1.0;
     std::uint64_t renderedRevision_ = ~0ull;
     int renderedWidth_ = 0, renderedHeight_ = 0;
     bool renderedMoving_ = false;
