@@ -249,7 +249,7 @@ TEST(Overrides, RejectBadValuesWithTheKeyAndRange) {
     EXPECT_EQ(message("light_scale", "-1"), "--set light_scale=-1: 'light_scale' must be in (0, 4], got -1");
     EXPECT_EQ(message("widht", "3"),
               "--set widht: unknown key 'widht'; did you mean 'width'? (known keys: width, height, slices, filter, "
-              "light_scale, max_gain, gather, deposits)");
+              "light_scale, max_gain, gather, deposits, quality, error, budget)");
     EXPECT_EQ(message("gather", "2"), "--set gather=2: 'gather' must be 0 or 1, got 2");
     EXPECT_EQ(message("deposits", "0.5"), "--set deposits=0.5: 'deposits' must be 0 or 1, got 0.5");
     EXPECT_EQ(s.render.width, RenderSettings{}.width);  // unchanged by the failures

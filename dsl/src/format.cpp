@@ -46,7 +46,7 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
 // must stay there, or formatting it again would read the following word as its name or shape.
 bool isOpenEnded(const SyntaxItem& item) {
     bool takesName = item.keyword == "object" || item.keyword == "mesh" || item.keyword == "material" ||
-                     item.keyword == "frame";
+                     item.keyword == "frame" || item.keyword == "quality";
     if (takesName && item.args.empty() && !item.hasBlock) return true;
     return item.keyword == "perturb" && item.nested.empty();
 }

@@ -11,7 +11,8 @@ namespace {
 
 // Keywords followed by one name.
 bool takesName(const std::string& keyword) {
-    return keyword == "object" || keyword == "mesh" || keyword == "material" || keyword == "frame";
+    return keyword == "object" || keyword == "mesh" || keyword == "material" || keyword == "frame" ||
+           keyword == "quality";
 }
 
 // At most 40 bytes of `text`, cut between characters.

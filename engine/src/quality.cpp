@@ -286,6 +286,16 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
         calibrations.push_back(std::move(c));
         return calibrations.back();
     };
+    if (byBudget) {
+        // The first render compiles pipelines and fills caches (on some drivers inside the timed
+        // dispatches): the cheapest level first, untimed, so that the model sees warm times.
+        Scene s = scene;
+        applyQualitySetting(s, qualityLevel(kMinQualityLevel));
+        const RenderResult warm = renderer.render(s, options);
+        ++choice.calibrationRenders;
+        choice.calibrationGpuMs += warm.gpuTimeAvailable() ? warm.gpuMs : warm.wallMs;
+        choice.calibrationWallMs += warm.wallMs;
+    }
     if (byError)
         for (int level : kErrorCalibrationLevels) renderAt(level);
     else
@@ -326,20 +336,32 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
         choice.timeModel = fitTimeModel(samples);
         LevelChoice b = chooseLevelForBudget(predictor(choice.timeModel), target.budgetMs, kMinQualityLevel,
                                              byError ? errorLevel : kMaxQualityLevel);
-        choice.budgetLimited = byError && b.level < errorLevel;
         level = b.level;
         choice.predictedMs = b.predicted;
-        // Check: the chosen level's own time; over the budget, fit again with it and step down once.
+        // Check: the chosen level's own time joins the model, and the level is chosen once more with
+        // it: lower when the check exceeded the budget, higher where the model now says it fits.
+        const int checked = level;
+        const bool fresh = std::none_of(calibrations.begin(), calibrations.end(),
+                                        [&](const Calibration& c) { return c.setting.level == checked; });
         const Calibration& check = renderAt(level);
-        if (check.ms > target.budgetMs && !b.fellBack && level > kMinQualityLevel) {
+        const bool over = check.ms > target.budgetMs;
+        if (fresh && !b.fellBack) {
             samples.push_back({measuredWork(check.result, width, height), check.ms});
             choice.timeModel = fitTimeModel(samples);
-            b = chooseLevelForBudget(predictor(choice.timeModel), target.budgetMs, kMinQualityLevel, level - 1);
-            level = b.level;
-            choice.predictedMs = b.predicted;
-            choice.adjusted = true;
-            renderAt(level);
+            const int top = over ? level - 1 : (byError ? errorLevel : kMaxQualityLevel);
+            if (top >= kMinQualityLevel) {
+                const LevelChoice again = chooseLevelForBudget(predictor(choice.timeModel), target.budgetMs,
+                                                               kMinQualityLevel, top);
+                if (over || again.level > level) {
+                    b = again;
+                    level = b.level;
+                    choice.predictedMs = b.predicted;
+                    choice.adjusted = true;
+                    renderAt(level);
+                }
+            }
         }
+        choice.budgetLimited = byError && level < errorLevel;
         if (b.fellBack)
             choice.warnings.push_back(fmt::format("the budget {} ms is below the cheapest setting's {:.3g} ms: rendering "
                                                   "the cheapest ({} slices)",
@@ -362,7 +384,7 @@ std::string describeQualityChoice(const QualityChoice& c) {
     if (c.predictedMs >= 0.0)
         line += fmt::format("; predicted {:.1f} ms {} (budget {:.4g} ms{}{})", c.predictedMs, c.timesAreWall ? "wall" : "GPU",
                             c.budgetMs, c.budgetLimited ? ", which limited the error" : "",
-                            c.adjusted ? ", stepped down after the check" : "");
+                            c.adjusted ? ", chosen again after the check" : "");
     line += fmt::format("; calibration {} render{}, {:.0f} ms {}", c.calibrationRenders,
                         c.calibrationRenders == 1 ? "" : "s", c.calibrationGpuMs, c.timesAreWall ? "wall" : "GPU");
     return line;

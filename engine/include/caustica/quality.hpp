@@ -145,7 +145,7 @@ struct QualityChoice {
     ConvergenceEstimate convergence;
     TimeModel timeModel;
     bool budgetLimited = false;     // the target error needed more than the budget allows
-    bool adjusted = false;          // the chosen setting's render exceeded the budget: one level lower fitted again
+    bool adjusted = false;          // the check's time moved the choice (lower: it exceeded the budget; higher: room left)
     bool timesAreWall = false;      // no GPU timestamps: the model was fitted to wall times
     int calibrationRenders = 0;     // renders the choice made (the check of a budget included)
     double calibrationGpuMs = 0.0;  // their GPU time (wall time when there are no timestamps)
@@ -155,9 +155,10 @@ struct QualityChoice {
 };
 
 // Renders the calibration levels of `scene` (its image size, lights and everything else as given;
-// slices, light_scale and filter from the ladder), estimates and chooses. With a budget it renders
-// the chosen level to check it, and when that exceeds the budget fits the model again with it and
-// takes the level that then fits (once). `options` are used for every render (its progress is
+// slices, light_scale and filter from the ladder), estimates and chooses. With a budget it first
+// renders the cheapest level untimed (pipelines compile, caches fill), then renders the chosen level
+// to check it: its time joins the model, which chooses once more (a lower level when the check
+// exceeded the budget, a higher one where the model now says it fits), and that level is rendered. `options` are used for every render (its progress is
 // called for each). Throws what Renderer::render throws, and std::invalid_argument for a target
 // that is negative or not finite.
 QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const QualityTarget& target,

@@ -1,7 +1,7 @@
 // Stage 2 of the scene language: tokens -> syntax tree with locations.
 //
 // The grammar is uniform:  item := WORD name? (number | string)* [SHAPE-item if perturb] ['{' item* '}']
-// Only `object`, `mesh`, `material` and `frame` take a name after the keyword; `perturb` takes a factor
+// Only `object`, `mesh`, `material`, `frame` and `quality` take a name after the keyword; `perturb` takes a factor
 // followed by one nested shape item. Which keywords are allowed where is the validator's business,
 // so the syntax tree can hold (and the formatter can print) anything that is well-formed.
 #pragma once
