@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -251,7 +252,8 @@ namespace {
 struct Calibration {
     QualitySetting setting;
     RenderResult result;
-    double ms = 0.0;  // GPU time, or wall time without timestamps
+    double ms = 0.0;     // GPU time, or wall time without timestamps
+    bool timed = true;   // false: the warm-up, whose time is not the level's
 };
 
 }  // namespace
@@ -270,12 +272,14 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
     const int width = scene.render.width, height = scene.render.height;
 
     std::vector<Calibration> calibrations;
-    auto renderAt = [&](int level) -> const Calibration& {
+    // The timed render of `level`, made where there is none yet.
+    auto renderAt = [&](int level, bool timed = true) -> const Calibration& {
         for (auto& c : calibrations)
-            if (c.setting.level == level) return c;
+            if (c.setting.level == level && c.timed) return c;
         Scene s = scene;
         Calibration c;
         c.setting = qualityLevel(level);
+        c.timed = timed;
         applyQualitySetting(s, c.setting);
         c.result = renderer.render(s, options);
         if (!c.result.gpuTimeAvailable()) choice.timesAreWall = true;
@@ -286,34 +290,27 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
         calibrations.push_back(std::move(c));
         return calibrations.back();
     };
-    if (byBudget) {
-        // The first render compiles pipelines and fills caches (on some drivers inside the timed
-        // dispatches): the cheapest level first, untimed, so that the model sees warm times.
-        Scene s = scene;
-        applyQualitySetting(s, qualityLevel(kMinQualityLevel));
-        const RenderResult warm = renderer.render(s, options);
-        ++choice.calibrationRenders;
-        choice.calibrationGpuMs += warm.gpuTimeAvailable() ? warm.gpuMs : warm.wallMs;
-        choice.calibrationWallMs += warm.wallMs;
-    }
-    if (byError)
-        for (int level : kErrorCalibrationLevels) renderAt(level);
-    else
-        for (int level : kBudgetCalibrationLevels) renderAt(level);
+    // The first render compiles pipelines and fills caches (on some drivers inside the timed
+    // dispatches): with a budget, the cheapest level first, untimed, so that the model sees warm times.
+    if (byBudget) renderAt(kMinQualityLevel, false);
+    for (int level : byError ? std::span<const int>(kErrorCalibrationLevels) : std::span<const int>(kBudgetCalibrationLevels))
+        renderAt(level);
 
+    // The error's estimate, also for a budget (its calibration is the same): the error it leads to.
+    std::vector<ImageRGBA> images;
+    std::vector<double> refinements;
+    for (auto& c : calibrations) {
+        if (!c.timed) continue;
+        images.push_back(c.result.image);
+        refinements.push_back(qualityRefinement(c.setting.level));
+    }
+    choice.convergence = estimateConvergence(images, refinements);
+    if (!choice.convergence.measured)
+        choice.warnings.push_back(fmt::format(
+            "the calibration renders' differences do not fall with the slices: order {} assumed, the estimate is rough",
+            kAssumedOrder));
     int errorLevel = kMaxQualityLevel;
     if (byError) {
-        std::vector<ImageRGBA> images;
-        std::vector<double> refinements;
-        for (auto& c : calibrations) {
-            images.push_back(c.result.image);
-            refinements.push_back(qualityRefinement(c.setting.level));
-        }
-        choice.convergence = estimateConvergence(images, refinements);
-        if (!choice.convergence.measured)
-            choice.warnings.push_back(fmt::format(
-                "the calibration renders' differences do not fall with the slices: order {} assumed, the estimate is rough",
-                kAssumedOrder));
         const LevelChoice e = chooseLevelForError(choice.convergence, choice.targetError);
         errorLevel = e.level;
         choice.predictedError = e.predicted;
@@ -326,7 +323,8 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
     int level = errorLevel;
     if (byBudget) {
         std::vector<TimeSample> samples;
-        for (auto& c : calibrations) samples.push_back({measuredWork(c.result, width, height), c.ms});
+        for (auto& c : calibrations)
+            if (c.timed) samples.push_back({measuredWork(c.result, width, height), c.ms});
         // Other levels' work scaled from the finest calibration's (copied: renderAt grows the list).
         const QualitySetting finestSetting = calibrations.back().setting;
         const SweepWork finestWork = measuredWork(calibrations.back().result, width, height);
@@ -340,12 +338,13 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
         choice.predictedMs = b.predicted;
         // Check: the chosen level's own time joins the model, and the level is chosen once more with
         // it: lower when the check exceeded the budget, higher where the model now says it fits.
+        // (Not where no level fits: the cheapest it is.)
         const int checked = level;
         const bool fresh = std::none_of(calibrations.begin(), calibrations.end(),
-                                        [&](const Calibration& c) { return c.setting.level == checked; });
-        const Calibration& check = renderAt(level);
-        const bool over = check.ms > target.budgetMs;
+                                        [&](const Calibration& c) { return c.setting.level == checked && c.timed; });
         if (fresh && !b.fellBack) {
+            const Calibration& check = renderAt(level);
+            const bool over = check.ms > target.budgetMs;
             samples.push_back({measuredWork(check.result, width, height), check.ms});
             choice.timeModel = fitTimeModel(samples);
             const int top = over ? level - 1 : (byError ? errorLevel : kMaxQualityLevel);
@@ -366,7 +365,7 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
             choice.warnings.push_back(fmt::format("the budget {} ms is below the cheapest setting's {:.3g} ms: rendering "
                                                   "the cheapest ({} slices)",
                                                   target.budgetMs, b.predicted, qualityLevel(level).slices));
-        if (byError) choice.predictedError = choice.convergence.errorAt(qualityRefinement(level));
+        choice.predictedError = choice.convergence.errorAt(qualityRefinement(level));
     }
 
     choice.setting = qualityLevel(level);
@@ -379,8 +378,11 @@ std::string describeQualityChoice(const QualityChoice& c) {
     std::string line = fmt::format("quality auto: {} slices, light_scale {:.3g}, filter {:.3g} (level {})", c.setting.slices,
                                    c.setting.lightScale, c.setting.filter, c.setting.level);
     if (c.predictedError >= 0.0)
-        line += fmt::format("; predicted error {:.3g} (target {:.3g}, order {:.2f}{})", c.predictedError, c.targetError,
-                            c.convergence.order, c.convergence.measured ? "" : " assumed");
+        line += c.targetError > 0.0
+                    ? fmt::format("; predicted error {:.3g} (target {:.3g}, order {:.2f}{})", c.predictedError,
+                                  c.targetError, c.convergence.order, c.convergence.measured ? "" : " assumed")
+                    : fmt::format("; predicted error {:.3g} (order {:.2f}{})", c.predictedError, c.convergence.order,
+                                  c.convergence.measured ? "" : " assumed");
     if (c.predictedMs >= 0.0)
         line += fmt::format("; predicted {:.1f} ms {} (budget {:.4g} ms{}{})", c.predictedMs, c.timesAreWall ? "wall" : "GPU",
                             c.budgetMs, c.budgetLimited ? ", which limited the error" : "",

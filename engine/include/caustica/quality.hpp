@@ -35,10 +35,10 @@ struct QualitySetting {
 
 inline constexpr int kMinQualityLevel = 0;    // 16 slices, light_scale 0.35
 inline constexpr int kMaxQualityLevel = 18;   // 8192 slices (kMaxSlices), light_scale 4 (kMaxLightScale)
-// The levels the error chooser calibrates at (64, 128 and 256 slices), and the budget chooser
-// alone (64 and 256).
+// The levels the chooser calibrates at (64, 128 and 256 slices), for an error and for a budget
+// (three times: a model with a constant term).
 inline constexpr int kErrorCalibrationLevels[] = {4, 6, 8};
-inline constexpr int kBudgetCalibrationLevels[] = {4, 8};
+inline constexpr int kBudgetCalibrationLevels[] = {4, 6, 8};
 
 // Level `level` (clamped to the ladder): slices 16 x 2^(level/2), light_scale 2^(level/4 - 1.5) up
 // to 4, filter max(1, light_scale) light texels, so that the filter spans at least one image pixel.
@@ -139,7 +139,7 @@ struct QualityTarget {
 
 struct QualityChoice {
     QualitySetting setting;
-    double predictedError = -1.0;  // < 0: not estimated (a budget alone calibrates at two levels)
+    double predictedError = -1.0;  // estimated at `setting` (the budget's calibration gives it too)
     double predictedMs = -1.0;     // < 0: not modelled (an error alone)
     double targetError = 0.0, budgetMs = 0.0;
     ConvergenceEstimate convergence;
