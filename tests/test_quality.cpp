@@ -245,6 +245,11 @@ TEST_F(QualityLens, ErrorTargetIsMetAndASmallerOneCostsNoLess) {
               1.25 * 0.015);
 }
 
+// A receiver sphere and a light: the smallest valid scene.
+const char* kScene = "light { direction 0 -1 -1 irradiance 1 1 1 }\n"
+                     "material m { }\n"
+                     "object o { material m sphere { center 0 0 0 radius 1 } }\n";
+
 // ---- the viewer ------------------------------------------------------------------------------------
 
 class QualityViewer : public VulkanTest {
@@ -318,11 +323,26 @@ TEST_F(QualityViewer, MovingFramesKeepTheBudget) {
     EXPECT_EQ(tight.quality().level, kMinQualityLevel) << tight.quality().status;
 }
 
-// ---- the scene language and the command line ------------------------------------------------------
+// The panel's switch: quality auto and its target, checked, and saved into the scene as keys.
+TEST(QualityViewerEdit, SwitchesQualityAutoAndSavesIt) {
+    SyntaxTree source;
+    LoadResult loaded = parseSceneText(std::string("render { slices 8 }\n") + kScene, "q.scene", {}, &source);
+    ASSERT_TRUE(loaded.ok());
+    view::ViewState state(*loaded.scene);
+    state.setSource(source);
+    EXPECT_THROW(state.apply(view::SetQuality{true, 2.0}), std::invalid_argument);
+    EXPECT_FALSE(state.scene().render.autoQuality);
+    state.apply(view::SetQuality{true, 0.01});
+    EXPECT_TRUE(state.scene().render.autoQuality);
+    LoadResult saved = parseSceneText(state.sceneText(), "saved.scene");
+    ASSERT_TRUE(saved.ok());
+    EXPECT_TRUE(saved.scene->render.autoQuality);
+    EXPECT_EQ(saved.scene->render.targetError, 0.01);
+    state.apply(view::SetQuality{false, 0.01});
+    EXPECT_FALSE(parseSceneText(state.sceneText(), "saved.scene").scene->render.autoQuality);
+}
 
-const char* kScene = "light { direction 0 -1 -1 irradiance 1 1 1 }\n"
-                     "material m { }\n"
-                     "object o { material m sphere { center 0 0 0 radius 1 } }\n";
+// ---- the scene language and the command line ------------------------------------------------------
 
 LoadResult parse(const std::string& render) { return parseSceneText(render + "\n" + kScene, "q.scene"); }
 

@@ -203,6 +203,14 @@ void renderSection(const ViewState& state, std::vector<Edit>& edits) {
     double lightScale = scene.render.lightScale;
     if (dragDouble("light scale", lightScale, 0.005, 0.05, kMaxLightScale, "%.2f"))
         edits.push_back(SetLightScale{lightScale});
+    // quality auto: slices, filter and light scale above are then chosen (docs/quality.md).
+    bool autoQuality = scene.render.autoQuality;
+    double targetError = scene.render.targetError > 0.0 ? scene.render.targetError : kDefaultTargetError;
+    bool qualityChanged = ImGui::Checkbox("quality auto", &autoQuality);
+    ImGui::SameLine();
+    ImGui::SetNextItemWidth(80);
+    qualityChanged |= dragDouble("target error", targetError, 0.0005, 0.001, kMaxTargetError, "%.3f");
+    if (qualityChanged) edits.push_back(SetQuality{autoQuality, targetError});
 }
 
 void lightSection(const Scene& scene, std::vector<Edit>& edits) {

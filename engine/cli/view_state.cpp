@@ -132,6 +132,9 @@ void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
     if (r.slices != f.slices) setNumber(statement(tree, "render"), "slices", r.slices);
     if (r.filter != f.filter) setNumber(statement(tree, "render"), "filter", r.filter);
     if (r.lightScale != f.lightScale) setNumber(statement(tree, "render"), "light_scale", r.lightScale);
+    if (r.autoQuality != f.autoQuality)
+        setParameter(statement(tree, "render"), "quality", {{true, 0.0, r.autoQuality ? "auto" : "fixed", {}}});
+    if (r.targetError != f.targetError && r.targetError > 0.0) setNumber(statement(tree, "render"), "error", r.targetError);
 
     const Camera &c = edited.camera, &fc = file.camera;
     if (c.eye != fc.eye || c.target != fc.target || c.up != fc.up || c.fov != fc.fov) {
@@ -227,6 +230,9 @@ std::string describe(const Edit& edit) {
         std::string operator()(const SetSlices& e) const { return fmt::format("slices {}", e.slices); }
         std::string operator()(const SetFilter& e) const { return fmt::format("filter {}", e.filter); }
         std::string operator()(const SetLightScale& e) const { return fmt::format("light scale {}", e.lightScale); }
+        std::string operator()(const SetQuality& e) const {
+            return e.autoQuality ? fmt::format("quality auto, error {}", e.targetError) : std::string("quality fixed");
+        }
         std::string operator()(const SetResolutionScale& e) const { return fmt::format("resolution {}", e.scale); }
         std::string operator()(const SetLight& e) const { return fmt::format("light {}", e.index); }
         std::string operator()(const SetClip&) const { return "clipping plane"; }
@@ -304,6 +310,12 @@ struct ViewState::Editor {
         require(std::isfinite(e.lightScale) && e.lightScale > 0.0 && e.lightScale <= kMaxLightScale,
                 fmt::format("light scale must be in (0, {}]", kMaxLightScale));
         s.render.lightScale = e.lightScale;
+    }
+    void operator()(const SetQuality& e) {
+        require(std::isfinite(e.targetError) && e.targetError >= 0.0 && e.targetError <= kMaxTargetError,
+                fmt::format("target error must be in (0, {}], or 0 for the default", kMaxTargetError));
+        s.render.autoQuality = e.autoQuality;
+        s.render.targetError = e.targetError;
     }
     void operator()(const SetResolutionScale& e) {
         require(std::isfinite(e.scale) && e.scale >= 0.05 && e.scale <= 2.0, "resolution scale must be in [0.05, 2]");

@@ -55,6 +55,8 @@ struct SetPerturbation { int object; int shape; int perturbation; double factor;
 struct SetSlices { int slices; };
 struct SetFilter { double filter; };
 struct SetLightScale { double lightScale; };
+// quality auto (slices, light grid and filter chosen, docs/quality.md) and its target error (0: the default).
+struct SetQuality { bool autoQuality; double targetError; };
 struct SetResolutionScale { double scale; };
 // direction: the direction the light travels, in its frame; `frame` switches between a light fixed
 // to the world and one fixed to the camera (its direction is converted so that it does not jump).
@@ -66,8 +68,8 @@ struct Zoom { double factor; };                   // distance *= factor
 struct ResetCamera {};
 struct SetViewSettings { ViewSettings settings; };
 
-using Edit = std::variant<SetMaterial, SetPerturbation, SetSlices, SetFilter, SetLightScale, SetResolutionScale,
-                          SetLight, SetClip, Orbit, Pan, Zoom, ResetCamera, SetViewSettings>;
+using Edit = std::variant<SetMaterial, SetPerturbation, SetSlices, SetFilter, SetLightScale, SetQuality,
+                          SetResolutionScale, SetLight, SetClip, Orbit, Pan, Zoom, ResetCamera, SetViewSettings>;
 
 // A human-readable name of an edit, for the status line ("material glass").
 std::string describe(const Edit& edit);
