@@ -221,14 +221,9 @@ TEST_F(QualityLens, ErrorTargetIsMetAndASmallerOneCostsNoLess) {
         EXPECT_GT(c.convergence.order, 0.0);
         EXPECT_TRUE(c.warnings.empty()) << c.warnings.front();
         EXPECT_LE(c.predictedError, target);
-        ImageRGBA result;
-        if (c.result) {
-            result = c.result->image;
-        } else {
-            Scene s = scene;
-            applyQualitySetting(s, c.setting);
-            result = renderer().render(s).image;
-        }
+        ASSERT_TRUE(c.result);
+        EXPECT_EQ(c.result->planes, c.setting.slices);
+        const ImageRGBA& result = c.result->image;
         const double measured = renderDifference(result, converged());
         EXPECT_LE(measured, 1.25 * target) << "target " << target << ", " << describeQualityChoice(c);
         EXPECT_GE(c.setting.level, previousLevel) << describeQualityChoice(c);

@@ -114,6 +114,10 @@ int runRender(const RenderCliOptions& options) {
     for (const auto& d : loadedScene.diagnostics) fmt::print(stderr, "{}\n", d.str());
     if (!loadedScene.ok()) return kExitInvalid;
     Scene scene = std::move(*loadedScene.scene);
+    if (scene.render.autoQuality && options.slices)
+        fmt::print(stderr, "caustica render: warning: --slices {} has no effect with quality auto (it chooses the "
+                           "slices)\n",
+                   *options.slices);
 
     std::string output = options.output;
     if (output.empty()) output = "out/" + (scene.name.empty() ? std::string("render") : scene.name) + ".png";
@@ -139,7 +143,7 @@ int runRender(const RenderCliOptions& options) {
             QualityChoice choice = chooseQuality(renderer, scene, {scene.render.targetError, scene.render.budgetMs},
                                                  renderOptions);
             applyQualitySetting(scene, choice.setting);
-            result = choice.result ? std::move(*choice.result) : renderer.render(scene, renderOptions);
+            result = std::move(*choice.result);
             bar.finish();
             if (!options.quiet) fmt::print("{}\n", describeQualityChoice(choice));
             for (const std::string& w : choice.warnings) fmt::print(stderr, "caustica render: warning: {}\n", w);

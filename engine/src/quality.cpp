@@ -368,9 +368,25 @@ QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const Qualit
         choice.predictedError = choice.convergence.errorAt(qualityRefinement(level));
     }
 
+    // The chosen level's render: the calibration's where it made one; a level above the
+    // calibration that does not fit the device (its light grid, its planes) steps down until one does.
     choice.setting = qualityLevel(level);
-    for (auto& c : calibrations)
-        if (c.setting.level == level) choice.result = c.result;
+    while (!choice.result) {
+        for (auto& c : calibrations)
+            if (c.setting.level == choice.setting.level) choice.result = c.result;
+        if (choice.result) break;
+        Scene s = scene;
+        applyQualitySetting(s, choice.setting);
+        try {
+            choice.result = renderer.render(s, options);
+        } catch (const ResourceError& e) {
+            if (choice.setting.level <= kMinQualityLevel) throw;
+            choice.warnings.push_back(fmt::format("{} slices at light_scale {:.3g} do not fit the device ({}): one level lower",
+                                                  choice.setting.slices, choice.setting.lightScale, e.what()));
+            choice.setting = qualityLevel(choice.setting.level - 1);
+            choice.predictedError = choice.convergence.errorAt(qualityRefinement(choice.setting.level));
+        }
+    }
     return choice;
 }
 

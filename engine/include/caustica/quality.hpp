@@ -2,7 +2,7 @@
 // target error, or for the best error that fits a frame time (docs/quality.md).
 //
 //   QualityChoice q = chooseQuality(renderer, scene, {.error = 0.02});
-//   applyQualitySetting(scene, q.setting);          // q.result holds the render when it was made
+//   applyQualitySetting(scene, q.setting);          // q.result holds its render
 //
 // The settings form one ladder of levels, each a factor sqrt(2) more slices and sqrt(sqrt(2)) more
 // light texels along each side than the one before. The error is the mean relative error
@@ -151,7 +151,7 @@ struct QualityChoice {
     double calibrationGpuMs = 0.0;  // their GPU time (wall time when there are no timestamps)
     double calibrationWallMs = 0.0;
     std::vector<std::string> warnings;      // a target that cannot be met, an order that was assumed
-    std::optional<RenderResult> result;     // the render at `setting` where the choice made it
+    std::optional<RenderResult> result;     // the render at `setting` (always made; a calibration's where it is one)
 };
 
 // Renders the calibration levels of `scene` (its image size, lights and everything else as given;
@@ -159,8 +159,9 @@ struct QualityChoice {
 // renders the cheapest level untimed (pipelines compile, caches fill), then renders the chosen level
 // to check it: its time joins the model, which chooses once more (a lower level when the check
 // exceeded the budget, a higher one where the model now says it fits), and that level is rendered. `options` are used for every render (its progress is
-// called for each). Throws what Renderer::render throws, and std::invalid_argument for a target
-// that is negative or not finite.
+// called for each). Renders the chosen level too (`result`): where that level does not fit the device
+// (ResourceError) it steps down a level at a time, with a warning. Throws what Renderer::render
+// throws for the calibration, and std::invalid_argument for a target that is negative or not finite.
 QualityChoice chooseQuality(Renderer& renderer, const Scene& scene, const QualityTarget& target,
                             const RenderOptions& options = {});
 
