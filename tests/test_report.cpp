@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -55,20 +56,27 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
     ASSERT_TRUE(csv) << run.output;
     std::string line;
     ASSERT_TRUE(std::getline(csv, line));
-    EXPECT_EQ(line, "scene,method,width,height,slices,spp,device,gpu_ms,wall_ms,rmse,psnr,mean_rel_error,ssim");
+    EXPECT_EQ(line, "scene,method,width,height,slices,spp,device,gpu_ms,wall_ms,rmse,psnr,mean_rel_error,ssim,"
+                    "target_error,light_scale");
 
     struct Point {
         int setting;
         double rmse, meanRel;
     };
     std::vector<Point> reference, sweep;
+    std::vector<std::vector<std::string>> autoRows;
     int rows = 0, converged = 0;
     while (std::getline(csv, line)) {
         const auto f = splitCsv(line);
-        ASSERT_EQ(f.size(), 13u) << line;
+        ASSERT_EQ(f.size(), 15u) << line;
         ++rows;
         EXPECT_EQ(f[0], "fig4-ellipsoid");
-        ASSERT_TRUE(f[1] == "sweep" || f[1] == "reference") << line;
+        ASSERT_TRUE(f[1] == "sweep" || f[1] == "reference" || f[1] == "auto") << line;
+        if (f[1] == "auto") {
+            autoRows.push_back(f);
+            continue;
+        }
+        EXPECT_TRUE(f[13].empty() && f[14].empty()) << line;
         EXPECT_FALSE(f[6].empty()) << "device: " << line;
         EXPECT_GE(std::stod(f[8]), 0.0) << line;
         if (f[1] == "sweep") {
@@ -88,8 +96,23 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
             if (f[2] == "48" && f[3] == "36") reference.push_back({std::stoi(f[5]), std::stod(f[9]), std::stod(f[11])});
         }
     }
-    EXPECT_EQ(rows, 2 + 2 + 2 * 3);  // converged at 2 sizes, 2 reference runs, sweep 2 sizes x 3 slices
+    EXPECT_EQ(rows, 2 + 2 + 2 * 3 + 2);  // converged at 2 sizes, 2 reference runs, sweep 2 sizes x 3 slices, 2 auto
     EXPECT_EQ(converged, 2);
+
+    // quality auto at the largest size for the targets 0.04 and 0.02: measured, the time of its
+    // calibration (three renders) included, and no fewer slices for the smaller target.
+    ASSERT_EQ(autoRows.size(), 2u);
+    for (const auto& f : autoRows) {
+        EXPECT_EQ(f[2], "48");
+        EXPECT_EQ(f[3], "36");
+        EXPECT_TRUE(f[5].empty()) << "no spp";
+        EXPECT_GE(std::stoi(f[4]), 16);
+        EXPECT_GT(std::stod(f[14]), 0.0) << "light_scale";
+        EXPECT_TRUE(std::isfinite(std::stod(f[11]))) << "mean relative error";
+    }
+    EXPECT_EQ(std::stod(autoRows[0][13]), 0.04);
+    EXPECT_EQ(std::stod(autoRows[1][13]), 0.02);
+    EXPECT_GE(std::stoi(autoRows[1][4]), std::stoi(autoRows[0][4]));
 
     ASSERT_GE(reference.size(), 2u);
     std::sort(reference.begin(), reference.end(), [](auto& a, auto& b) { return a.setting < b.setting; });
@@ -110,6 +133,12 @@ TEST(Report, QuickReportHasTheColumnsAndTheCurvesHaveTheirShape) {
     EXPECT_LE(sweep.back().rmse, 2.0 * least) << "the sweep's error does not explode with slices";
 
     EXPECT_TRUE(fs::exists(dir / "README.md"));
+    {
+        std::ifstream readme(dir / "README.md");
+        const std::string text((std::istreambuf_iterator<char>(readme)), std::istreambuf_iterator<char>());
+        EXPECT_NE(text.find("## quality auto (48x36)"), std::string::npos);
+        EXPECT_NE(text.find("| fig4-ellipsoid | 0.04 | "), std::string::npos) << text;
+    }
     EXPECT_TRUE(fs::exists(dir / "fig4-ellipsoid-images.png"));
     if (std::system("command -v gnuplot >/dev/null 2>&1") == 0) EXPECT_TRUE(fs::exists(dir / "fig4-ellipsoid-error-time.png"));
     // The converged references are cached by scene content, size, spp and seed.

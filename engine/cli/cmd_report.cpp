@@ -1,5 +1,5 @@
 // `caustica report [SCENES...] [--out DIR] [--quick] [--width W --height H] [--sizes LIST]
-//  [--slices LIST] [--spp LIST] [--device D] [--validate] [--quiet]`:
+//  [--slices LIST] [--spp LIST] [--auto-errors LIST] [--device D] [--validate] [--quiet]`:
 // measures the plane sweep against the reference. For each scene (default: the paper's figures, samples/fig*.scene) the
 // sweep runs over the grid of sizes x slices, the reference runs at the largest size at the
 // given sample counts, and each is compared with the converged reference of its size (the
@@ -35,6 +35,7 @@
 #include <caustica/dsl/parser.hpp>
 #include <caustica/image.hpp>
 #include <caustica/metrics.hpp>
+#include <caustica/quality.hpp>
 #include <caustica/reference.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica/vk/context.hpp>
@@ -64,6 +65,7 @@ struct ReportCliOptions {
     std::vector<std::string> sizes;
     std::vector<int> slices;
     std::vector<int> spp;
+    std::vector<double> autoErrors;
     std::string device;
     bool validate = false;
     bool quiet = false;
@@ -73,6 +75,7 @@ struct Settings {
     std::vector<Size> sizes;  // largest first
     std::vector<int> slices;  // increasing
     std::vector<int> spp;     // increasing; the last is the converged reference
+    std::vector<double> autoErrors;  // targets of quality auto at the largest size, decreasing
 };
 
 constexpr std::uint64_t kConvergedSeed = 1;
@@ -216,6 +219,21 @@ bool writePlot(const fs::path& png, const std::string& scene, const std::vector<
         plots.push_back(fmt::format("{0} using 1:2 with linespoints lw 2 pt 5 title 'sweep {1} (labels: slices)', "
                                     "{0} using 1:2:(sprintf('%d',$3)) with labels offset 0,-0.9 notitle",
                                     shellQuoted(dat.string()), size.str()));
+    }
+    {
+        const fs::path dat = workDir / "auto.dat";
+        std::ofstream out(dat);
+        bool any = false;
+        for (const Row& r : rows)
+            if (r.scene == scene && r.method == "auto" && r.measured && r.rmse > 0) {
+                out << r.wallMs / 1000.0 << " " << r.rmse << " " << r.targetError << "\n";
+                any = true;
+            }
+        if (any)
+            plots.push_back(fmt::format("{0} using 1:2 with linespoints lw 2 pt 9 title 'quality auto {1}, calibration "
+                                        "included (labels: target error)', "
+                                        "{0} using 1:2:(sprintf('%g',$3)) with labels offset 0,0.9 notitle",
+                                        shellQuoted(dat.string()), settings.sizes[0].str()));
     }
     const fs::path script = workDir / "plot.gp";
     {
@@ -390,6 +408,27 @@ std::string referenceSeriesTable(const std::vector<Row>& rows, const std::vector
     return md;
 }
 
+// quality auto at the largest size: what the chooser took for each target and what it gave.
+std::string qualityAutoTable(const std::vector<Row>& rows, const std::vector<std::string>& scenes,
+                             const Settings& settings) {
+    if (settings.autoErrors.empty()) return "";
+    const Size main = settings.sizes.front();
+    std::string md = fmt::format("## quality auto ({})\n\n", main.str());
+    md += "| scene | target error | chosen: slices, light_scale | time, calibration included | RMSE | mean relative "
+          "error |\n|---|---|---|---|---|---|\n";
+    for (const std::string& scene : scenes)
+        for (const Row& r : rows)
+            if (r.scene == scene && r.method == "auto" && r.measured)
+                md += fmt::format("| {} | {:g} | {}, {:.3g} | {} | {:.4g} | {:.4g} |\n", scene, r.targetError, r.slices,
+                                  r.lightScale, fmtSeconds(r.wallMs / 1000.0), r.rmse, r.meanRelError);
+    md += "\n`caustica render --error E` ([docs/quality.md](../quality.md)): the target is the mean relative error "
+          "against the converged sweep, estimated from three calibration renders; the columns measure against the "
+          "converged reference, so they also hold what the sweep approximates at every setting. The time is the "
+          "whole choice: the calibration renders and the chosen one (which is one of them where the target allows). "
+          "The plots show these points beside the fixed settings.\n\n";
+    return md;
+}
+
 std::string plotsAndImages(const std::vector<std::string>& scenes, bool plots) {
     std::string md = "\n## Plots and images\n\n";
     for (const std::string& scene : scenes) {
@@ -408,7 +447,8 @@ std::string summary(const std::vector<Row>& rows, const std::vector<std::string>
                     const std::string& device, const std::string& machine, bool plots,
                     const std::map<std::string, double>& convergedSeconds) {
     return summaryIntro(device, machine) + summaryTable(rows, scenes, settings, convergedSeconds) +
-           slicesTable(rows, scenes, settings) + referenceSeriesTable(rows, scenes, settings) +
+           slicesTable(rows, scenes, settings) + qualityAutoTable(rows, scenes, settings) +
+           referenceSeriesTable(rows, scenes, settings) +
            plotsAndImages(scenes, plots);
 }
 
@@ -420,10 +460,12 @@ Settings defaultSettings(bool quick) {
         settings.sizes = {{48, 36}, {24, 18}};
         settings.slices = {8, 16, 32};
         settings.spp = {4, 16, 64};
+        settings.autoErrors = {0.04, 0.02};
     } else {
         settings.sizes = {{320, 240}, {160, 120}, {80, 60}};
         settings.slices = {32, 64, 128, 256, 512, 1024};
         settings.spp = {4, 16, 64, 256, 1024};
+        settings.autoErrors = {0.04, 0.02, 0.01};
     }
     return settings;
 }
@@ -473,6 +515,9 @@ void orderSettings(Settings& settings) {
     settings.slices.erase(std::unique(settings.slices.begin(), settings.slices.end()), settings.slices.end());
     std::sort(settings.spp.begin(), settings.spp.end());
     settings.spp.erase(std::unique(settings.spp.begin(), settings.spp.end()), settings.spp.end());
+    std::sort(settings.autoErrors.rbegin(), settings.autoErrors.rend());
+    settings.autoErrors.erase(std::unique(settings.autoErrors.begin(), settings.autoErrors.end()),
+                              settings.autoErrors.end());
 }
 
 // The defaults with the options over them; prints why and returns nothing when an option is invalid.
@@ -490,6 +535,12 @@ std::optional<Settings> chooseSettings(const ReportCliOptions& options) {
     }
     if (!options.slices.empty()) settings.slices = options.slices;
     if (!options.spp.empty()) settings.spp = options.spp;
+    if (!options.autoErrors.empty()) settings.autoErrors = options.autoErrors;
+    for (double e : settings.autoErrors)
+        if (!(e > 0.0 && e <= kMaxTargetError))
+            return fmt::print(stderr, "caustica report: error: --auto-errors {}: a target error must be in (0, {}]\n", e,
+                              kMaxTargetError),
+                   std::nullopt;
     for (int v : settings.slices)
         if (v <= 0 || v > kMaxSlices)
             return fmt::print(stderr, "caustica report: error: --slices {}: slices must be from 1 to {}\n", v,
@@ -574,6 +625,7 @@ struct Measurer {
         const std::vector<Converged> converged = convergedReferences(in);
         referenceSeries(in, converged.front());
         const ImageRGBA best = sweepGrid(in, converged);
+        qualityAuto(in, converged.front());
         if (best.width > 0)
             writeImage((outDir / (in.name + "-images.png")).string(), sideBySide(best, converged.front()));
         // Keep what is measured so far.
@@ -657,6 +709,36 @@ struct Measurer {
         }
         return bestImage;
     }
+
+    // quality auto at the largest size, for each target error: the chooser's calibration and its
+    // render, timed together (wall and GPU), the render measured against the converged reference.
+    void qualityAuto(const Input& in, const Converged& converged) {
+        const Size main = settings.sizes.front();
+        for (double target : settings.autoErrors) {
+            const auto started = std::chrono::steady_clock::now();
+            const QualityChoice choice = chooseQuality(sweep, sized(in.scene, main, std::nullopt), {.error = target});
+            const double wallMs =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+            const RenderResult& result = *choice.result;
+            const bool calibrated = std::find(std::begin(kErrorCalibrationLevels), std::end(kErrorCalibrationLevels),
+                                              choice.setting.level) != std::end(kErrorCalibrationLevels);
+            Row r = row(in, "auto", main);
+            r.slices = choice.setting.slices;
+            r.lightScale = choice.setting.lightScale;
+            r.targetError = target;
+            r.wallMs = wallMs;
+            r.gpuMs = choice.timesAreWall || !result.gpuTimeAvailable()
+                          ? -1.0
+                          : choice.calibrationGpuMs + (calibrated ? 0.0 : result.gpuMs);
+            measure(r, result.image, converged);
+            if (!quiet)
+                fmt::print("{} quality auto {} error {}: {} slices, light_scale {:.3g}: {} rmse {:.4g} mean rel. {:.4g}\n",
+                           in.name, main.str(), target, r.slices, r.lightScale, fmtSeconds(r.wallMs / 1000.0), r.rmse,
+                           r.meanRelError);
+            std::fflush(stdout);
+            out.rows.push_back(r);
+        }
+    }
 };
 
 // Measures every scene; returns kExitOk, or prints why and returns the code to exit with.
@@ -704,8 +786,10 @@ std::string howThisWasMade(const ReportCliOptions& options, const Settings& sett
     for (int s : settings.slices) slices += (slices.empty() ? "" : ",") + std::to_string(s);
     for (int s : settings.spp) spp += (spp.empty() ? "" : ",") + std::to_string(s);
     for (const Input& in : inputs) scenes += " " + in.path;
-    md += fmt::format("    caustica report{}{} --sizes {} --slices {} --spp {} --out {}\n\n",
-                      options.quick ? " --quick" : "", scenes, sizes, slices, spp, options.out);
+    std::string autoErrors;
+    for (double e : settings.autoErrors) autoErrors += fmt::format("{}{:g}", autoErrors.empty() ? "" : ",", e);
+    md += fmt::format("    caustica report{}{} --sizes {} --slices {} --spp {} --auto-errors {} --out {}\n\n",
+                      options.quick ? " --quick" : "", scenes, sizes, slices, spp, autoErrors, options.out);
     md += fmt::format("Sizes {}, slices {}, reference spp {} (the last is the converged image, seed {}; the "
                       "series uses seeds {}…), one light path per pixel and pass. The whole run took {}.\n",
                       sizes, slices, spp, kConvergedSeed, kConvergedSeed + 1, fmtSeconds(totalSeconds));
@@ -806,6 +890,11 @@ const RegisterCommand registerReport(50, [](CLI::App& app) -> std::function<int(
         ->allow_extra_args(false);
     sub->add_option("--spp", options->spp,
                     "Reference sample counts; the highest is the converged image (default 4,16,64,256,1024)")
+        ->delimiter(',')
+        ->allow_extra_args(false);
+    sub->add_option("--auto-errors", options->autoErrors,
+                    "Target errors of quality auto, measured at the largest size (default 0.04,0.02,0.01; --quick "
+                    "0.04,0.02)")
         ->delimiter(',')
         ->allow_extra_args(false);
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");

@@ -34,12 +34,14 @@ std::string csvLine(const Row& r) {
     f.push_back(r.method);
     f.push_back(std::to_string(r.width));
     f.push_back(std::to_string(r.height));
-    f.push_back(r.method == "sweep" ? std::to_string(r.slices) : "");
+    f.push_back(r.method != "reference" ? std::to_string(r.slices) : "");
     f.push_back(r.method == "reference" ? std::to_string(r.spp) : "");
     f.push_back(csvField(r.device));
     f.push_back(r.gpuMs >= 0.0 ? fmt::format("{:.3f}", r.gpuMs) : "");
     f.push_back(fmt::format("{:.3f}", r.wallMs));
     for (double v : {r.rmse, r.psnr, r.meanRelError, r.ssim}) f.push_back(r.measured ? number(v) : "");
+    f.push_back(r.method == "auto" ? number(r.targetError) : "");
+    f.push_back(r.method == "auto" ? number(r.lightScale) : "");
     std::string line;
     for (std::size_t i = 0; i < f.size(); ++i) line += (i ? "," : "") + f[i];
     return line;

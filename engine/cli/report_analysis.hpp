@@ -12,9 +12,10 @@ namespace caustica::cli::report {
 
 struct Row {
     std::string scene;
-    std::string method;  // "sweep" or "reference"
+    std::string method;  // "sweep", "reference" or "auto" (the sweep with quality auto, its calibration timed too)
     int width = 0, height = 0;
-    int slices = 0;  // sweep only
+    int slices = 0;  // sweep and auto (the slices chosen)
+    double lightScale = 0.0, targetError = 0.0;  // auto only: the light grid chosen, for the target error
     int spp = 0;     // reference only
     std::string device;
     double gpuMs = -1.0;  // < 0: not measured (the reference, or no timestamps)
@@ -26,7 +27,7 @@ struct Row {
 };
 
 inline constexpr const char* kCsvHeader =
-    "scene,method,width,height,slices,spp,device,gpu_ms,wall_ms,rmse,psnr,mean_rel_error,ssim";
+    "scene,method,width,height,slices,spp,device,gpu_ms,wall_ms,rmse,psnr,mean_rel_error,ssim,target_error,light_scale";
 
 // A CSV field, quoted when it holds a comma, a quote or a line break.
 std::string csvField(const std::string& value);
