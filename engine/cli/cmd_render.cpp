@@ -206,13 +206,16 @@ const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int(
     sub->add_option("--slices", options->slices, "Number of planes of the sweep (overrides the scene)");
     sub->add_option("--quality", options->quality,
                     "auto: choose slices, light_scale and filter for --error or --budget (docs/quality.md); fixed: "
-                    "the scene's own (overrides the scene's render.quality)");
+                    "the scene's own (overrides the scene's render.quality)")
+        ->type_name("auto|fixed");
     sub->add_option("--error", options->error,
                     "Target mean relative error against the converged sweep, in (0, 1] (implies --quality auto; "
-                    "default 0.02)");
+                    "default 0.02)")
+        ->type_name("E");
     sub->add_option("--budget", options->budget,
                     "GPU time of the render in milliseconds (implies --quality auto); with --error the budget wins "
-                    "where the error would need more");
+                    "where the error would need more")
+        ->type_name("MS");
     sub->add_option("--set", options->sets,
                     "Override any scene value, PATH=VALUE: a render key (width, slices, ...), render.KEY, camera.fov, "
                     "camera.eye=0,2,3, light.N.KEY, environment.radiance, bounds.min, material.NAME.KEY, "
