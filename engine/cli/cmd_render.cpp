@@ -46,23 +46,26 @@ class ProgressBar {
 public:
     explicit ProgressBar(bool enabled) : enabled_(enabled) {}
     ~ProgressBar() { finish(); }
+    // Shown before the bar, e.g. "quality auto, render 2".
+    void setLabel(std::string label) { label_ = std::move(label); }
     void update(int done, int total) {
         if (!enabled_ || total <= 0) return;
         constexpr int kWidth = 30;
         const int filled = int(double(kWidth) * done / total);
-        fmt::print(stderr, "\r[{}{}] {:>5}/{} planes", std::string(std::size_t(filled), '#'),
-                   std::string(std::size_t(kWidth - filled), '.'), done, total);
+        fmt::print(stderr, "\r{}[{}{}] {:>5}/{} planes", label_.empty() ? "" : label_ + " ",
+                   std::string(std::size_t(filled), '#'), std::string(std::size_t(kWidth - filled), '.'), done, total);
         std::fflush(stderr);
         drawn_ = true;
     }
     void finish() {
-        if (drawn_) fmt::print(stderr, "\r{}\r", std::string(60, ' '));
+        if (drawn_) fmt::print(stderr, "\r{}\r", std::string(60 + label_.size() + 1, ' '));
         drawn_ = false;
     }
 
 private:
     bool enabled_;
     bool drawn_ = false;
+    std::string label_;
 };
 
 // The light the forward transport could not follow, per light, as fractions of the light's flux
@@ -139,7 +142,13 @@ int runRender(const RenderCliOptions& options) {
         RenderOptions renderOptions;
         renderOptions.progress = [&bar](int done, int total) { bar.update(done, total); };
         if (scene.render.autoQuality) {
-            if (!options.quiet && isatty(STDERR_FILENO)) fmt::print(stderr, "quality auto: calibrating\n");
+            // The chooser's renders one after the other: a new one starts when the planes done fall.
+            int renders = 0, lastDone = 0;
+            renderOptions.progress = [&](int done, int total) {
+                if (renders == 0 || done < lastDone) bar.setLabel(fmt::format("quality auto, render {}", ++renders));
+                lastDone = done;
+                bar.update(done, total);
+            };
             QualityChoice choice = chooseQuality(renderer, scene, {scene.render.targetError, scene.render.budgetMs},
                                                  renderOptions);
             applyQualitySetting(scene, choice.setting);
