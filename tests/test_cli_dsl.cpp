@@ -10,6 +10,7 @@
 
 #include <caustica/dsl/parser.hpp>
 
+#include "cli_test.hpp"
 #include "param_test.hpp"
 
 namespace {
@@ -20,9 +21,7 @@ struct CliRun {
 };
 
 std::string tempDir() {
-    auto dir = std::filesystem::temp_directory_path() / ("caustica-cli-test-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
-    return dir.string();
+    return caustica::test::processScratchDir("caustica-cli-test").string();
 }
 
 std::string slurp(const std::string& path) {

@@ -21,9 +21,7 @@ using caustica::test::runCaustica;
 namespace {
 
 fs::path tempDir() {
-    const fs::path dir = fs::temp_directory_path() / ("caustica-cli-errors-" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-    return dir;
+    return caustica::test::processScratchDir("caustica-cli-errors");
 }
 
 std::string quoted(const fs::path& path) { return "'" + path.string() + "'"; }
@@ -121,6 +119,16 @@ TEST(CliReport, ListsLeaveTheSceneAfterThem) {
         const RunResult r = runCaustica(std::string("report --quick ") + list + " /nonexistent/x.scene");
         EXPECT_EQ(r.exitCode, 2) << list << "\n" << r.output;
         EXPECT_TRUE(contains(r.output, "cannot open '/nonexistent/x.scene'")) << list << "\n" << r.output;
+    }
+}
+
+// A list written with spaces leaves its later items among the scenes: the error says how to write it.
+TEST(CliReport, AListWrittenWithSpacesIsExplained) {
+    for (const char* list : {"--spp 4 16", "--slices 8 16", "--sizes 16x12 8x6"}) {
+        const RunResult r = runCaustica(std::string("report --quick ") + list + " /nonexistent/x.scene");
+        EXPECT_EQ(r.exitCode, 2) << list << "\n" << r.output;
+        EXPECT_TRUE(contains(r.output, "is not a scene file; --sizes, --slices and --spp take one comma-separated list"))
+            << list << "\n" << r.output;
     }
 }
 

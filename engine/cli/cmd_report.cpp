@@ -747,6 +747,16 @@ int runReport(const ReportCliOptions& options) {
         fmt::print(stderr, "caustica report: error: no scenes given and no samples/fig*.scene found\n");
         return kExitInvalid;
     }
+    for (const std::string& path : paths) {
+        // `--spp 4 16` leaves 16 among the scenes: say how the lists are written.
+        if (!path.empty() && path.find_first_not_of("0123456789.,x") == std::string::npos && !fs::exists(path)) {
+            fmt::print(stderr,
+                       "caustica report: error: '{}' is not a scene file; --sizes, --slices and --spp take one "
+                       "comma-separated list each (--spp 4,16)\n",
+                       path);
+            return kExitInvalid;
+        }
+    }
     std::vector<Input> inputs;
     if (const int code = loadInputs(paths, inputs); code != kExitOk) return code;
 
