@@ -9,7 +9,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -401,9 +400,7 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<BadValue>& i) { return "case" + std::to_string(i.index); });
 
 fs::path tinyScene() {
-    const fs::path dir = fs::temp_directory_path() / ("caustica-quality-" + std::to_string(::getpid()));
-    fs::create_directories(dir);
-    const fs::path path = dir / "tiny.scene";
+    const fs::path path = processScratchDir("caustica-quality") / "tiny.scene";
     std::ofstream(path) << "render { width 8 height 6 slices 2 }\n" << kScene;
     return path;
 }
