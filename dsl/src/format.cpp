@@ -21,7 +21,8 @@ namespace {
 // after them (shapes, trees and perturbations), then come the transforms in their written order.
 const std::map<std::string, std::vector<std::string>>& parameterOrder() {
     static const std::map<std::string, std::vector<std::string>> order = {
-        {"render", {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits"}},
+        {"render", {"width", "height", "slices", "filter", "light_scale", "max_gain", "gather", "deposits", "quality",
+                    "error", "budget"}},
         {"camera", {"eye", "target", "up", "fov"}},
         {"light", {"direction", "irradiance", "frame"}},
         {"environment", {"radiance"}},
@@ -45,7 +46,7 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
 // must stay there, or formatting it again would read the following word as its name or shape.
 bool isOpenEnded(const SyntaxItem& item) {
     bool takesName = item.keyword == "object" || item.keyword == "mesh" || item.keyword == "material" ||
-                     item.keyword == "frame";
+                     item.keyword == "frame" || item.keyword == "quality";
     if (takesName && item.args.empty() && !item.hasBlock) return true;
     return item.keyword == "perturb" && item.nested.empty();
 }
