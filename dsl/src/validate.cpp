@@ -508,7 +508,7 @@ private:
         if (auto* it = p.good("roughness"))
             if (inRange(it, 0.0, true, 1.0, false)) m.roughness = num(*it);
         if (m.transparent) {
-            for (const char* k : {"albedo", "schlick", "coat", "subsurface"})
+            for (const char* k : {"albedo", "schlick", "coat", "subsurface", "metal"})
                 if (auto* it = p.item(k))
                     sink_.error(it->loc, fmt::format("parameter '{}' is not used by a transparent material "
                                                      "(one with 'ior')", k));
@@ -536,6 +536,19 @@ private:
                                          "e.g. coat 1.4 for wax)");
                 else
                     m.subsurface = v == 1.0;
+            }
+            if (auto* it = p.good("metal")) {
+                // A mirror: its reflectance at normal incidence, Schlick's F0 per channel.
+                if (inRange(it, 0.0, false, 1.0, false)) {
+                    m.metal = vec(*it);
+                    if (m.metal == glm::dvec3(0.0))
+                        sink_.error(it->loc, "'metal' reflects nothing at 0 0 0: give its reflectance at normal "
+                                             "incidence, e.g. metal 0.95 0.64 0.54 for copper");
+                }
+                for (const char* k : {"albedo", "schlick", "coat", "subsurface", "roughness"})
+                    if (auto* other = p.item(k))
+                        sink_.error(other->loc, fmt::format("parameter '{}' is not used by a metal (one with 'metal': "
+                                                            "an ideal mirror)", k));
             }
         }
         if (name.empty()) return;
@@ -999,7 +1012,7 @@ std::vector<ParamSpec> blockSpecs(const std::string& keyword) {
     if (keyword == "material")
         return {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
                 {"albedo", 3, -1, false}, {"schlick", 1, -1, false}, {"coat", 1, -1, false},
-                {"subsurface", 1, -1, false}};
+                {"subsurface", 1, -1, false}, {"metal", 3, -1, false}};
     if (keyword == "object") return {{"material", 1, -1, true, true}};
     if (keyword == "mesh") return {{"file", 1, -1, true, false, true}, {"material", 1, -1, false, true}};
     if (keyword == "sphere") return {{"center", 3, -1, true}, {"radius", 1, -1, true}};

@@ -45,6 +45,7 @@ SceneFeatures deriveFeatures(const Scene& scene) {
             f.changesIndex = m.transparent && m.ior != 1.0;
             f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0);
             f.coated = !m.transparent && m.coat > 1.0;
+            f.metal = !m.transparent && m.metal != glm::dvec3(0.0);
         }
         s.maxPerturbations = std::max(s.maxPerturbations, f.maxPerturbations);
         s.totalPerturbations += f.totalPerturbations;
@@ -55,6 +56,7 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         s.hasRefraction |= f.changesIndex;
         s.hasAbsorption |= f.absorbs;
         s.hasCoated |= f.coated;
+        s.hasMetal |= f.metal;
         s.hasOpaque |= !f.transparent;
         s.clipped |= f.unbounded;
         s.objects.push_back(std::move(f));
@@ -81,6 +83,7 @@ vk::SpecConstants specializationConstants(const SceneFeatures& f) {
     c.set(gpu::SPEC_LIGHT_COUNT, std::uint32_t(f.lights));
     c.set(gpu::SPEC_HAS_MESHES, f.meshTriangles > 0);
     c.set(gpu::SPEC_HAS_COATED, f.hasCoated);
+    c.set(gpu::SPEC_HAS_METAL, f.hasMetal);
     return c;
 }
 

@@ -236,6 +236,7 @@ PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
         g.roughness = float(m.roughness);
         g.coat = m.transparent ? 0.0f : float(m.coat);
         g.subsurface = !m.transparent && m.subsurface ? 1.0f : 0.0f;
+        g.metal = m.transparent ? glm::vec3(0.0f) : glm::vec3(m.metal);
         out.materials.push_back(g);
     }
     Packer packer(scene, out);

@@ -146,7 +146,9 @@ void checkSceneModel(const Scene& s) {
             checkRange(name + " schlick", m.schlick, 0.0, 1.0);
             if (m.coat != 0.0) checkRange(name + " coat", m.coat, 1.0, 3.0, true);
             if (m.subsurface && m.coat == 0.0) fail(name + " has subsurface but no coat");
+            checkColour(name + " metal", m.metal, 1.0);
         }
+        if (m.transparent && m.metal != glm::dvec3(0.0)) fail(name + " is transparent and a metal");
         if (m.transparent && (m.coat != 0.0 || m.subsurface)) fail(name + " is transparent and has a coat");
         checkRange(name + " roughness", m.roughness, 0.0, 1.0, true);
     }

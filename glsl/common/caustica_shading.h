@@ -22,6 +22,14 @@ CAUSTICA_SHARED_FN real fresnelDielectric(real cosI, real etaI, real etaT) {
     return 0.5 * (rs * rs + rp * rp);
 }
 
+// Reflectance of a metal mirror whose reflectance at normal incidence is f0 (per channel), by
+// Schlick's approximation: f0 + (1 - f0) (1 - cos)^5, 1 at grazing incidence.
+CAUSTICA_SHARED_FN real3 metalReflectance(real3 f0, real cosI) {
+    real m = 1.0 - clamp(cosI, 0.0, 1.0);
+    real m2 = m * m;
+    return f0 + (real3(1.0) - f0) * (m2 * m2 * m);
+}
+
 // GGX (Trowbridge-Reitz) distribution, alpha = roughness.
 CAUSTICA_SHARED_FN real ggx(real nh, real alpha) {
     real a2 = alpha * alpha;

@@ -62,7 +62,7 @@ CAUSTICA_CONST SCENE_UBO_SHAPES = 800;         // x 80 bytes
 CAUSTICA_CONST SCENE_UBO_PERTURBATIONS = 800;  // x 80 bytes
 CAUSTICA_CONST SCENE_UBO_NODES = 4096;         // x 16 bytes
 CAUSTICA_CONST SCENE_UBO_OBJECTS = 1024;       // x 48 bytes
-CAUSTICA_CONST SCENE_UBO_MATERIALS = 512;      // x 80 bytes
+CAUSTICA_CONST SCENE_UBO_MATERIALS = 512;      // x 96 bytes
 
 CAUSTICA_CONST WORKGROUP_X = 8;
 CAUSTICA_CONST WORKGROUP_Y = 8;
@@ -134,6 +134,7 @@ CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can me
 CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
 CAUSTICA_CONST SPEC_HAS_MESHES = 109;         // bool: the scene has triangle meshes (default true)
 CAUSTICA_CONST SPEC_HAS_COATED = 110;         // bool: some receiver has a coat (default true)
+CAUSTICA_CONST SPEC_HAS_METAL = 120;          // bool: some object is a metal mirror (default true)
 CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)
 
 // Node opcodes of an object's postfix program.
@@ -198,6 +199,8 @@ struct GpuMaterial {
     float phase;      // Henyey-Greenstein mean cosine g of its phase function, -1 < g < 1
     vec3 emission;    // rgb radiance emitted per metre
     uint transfer;    // 0: homogeneous; else 1 + the first of its transfer function's entries
+    vec3 metal;       // a metal mirror's reflectance at normal incidence (0: not a metal; ior is 0)
+    float pad1;
 };
 
 // Triangle meshes. The triangles of every mesh lie in one bounding volume hierarchy; each mesh is
@@ -325,8 +328,8 @@ static_assert(offsetof(GpuLight, deposits) == 12 && offsetof(GpuLight, irradianc
 static_assert(sizeof(GpuPerturbation) == 80);
 static_assert(sizeof(GpuNode) == 16);
 static_assert(sizeof(GpuObject) == 48);
-static_assert(sizeof(GpuMaterial) == 80 && offsetof(GpuMaterial, scattering) == 48 &&
-              offsetof(GpuMaterial, emission) == 64);
+static_assert(sizeof(GpuMaterial) == 96 && offsetof(GpuMaterial, scattering) == 48 &&
+              offsetof(GpuMaterial, emission) == 64 && offsetof(GpuMaterial, metal) == 80);
 static_assert(sizeof(GpuLight) == 48);
 static_assert(offsetof(FrameParams, firstPlaneDepth) == 80 && offsetof(FrameParams, lightTexel) == 104 &&
               offsetof(FrameParams, boundsMin) == 128 && offsetof(FrameParams, width) == 160 &&

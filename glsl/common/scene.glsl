@@ -65,6 +65,7 @@ vec3 materialScattering(uint i) { return SCENE_MEMBER(materialsU, materials, i, 
 float materialPhase(uint i) { return SCENE_MEMBER(materialsU, materials, i, phase); }
 vec3 materialEmission(uint i) { return SCENE_MEMBER(materialsU, materials, i, emission); }
 uint materialTransfer(uint i) { return SCENE_MEMBER(materialsU, materials, i, transfer); }
+vec3 materialMetal(uint i) { return SCENE_MEMBER(materialsU, materials, i, metal); }
 
 // Specialization constants (ids in caustica_shared.h). The defaults are the general case, so a
 // pipeline built without constants (the reference shaders, the general sweep) handles any scene.
@@ -74,6 +75,7 @@ layout(constant_id = SPEC_HAS_TRANSPARENT) const bool HAS_TRANSPARENT = true;
 layout(constant_id = SPEC_HAS_REFRACTION) const bool HAS_REFRACTION = true;
 layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 layout(constant_id = SPEC_HAS_COATED) const bool HAS_COATED = true;
+layout(constant_id = SPEC_HAS_METAL) const bool HAS_METAL = true;
 
 #include "mesh.glsl"
 
@@ -129,7 +131,8 @@ int classify(vec3 p) {
 GpuMaterial materialAt(uint i) {
     return GpuMaterial(materialAbsorption(i), materialIor(i), materialAlbedo(i), materialSchlick(i), materialRoughness(i),
                        HAS_COATED ? materialCoat(i) : 0.0, HAS_COATED ? materialSubsurface(i) : 0.0, 0.0,
-                       materialScattering(i), materialPhase(i), materialEmission(i), materialTransfer(i));
+                       materialScattering(i), materialPhase(i), materialEmission(i), materialTransfer(i),
+                       materialMetal(i), 0.0);
 }
 
 // Receiver m's BRDF times n.l (caustica_shading.h's receiverLayeredBrdfCos: receiverBrdfCos where
@@ -156,6 +159,14 @@ GpuMaterial receiverMaterial(int o) {
     return m;
 }
 bool isOpaque(int o) { return o >= 0 && (!HAS_TRANSPARENT || materialIor(materialOf(o)) <= 0.0); }
+// A metal mirror (opaque): light and view rays reflect off it by metalReflectance.
+bool isMetal(int o) { return HAS_METAL && o >= 0 && materialMetal(materialOf(o)) != vec3(0.0); }
+vec3 metalOf(int o) { return materialMetal(materialOf(o)); }
+// Whether object o can turn light: a transparent medium or a metal mirror (the light near them
+// is stepped, not carried straight).
+bool redirectsLight(uint o) {
+    return materialIor(objectMaterial(o)) > 0.0 || (HAS_METAL && materialMetal(objectMaterial(o)) != vec3(0.0));
+}
 float iorOf(int o) { return o < 0 ? 1.0 : max(materialIor(materialOf(o)), 1e-3); }
 // Radiance in a medium of index n is n^2 times what it is in vacuum along the same ray (L / n^2 is
 // conserved): the environment, defined outside every object, seen from inside medium o (a ray

@@ -107,7 +107,12 @@ void main() {
         vec3 v = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
 
-        if (isOpaque(e.owner)) {
+        if (isMetal(e.owner)) {  // a mirror: reflected, its light beyond comes as through glass
+            if (beforeFirstReceiver) specularBefore = true;
+            beta *= metalReflectance(metalOf(e.owner), dot(n, v));
+            d = reflect(d, n);
+            x = before + n * offset;
+        } else if (isOpaque(e.owner)) {
             GpuMaterial m = receiverMaterial(e.owner);
             vec3 origin = before + n * offset;
             // (A visible point's photons take the albedo of the object's material: a mesh's base

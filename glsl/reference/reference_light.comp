@@ -159,7 +159,12 @@ void main() {
         vec3 toLight = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
 
-        if (isOpaque(e.owner)) {
+        if (isMetal(e.owner)) {  // a mirror: the light it reflects is a caustic of its own
+            counts = true;
+            beta *= metalReflectance(metalOf(e.owner), dot(n, toLight));
+            d = reflect(d, n);
+            x = before + n * offset;
+        } else if (isOpaque(e.owner)) {
             if (!counts) break;  // a directly lit receiver: the camera pass's
             if (density) gatherAt(REF_VISIBLE_RECEIVER, e.owner, before, n, toLight, flux0 * beta, photon);
             GpuMaterial m = receiverMaterial(e.owner);

@@ -89,8 +89,9 @@ const int kLightCrossings = 4;  // surfaces one light ray may cross between two 
 // Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected parts
 // are summed in LightTrace.reflected. Each straight piece is probed (probeOwner) and a crossing
 // located by bisection. Returns the transmittance; x ends on the plane, or where the ray turned
-// back against the sweep (then dot(d, forward) <= 1e-3). A ray that meets a receiver goes on
-// to the plane inside it (LightTrace.receiverHit says where it met it).
+// back against the sweep (then dot(d, forward) <= 1e-3). A metal mirror reflects it (its
+// reflectance multiplies the transmittance). A ray that meets a receiver goes on to the plane
+// inside it (LightTrace.receiverHit says where it met it).
 struct LightTrace {
     vec3 transmittance;
     vec3 reflected;  // the fraction of the light reflected at the crossings on the way
@@ -124,6 +125,14 @@ LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         objectB = bisectOwner(a, b, medium, objectB, bisections);
         vec3 hit = 0.5 * (a + b);
         r.transmittance *= exp(-absorptionOf(medium) * length(hit - x));
+        if (isMetal(objectB)) {  // a mirror: reflected on, with its share of the light
+            vec3 nOut = outwardNormal(objectB, hit);
+            vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;
+            r.transmittance *= metalReflectance(metalOf(objectB), dot(n, -d));
+            d = reflect(d, n);
+            x = a;
+            continue;
+        }
         if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
             r.receiverHit = vec4(hit, float(objectB));
             r.receiverTransmittance = r.transmittance;

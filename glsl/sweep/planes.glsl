@@ -56,13 +56,14 @@ bool nearObject(vec3 a, vec3 b, float margin) {
     return false;
 }
 
-// Whether the box around segment a-b, grown by `margin`, meets the box of a transparent object:
-// away from them light travels straight and unabsorbed, and the medium need not be sampled.
+// Whether the box around segment a-b, grown by `margin`, meets the box of a transparent object
+// or a metal mirror: away from them light travels straight and unabsorbed, and the medium need
+// not be sampled.
 bool nearTransparent(vec3 a, vec3 b, float margin) {
-    if (!HAS_TRANSPARENT) return false;  // specialized: no media at all
+    if (!HAS_TRANSPARENT && !HAS_METAL) return false;  // specialized: no media, no mirrors
     vec3 lo = min(a, b) - margin, hi = max(a, b) + margin;
     for (uint o = 0u; o < frame.objectCount; ++o)
-        if (materialIor(objectMaterial(o)) > 0.0 && objectBoxMeets(o, lo, hi)) return true;
+        if (redirectsLight(o) && objectBoxMeets(o, lo, hi)) return true;
     return false;
 }
 

@@ -129,6 +129,13 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
         ViewCrossing c = locateCrossing(x, d, medium, objectY, bisections, a, b);
         beta *= c.absorbed;
         vec3 n = c.n;
+        if (isMetal(c.objectB)) {  // a mirror: on, reflected (counted with the total reflections)
+            if (++reflections > 4) return sum + beta * env * envInMedium(medium);
+            beta *= metalReflectance(metalOf(c.objectB), dot(n, -d));
+            d = reflect(d, n);
+            x = a;
+            continue;
+        }
         if (isOpaque(c.objectB)) {
             GpuMaterial m = receiverMaterial(c.objectB);
             vec3 lit = materialEnvAlbedo(m, dot(n, -d)) * env;

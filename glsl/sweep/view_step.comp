@@ -50,6 +50,12 @@ void main() {
         vec3 hit = c.hit, nOut = c.nOut, n = c.n;
         vec3 v = -d;
 
+        if (isMetal(objectB)) {  // a mirror: the ray goes on reflected
+            throughput *= metalReflectance(metalOf(objectB), dot(n, v));
+            d = reflect(d, n);
+            x = a;
+            continue;
+        }
         if (isOpaque(objectB)) {  // a receiver: shade and stop
             GpuMaterial m = receiverMaterial(objectB);
             vec3 lit = materialEnvAlbedo(m, dot(n, v)) * env;  // a constant environment, integrated over the BRDF

@@ -118,8 +118,10 @@ bool boxMayBeInView(const gpu::FrameParams& f, const glm::dvec3& lo, const glm::
              allBeyond([&](const glm::dvec3& c) { return -c.z; }));
 }
 
+// Transparent media and metal mirrors turn light (and view rays): near them light is stepped.
 bool isTransparent(const PackedScene& packed, const gpu::GpuObject& o) {
-    return packed.materials[o.material].ior > 0.0f;
+    const gpu::GpuMaterial& m = packed.materials[o.material];
+    return m.ior > 0.0f || m.metal != glm::vec3(0.0f);
 }
 
 // Per plane, the texels of light `light`'s grid that must be swept: those near the bounds'

@@ -71,6 +71,7 @@ struct Material {
     double schlick = 1.0;         // 1 diffuse ... 0 mirror (opaque receivers)
     double coat = 0.0;            // index of a dielectric coat over an opaque receiver, (1, 3]; 0: none
     bool subsurface = false;      // the coat covers a scattering medium (eq. 7), not a diffuse layer (eq. 6)
+    glm::dvec3 metal{0.0};        // a metal mirror's reflectance at normal incidence, (0, 1]; 0: not a metal
     FileLoc loc;
 };
 
