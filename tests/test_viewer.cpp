@@ -480,5 +480,25 @@ TEST(ViewStateLayered, SavesCoatAndSubsurfaceEdits) {
     EXPECT_THROW(state.apply(SetMaterial{0, m}), std::invalid_argument);
 }
 
+// A metal's reflectance is edited and saved; one outside [0, 1] is refused.
+TEST(ViewStateMetal, SavesMetalEdits) {
+    const std::string text = "light { direction 0 -1 -1 irradiance 1 1 1 }\n"
+                             "material m { metal 0.9 0.9 0.9 }\n"
+                             "object o { material m  sphere { center 0 0 0  radius 1 } }\n";
+    SyntaxTree source;
+    LoadResult loaded = parseSceneText(text, "t.scene", {}, &source);
+    ASSERT_TRUE(loaded.ok());
+    ViewState state(*loaded.scene);
+    state.setSource(source);
+    Material m = state.scene().materials[0];
+    m.metal = glm::dvec3(0.95, 0.64, 0.54);
+    state.apply(SetMaterial{0, m});
+    const LoadResult back = parseSceneText(state.sceneText(), "edited.scene");
+    ASSERT_TRUE(back.ok()) << state.sceneText();
+    EXPECT_EQ(back.scene->materials[0].metal, glm::dvec3(0.95, 0.64, 0.54));
+    m.metal = glm::dvec3(1.5, 0.5, 0.5);
+    EXPECT_THROW(state.apply(SetMaterial{0, m}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace caustica::test

@@ -237,6 +237,8 @@ void materialSection(const Scene& scene, std::vector<Edit>& edits) {
             if (m.transparent) {
                 changed |= dragDouble("ior", m.ior, 0.002, 1.0, 3.0);
                 changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
+            } else if (m.metal != glm::dvec3(0.0)) {  // a mirror: its reflectance only
+                changed |= color3("metal", m.metal);
             } else {
                 changed |= color3("albedo", m.albedo);
                 if (m.coat > 1.0) {  // the coat's highlight replaces Schlick's lobe
@@ -246,7 +248,7 @@ void materialSection(const Scene& scene, std::vector<Edit>& edits) {
                     changed |= dragDouble("schlick", m.schlick, 0.005, 0.0, 1.0);
                 }
             }
-            changed |= dragDouble("roughness", m.roughness, 0.002, 0.001, 1.0);
+            if (m.metal == glm::dvec3(0.0)) changed |= dragDouble("roughness", m.roughness, 0.002, 0.001, 1.0);
             if (changed) edits.push_back(SetMaterial{int(i), m});
             ImGui::TreePop();
         }

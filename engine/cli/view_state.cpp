@@ -46,6 +46,11 @@ void checkMaterial(const Material& m) {
     require(m.coat == 0.0 || (std::isfinite(m.coat) && m.coat > 1.0 && m.coat <= 3.0), "coat must be in (1, 3] or 0");
     require(!m.subsurface || m.coat != 0.0, "subsurface needs a coat");
     require(!m.transparent || (m.coat == 0.0 && !m.subsurface), "a transparent material has no coat");
+    require(finite(m.metal) && glm::all(glm::greaterThanEqual(m.metal, glm::dvec3(0.0))) &&
+                glm::all(glm::lessThanEqual(m.metal, glm::dvec3(1.0))),
+            "metal must be in [0, 1]");
+    require(m.metal == glm::dvec3(0.0) || (!m.transparent && m.coat == 0.0),
+            "a metal is opaque and has no coat");
 }
 
 Shape* findShapeIn(Node& node, int& remaining) {
@@ -163,6 +168,7 @@ void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
             if (m.schlick != fm.schlick) setNumber(item, "schlick", m.schlick);
             if (m.coat != fm.coat) setNumber(item, "coat", m.coat);
             if (m.subsurface != fm.subsurface) setNumber(item, "subsurface", m.subsurface ? 1.0 : 0.0);
+            if (m.metal != fm.metal) setVector(item, "metal", m.metal);
         }
         if (m.roughness != fm.roughness) setNumber(item, "roughness", m.roughness);
     }
