@@ -502,19 +502,35 @@ private:
         Material m;
         m.name = name;
         m.loc = item.loc;
-        m.transparent = p.given("ior");
+        // A medium without 'ior' (smoke, glowing gas) is transparent with index 1; a material
+        // that names a receiver's keys and no 'ior' is an opaque receiver, which has no medium.
+        const bool receiver = !p.given("ior") && (p.given("albedo") || p.given("schlick") || p.given("coat") ||
+                                                  p.given("subsurface"));
+        m.transparent = p.given("ior") || (!receiver && (p.given("scattering") || p.given("emission")));
         if (auto* it = p.good("ior"))
             if (positive(it)) m.ior = num(*it);
         if (auto* it = p.good("roughness"))
             if (inRange(it, 0.0, true, 1.0, false)) m.roughness = num(*it);
         if (m.transparent) {
+            const char* why = p.given("ior") ? "(one with 'ior')" : "(a medium: one with 'scattering' or 'emission')";
             for (const char* k : {"albedo", "schlick", "coat", "subsurface"})
                 if (auto* it = p.item(k))
-                    sink_.error(it->loc, fmt::format("parameter '{}' is not used by a transparent material "
-                                                     "(one with 'ior')", k));
+                    sink_.error(it->loc, fmt::format("parameter '{}' is not used by a transparent material {}", k, why));
             if (auto* it = p.good("absorption"))
                 if (nonNegative(it)) m.absorption = vec(*it);
+            if (auto* it = p.good("scattering"))
+                if (nonNegative(it)) m.scattering = vec(*it);
+            if (auto* it = p.good("emission"))
+                if (nonNegative(it)) m.emission = vec(*it);
+            if (auto* it = p.good("phase"))
+                if (inRange(it, -1.0, true, 1.0, true)) m.phase = num(*it);
         } else {
+            for (const char* k : {"scattering", "phase", "emission"})
+                if (auto* it = p.item(k))
+                    sink_.error(it->loc, fmt::format("parameter '{}' is not used by an opaque receiver (one with "
+                                                     "'albedo', 'schlick' or 'coat' and no 'ior'): a medium is "
+                                                     "transparent",
+                                                     k));
             if (auto* it = p.item("absorption"))
                 sink_.error(it->loc, "parameter 'absorption' is not used by an opaque material (one without 'ior')");
             if (auto* it = p.good("albedo"))
@@ -999,7 +1015,8 @@ std::vector<ParamSpec> blockSpecs(const std::string& keyword) {
     if (keyword == "material")
         return {{"ior", 1, -1, false}, {"absorption", 3, -1, false}, {"roughness", 1, -1, false},
                 {"albedo", 3, -1, false}, {"schlick", 1, -1, false}, {"coat", 1, -1, false},
-                {"subsurface", 1, -1, false}};
+                {"subsurface", 1, -1, false}, {"scattering", 3, -1, false}, {"phase", 1, -1, false},
+                {"emission", 3, -1, false}};
     if (keyword == "object") return {{"material", 1, -1, true, true}};
     if (keyword == "mesh") return {{"file", 1, -1, true, false, true}, {"material", 1, -1, false, true}};
     if (keyword == "sphere") return {{"center", 3, -1, true}, {"radius", 1, -1, true}};

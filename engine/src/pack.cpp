@@ -236,6 +236,9 @@ PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
         g.roughness = float(m.roughness);
         g.coat = m.transparent ? 0.0f : float(m.coat);
         g.subsurface = !m.transparent && m.subsurface ? 1.0f : 0.0f;
+        g.scattering = glm::vec3(m.transparent ? m.scattering : glm::dvec3(0.0));
+        g.phase = m.transparent ? float(m.phase) : 0.0f;
+        g.emission = glm::vec3(m.transparent ? m.emission : glm::dvec3(0.0));
         out.materials.push_back(g);
     }
     Packer packer(scene, out);

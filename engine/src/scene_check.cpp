@@ -141,11 +141,16 @@ void checkSceneModel(const Scene& s) {
         if (m.transparent) {
             checkRange(name + " ior", m.ior, 0.0, kMaxMagnitude, true);
             checkColour(name + " absorption", m.absorption, kMaxMagnitude);
+            checkColour(name + " scattering", m.scattering, kMaxMagnitude);
+            checkColour(name + " emission", m.emission, kMaxMagnitude);
+            if (!(m.phase > -1.0 && m.phase < 1.0)) fail(fmt::format("{} phase must be in (-1, 1), got {}", name, m.phase));
         } else {
             checkColour(name + " albedo", m.albedo, 1.0);
             checkRange(name + " schlick", m.schlick, 0.0, 1.0);
             if (m.coat != 0.0) checkRange(name + " coat", m.coat, 1.0, 3.0, true);
             if (m.subsurface && m.coat == 0.0) fail(name + " has subsurface but no coat");
+            if (m.scattering != glm::dvec3(0.0) || m.emission != glm::dvec3(0.0) || m.phase != 0.0)
+                fail(name + " is opaque and has a medium (scattering, phase or emission)");
         }
         if (m.transparent && (m.coat != 0.0 || m.subsurface)) fail(name + " is transparent and has a coat");
         checkRange(name + " roughness", m.roughness, 0.0, 1.0, true);

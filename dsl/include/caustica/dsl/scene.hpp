@@ -63,9 +63,12 @@ struct Node {
 
 struct Material {
     std::string name;
-    bool transparent = false;     // true when `ior` was given
-    double ior = 1.0;             // transparent only
+    bool transparent = false;     // true when `ior`, `scattering` or `emission` was given
+    double ior = 1.0;             // transparent only (1 where only a medium was given)
     glm::dvec3 absorption{0.0};   // per metre, Beer-Lambert (transparent only)
+    glm::dvec3 scattering{0.0};   // per metre, a participating medium's scattering (transparent only)
+    double phase = 0.0;           // Henyey-Greenstein mean cosine g, (-1, 1) (transparent only)
+    glm::dvec3 emission{0.0};     // radiance emitted per metre (transparent only)
     double roughness = 0.3;       // Cook-Torrance parameter, (0, 1]
     glm::dvec3 albedo{0.8};       // opaque receivers
     double schlick = 1.0;         // 1 diffuse ... 0 mirror (opaque receivers)
