@@ -45,6 +45,8 @@ SceneFeatures deriveFeatures(const Scene& scene) {
             f.changesIndex = m.transparent && m.ior != 1.0;
             f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0);
             f.coated = !m.transparent && m.coat > 1.0;
+            f.scatters = m.transparent && (m.scattering.x != 0.0 || m.scattering.y != 0.0 || m.scattering.z != 0.0);
+            f.emits = m.transparent && (m.emission.x != 0.0 || m.emission.y != 0.0 || m.emission.z != 0.0);
         }
         s.maxPerturbations = std::max(s.maxPerturbations, f.maxPerturbations);
         s.totalPerturbations += f.totalPerturbations;
@@ -55,6 +57,8 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         s.hasRefraction |= f.changesIndex;
         s.hasAbsorption |= f.absorbs;
         s.hasCoated |= f.coated;
+        s.hasScattering |= f.scatters;
+        s.hasEmission |= f.emits;
         s.hasOpaque |= !f.transparent;
         s.clipped |= f.unbounded;
         s.objects.push_back(std::move(f));
@@ -81,6 +85,8 @@ vk::SpecConstants specializationConstants(const SceneFeatures& f) {
     c.set(gpu::SPEC_LIGHT_COUNT, std::uint32_t(f.lights));
     c.set(gpu::SPEC_HAS_MESHES, f.meshTriangles > 0);
     c.set(gpu::SPEC_HAS_COATED, f.hasCoated);
+    c.set(gpu::SPEC_HAS_SCATTERING, f.hasScattering);
+    c.set(gpu::SPEC_HAS_EMISSION, f.hasEmission);
     return c;
 }
 
@@ -95,9 +101,10 @@ std::string describe(const SceneFeatures& f) {
     add(f.hasIntersect, "intersect");
     add(f.hasSubtract, "subtract");
     return fmt::format("objects={} perturbations<={} csg={} transparent={} refraction={} absorption={} lights={} "
-                       "environment={} mesh-triangles={}",
+                       "scattering={} emission={} environment={} mesh-triangles={}",
                        f.objects.size(), f.maxPerturbations, ops.empty() ? "none" : ops, f.hasTransparent,
-                       f.hasRefraction, f.hasAbsorption, f.lights, f.environment, f.meshTriangles);
+                       f.hasRefraction, f.hasAbsorption, f.lights, f.hasScattering, f.hasEmission, f.environment,
+                       f.meshTriangles);
 }
 
 }  // namespace caustica

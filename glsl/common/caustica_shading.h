@@ -169,6 +169,42 @@ CAUSTICA_SHARED_FN real3 receiverDirectionalAlbedo(real3 albedo, real roughness,
     return real3(highlight / 32.0) + sum;
 }
 
+// Participating media (paper eq. 3-4). Henyey-Greenstein's phase function of mean cosine g
+// (-1 < g < 1) per steradian, of cosT the cosine between the direction light travelled in and the
+// one it is scattered into; it integrates to 1 over the sphere.
+CAUSTICA_SHARED_FN real henyeyGreenstein(real cosT, real g) {
+    real d = 1.0 + g * g - 2.0 * g * cosT;
+    return (1.0 - g * g) / (4.0 * PI * d * sqrt(d));
+}
+
+// The cosine of a direction scattered by Henyey-Greenstein's phase function, from u uniform in
+// [0, 1): the inverse of its distribution of cosT (uniform where |g| is below 1e-3).
+CAUSTICA_SHARED_FN real henyeyGreensteinSampleCos(real g, real u) {
+    if (abs(g) < 1e-3) return 1.0 - 2.0 * u;
+    real s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u);
+    return clamp((1.0 + g * g - s * s) / (2.0 * g), -1.0, 1.0);
+}
+
+// A direction scattered from w (unit, the direction of travel) by Henyey-Greenstein's phase
+// function, from u1, u2 uniform in [0, 1): its cosine with w sampled, its azimuth uniform.
+CAUSTICA_SHARED_FN real3 henyeyGreensteinSample(real3 w, real g, real u1, real u2) {
+    real c = henyeyGreensteinSampleCos(g, u1);
+    real s = sqrt(max(1.0 - c * c, 0.0));
+    real phi = 2.0 * PI * u2;
+    real3 t = normalize(cross(abs(w.x) < 0.9 ? real3(1.0, 0.0, 0.0) : real3(0.0, 1.0, 0.0), w));
+    real3 b = cross(w, t);
+    return (t * cos(phi) + b * sin(phi)) * s + w * c;
+}
+
+// What a homogeneous medium of extinction sigmaT lets through over a length len, integrated
+// over it: the integral of exp(-sigmaT s) ds from 0 to len, (1 - e^{-sigmaT len}) / sigmaT
+// (len where sigmaT len is tiny). Emission E over a segment adds E times this (eq. 3).
+CAUSTICA_SHARED_FN real mediumPathIntegral(real sigmaT, real len) {
+    real tau = sigmaT * len;
+    if (tau < 1e-4) return len * (1.0 - 0.5 * tau);
+    return (1.0 - exp(-tau)) / sigmaT;
+}
+
 CAUSTICA_SHARED_END
 
 #endif  // CAUSTICA_SHADING_H

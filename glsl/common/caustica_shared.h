@@ -97,6 +97,7 @@ CAUSTICA_CONST VIEW_RECORDS_PER_PIXEL = 4;
 CAUSTICA_CONST VIEW_ANSWER_GROUP = WORKGROUP_X * WORKGROUP_Y;  // records answered per workgroup
 #define RECORD_ANSWERED (-1.0)  // in an answered record's first w: its rgb is the radiance it adds
 #define RECORD_RECEIVER (-1.0)  // in the third w: a receiver's light, not a highlight
+#define RECORD_MEDIUM (-2.0)    // in the third w: the light a medium scatters towards the eye over a piece of the ray
 // The record index: a header (records dropped beyond the pool, records taken), then per plane the
 // count, the first sorted slot and a fill counter, per pixel its first record + 1, per record the
 // next of its pixel + 1, and the record ids sorted by plane.
@@ -134,6 +135,8 @@ CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can me
 CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
 CAUSTICA_CONST SPEC_HAS_MESHES = 109;         // bool: the scene has triangle meshes (default true)
 CAUSTICA_CONST SPEC_HAS_COATED = 110;         // bool: some receiver has a coat (default true)
+CAUSTICA_CONST SPEC_HAS_SCATTERING = 111;     // bool: some medium scatters (default true)
+CAUSTICA_CONST SPEC_HAS_EMISSION = 112;       // bool: some medium emits (default true)
 CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)
 
 // Node opcodes of an object's postfix program.
@@ -261,7 +264,7 @@ struct FrameParams {
     vec3 right;             // camera x axis
     float aspect;           // width / height
     vec3 up;                // camera y axis
-    float pad0;
+    float mediumStride;     // planes one in-scattering record covers (0: no scattering medium, or no records)
     vec3 forward;           // camera z axis (into the scene)
     float pad1;
     vec3 environment;       // rgb radiance of the surroundings

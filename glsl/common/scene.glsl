@@ -74,6 +74,8 @@ layout(constant_id = SPEC_HAS_TRANSPARENT) const bool HAS_TRANSPARENT = true;
 layout(constant_id = SPEC_HAS_REFRACTION) const bool HAS_REFRACTION = true;
 layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 layout(constant_id = SPEC_HAS_COATED) const bool HAS_COATED = true;
+layout(constant_id = SPEC_HAS_SCATTERING) const bool HAS_SCATTERING = true;
+layout(constant_id = SPEC_HAS_EMISSION) const bool HAS_EMISSION = true;
 
 #include "mesh.glsl"
 
@@ -171,9 +173,11 @@ vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materia
 // The medium of object o at point x inside it. Homogeneous media return their material's
 // constants; a material with a transfer function evaluates it at x (through F'(x)).
 vec3 absorptionAt(int o, vec3 x) { return absorptionOf(o); }
-vec3 scatteringAt(int o, vec3 x) { return o < 0 ? vec3(0.0) : materialScattering(materialOf(o)); }
-vec3 emissionAt(int o, vec3 x) { return o < 0 ? vec3(0.0) : materialEmission(materialOf(o)); }
-float phaseOf(int o) { return o < 0 ? 0.0 : materialPhase(materialOf(o)); }
+vec3 scatteringAt(int o, vec3 x) { return o < 0 || !HAS_SCATTERING ? vec3(0.0) : materialScattering(materialOf(o)); }
+vec3 emissionAt(int o, vec3 x) { return o < 0 || !HAS_EMISSION ? vec3(0.0) : materialEmission(materialOf(o)); }
+float phaseOf(int o) { return o < 0 || !HAS_SCATTERING ? 0.0 : materialPhase(materialOf(o)); }
+// Absorption plus scattering at x: what a beam through the medium loses per metre.
+vec3 extinctionAt(int o, vec3 x) { return absorptionAt(o, x) + scatteringAt(o, x); }
 // An upper bound of o's extinction (absorption + scattering) anywhere inside it, per channel: the
 // majorant of delta tracking.
 vec3 extinctionBound(int o) { return absorptionOf(o) + scatteringAt(o, vec3(0.0)); }
