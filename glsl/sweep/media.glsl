@@ -5,7 +5,9 @@
 #define CAUSTICA_SWEEP_MEDIA_GLSL
 
 // Bends direction d over one step of the light pass through the smoothed index field and
-// returns the Beer-Lambert and Fresnel transmittance of the straight segment a -> b.
+// returns the Beer-Lambert and Fresnel transmittance of the straight segment a -> b. In a
+// participating medium the light loses its extinction, absorption + scattering: the light
+// scattered out of the beam is what the view rays gather back by in-scattering.
 // The optical direction v = n d is advanced by the integrated index gradient and renormalised
 // so that |v| = n at the end of the step: the component of n d across the gradient is kept
 // exactly, which is Snell's law for a planar interface; where no real direction keeps it, the
@@ -47,14 +49,14 @@ Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         for (int k = 0; k < steps; ++k) {
             vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
             kick += indexField(x, width).xyz * h;
-            tau += absorptionOf(classify(x)) * h;
+            tau += extinctionAt(classify(x), x) * h;
         }
         d = bend(d, n0.w, kick, n2.w);
     }
     int oa = classify(a), ob = classify(b);
-    if (!bends && HAS_ABSORPTION) {  // without absorption tau stays 0
-        vec3 sa = absorptionOf(oa), sb = absorptionOf(ob);
-        if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
+    if (!bends && (HAS_ABSORPTION || HAS_SCATTERING)) {  // without extinction tau stays 0
+        vec3 sa = extinctionAt(oa, a), sb = extinctionAt(ob, b);
+        if (oa == ob || sa == sb) {  // one extinction all along (into a receiver, say): nothing to locate
             tau = sa * len;
         } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
             float lo = 0.0, hi = 1.0;
@@ -85,8 +87,8 @@ const int kLightCrossings = 4;  // surfaces one light ray may cross between two 
 
 // Moves a light ray from x (between the planes) to the plane at depth zj through the media,
 // refracting it by Snell's law at every sharp change of index on the way (the exact integral of
-// the ray equation across a step of n), reflecting it at total internal reflection, absorbing by
-// Beer-Lambert per medium and transmitting 1 - R (Fresnel) at each crossing; the reflected parts
+// the ray equation across a step of n), reflecting it at total internal reflection, attenuating
+// by Beer-Lambert per medium (absorption + scattering) and transmitting 1 - R (Fresnel) at each crossing; the reflected parts
 // are summed in LightTrace.reflected. Each straight piece is probed (probeOwner) and a crossing
 // located by bisection. Returns the transmittance; x ends on the plane, or where the ray turned
 // back against the sweep (then dot(d, forward) <= 1e-3). A ray that meets a receiver goes on
@@ -117,13 +119,13 @@ LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         vec3 a, b;
         int objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
         if (objectB == medium || crossing == kLightCrossings) {
-            r.transmittance *= exp(-absorptionOf(medium) * t);
+            r.transmittance *= exp(-extinctionAt(medium, x + d * (0.5 * t)) * t);
             x += d * t;
             return r;
         }
         objectB = bisectOwner(a, b, medium, objectB, bisections);
         vec3 hit = 0.5 * (a + b);
-        r.transmittance *= exp(-absorptionOf(medium) * length(hit - x));
+        r.transmittance *= exp(-extinctionAt(medium, 0.5 * (x + hit)) * length(hit - x));
         if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
             r.receiverHit = vec4(hit, float(objectB));
             r.receiverTransmittance = r.transmittance;

@@ -22,7 +22,7 @@ vec3 straightLight(vec3 p, uint l, float h) {
         if (!inBounds(q)) return tr;
         int o = classify(q);
         if (isOpaque(o)) return vec3(0.0);
-        tr *= exp(-absorptionOf(o) * h);
+        tr *= exp(-extinctionAt(o, q) * h);
     }
     return tr;
 }
@@ -71,7 +71,7 @@ ViewCrossing locateCrossing(vec3 x, vec3 d, int medium, int objectY, int bisecti
     ViewCrossing c;
     c.objectB = bisectOwner(a, b, medium, objectY, bisections);
     c.hit = 0.5 * (a + b);
-    c.absorbed = exp(-absorptionOf(medium) * length(c.hit - x));
+    c.absorbed = exp(-extinctionAt(medium, 0.5 * (x + c.hit)) * length(c.hit - x));
     c.surface = interfaceObject(medium, c.objectB);
     c.nOut = outwardNormal(c.surface, c.hit);
     c.n = dot(c.nOut, d) < 0.0 ? c.nOut : -c.nOut;  // facing the ray
@@ -122,7 +122,7 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
             objectY = classify(y);
         }
         if (objectY == medium) {
-            beta *= exp(-absorptionOf(medium) * h);
+            beta *= exp(-extinctionAt(medium, x) * h);
             x = y;
             continue;
         }
@@ -190,6 +190,50 @@ void leaveRecord(inout uint head, uint j, vec3 a, vec3 n, int medium, vec3 v, fl
 }
 void endRecords(ivec2 px, uint head) {
     if (recordCapacity() > 0u) recordIndex[pixelHeadAt(px)] = head;
+}
+
+vec3 mediumPathIntegral3(vec3 sigmaT, float len) {
+    return vec3(mediumPathIntegral(sigmaT.r, len), mediumPathIntegral(sigmaT.g, len), mediumPathIntegral(sigmaT.b, len));
+}
+
+// A straight piece of a view ray inside `medium` (paper eq. 3-4), from x along d over len, seen
+// through `throughput` at x (before the piece's extinction). Returns its emission times the
+// throughput, in closed form for a homogeneous medium: E (1 - e^{-sigma_t len}) / sigma_t. In a
+// scattering medium it leaves the records of its single scattering: the piece is cut where it
+// crosses every frame.mediumStride-th plane, and each part between planes P - stride and P
+// (depth) is a record of plane P (RECORD_MEDIUM, within firstPlane .. lastPlane), at the part's
+// middle, weighted by sigma_s times the integral of the path's transmittance over the part;
+// view_answer.comp multiplies in each light there (attenuated from plane P - 1 to it) and the
+// phase function towards the eye.
+vec3 viewMediumPiece(inout uint records, vec3 x, vec3 d, float len, int medium, vec3 throughput, uint firstPlane,
+                     uint lastPlane) {
+    vec3 added = vec3(0.0);
+    if (medium < 0 || !(len > 0.0) || (!HAS_EMISSION && !HAS_SCATTERING)) return added;
+    vec3 mid = x + d * (0.5 * len);
+    vec3 sigmaT = extinctionAt(medium, mid);
+    if (HAS_EMISSION) added = throughput * emissionAt(medium, mid) * mediumPathIntegral3(sigmaT, len);
+    if (!HAS_SCATTERING || frame.mediumStride <= 0.0 || lightCount() == 0u) return added;
+    vec3 sigmaS = scatteringAt(medium, mid);
+    if (!any(greaterThan(sigmaS, vec3(0.0)))) return added;
+    float df = dot(d, frame.forward.xyz);
+    if (df <= 1e-4) return added;
+    float span = frame.mediumStride * frame.planeSpacing, z0 = depthOf(x);
+    // The parts end where the piece crosses the planes m * stride, m counted from the one past x
+    // (not from where each part ends: rounding there would cut slivers off).
+    float first = floor((z0 - frame.firstPlaneDepth) / span) + 1.0, t0 = 0.0;
+    for (int k = 0; k < 8192 && t0 < len; ++k) {
+        float m = first + float(k);
+        float t1 = min((frame.firstPlaneDepth + m * span - z0) / df, len);
+        if (t1 <= t0) continue;
+        uint j = uint(clamp(m * frame.mediumStride, float(firstPlane), float(lastPlane)));
+        vec3 p = x + d * (0.5 * (t0 + t1));
+        vec3 w = throughput * exp(-sigmaT * t0) * scatteringAt(medium, p) * mediumPathIntegral3(sigmaT, t1 - t0);
+        // (Its normal's place holds the depth where the piece starts: the light looked up on
+        // plane j - 1 has crossed the medium from there, or from that plane, to p.)
+        leaveRecord(records, j, p, vec3(z0, 0.0, 0.0), medium, -d, RECORD_MEDIUM, w, medium);
+        t0 = t1;
+    }
+    return added;
 }
 
 #endif

@@ -3,7 +3,8 @@
 // Answers the records of plane j (an indirect dispatch of view_records_sort.comp's size), right
 // after the light of plane j is resolved, while the light of plane j-1 is still in its layer:
 // at a glass surface each light's Cook-Torrance highlight, at a receiver that looks the light up
-// its BRDF, as view_step.comp shaded them on its plane. The radiance, times the path's
+// its BRDF, as view_step.comp shaded them on its plane; in a scattering medium the light scattered
+// towards the eye by the phase function. The radiance, times the path's
 // throughput, replaces the record (view_finish.comp adds it to the pixel).
 #include "view.glsl"
 
@@ -16,7 +17,17 @@ void main() {
     vec3 a = r0.xyz, n = r1.xyz, v = r2.xyz;
     int medium = int(r1.w) - 1, into = int(r3.w) - 1;
     vec3 lit = vec3(0.0);
-    if (r2.w == RECORD_RECEIVER) {
+    if (HAS_SCATTERING && r2.w == RECORD_MEDIUM) {  // single scattering in a medium: its weight holds sigma_s and the path
+        // The light of plane j - 1, attenuated over its way through the medium from that plane
+        // (or from where the view's piece entered the medium, r1.x, if that is nearer) to a.
+        float g = phaseOf(medium), back = max(depthOf(a) - max(planeDepth(j - 1u), r1.x), 0.0);
+        vec3 sigmaT = extinctionAt(medium, a);
+        for (uint l = 0u; l < lightCount(); ++l) {
+            LightSample s = lightAt(a, l, j, medium);
+            float along = back / max(dot(s.direction, frame.forward.xyz), 1e-3);
+            lit += s.intensity * exp(-sigmaT * along) * henyeyGreenstein(dot(s.direction, v), g);
+        }
+    } else if (r2.w == RECORD_RECEIVER) {
         GpuMaterial m = materialAt(materialOf(into));
         for (uint l = 0u; l < lightCount(); ++l) {
             if (lightDeposits(l) && receiverSlot(into) >= 0) continue;  // view_finish.comp adds its light

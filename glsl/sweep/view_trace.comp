@@ -9,8 +9,9 @@
 // which only adds to its radiance: where a crossing needs the light of plane j-1 (a highlight on
 // glass, a receiver that looks the light up) the ray leaves a record that view_answer.comp
 // answers once that plane's light is resolved; receivers lit by deposits are shaded by
-// view_finish.comp after the sweep. Media absorb by Beer-Lambert; radiance is composited front to
-// back through the path's throughput.
+// view_finish.comp after the sweep. Media attenuate by Beer-Lambert (absorption + scattering),
+// add their emission and, where they scatter, leave records of the light they scatter towards
+// the eye (viewMediumPiece); radiance is composited front to back through the path's throughput.
 #include "view.glsl"
 
 void main() {
@@ -64,7 +65,8 @@ void main() {
                 }
                 objectY = sceneHasMeshes() ? probeOwner(x, d, tEnd, medium, 0, true, a, b) : solvedOwner(x, d, tEnd, medium, a, b);
                 if (objectY == medium) {
-                    throughput *= exp(-absorptionOf(medium) * tEnd);
+                    radiance += viewMediumPiece(records, x, d, tEnd, medium, throughput, push.resolved.x, lastPlane);
+                    throughput *= exp(-extinctionAt(medium, x + d * (0.5 * tEnd)) * tEnd);
                     x += d * tEnd;
                     j = lastPlane + 1u;
                     break;
@@ -99,7 +101,8 @@ void main() {
                     found = true;
                     break;
                 }
-                throughput *= exp(-absorptionOf(medium) * t);
+                radiance += viewMediumPiece(records, x, d, t, medium, throughput, push.resolved.x, lastPlane);
+                throughput *= exp(-extinctionAt(medium, x + d * (0.5 * t)) * t);
                 x += d * t;
             }
             ++j;
@@ -110,6 +113,7 @@ void main() {
         // The crossing: located by bisection between the probes either side of it.
         ++crossed;
         ViewCrossing c = locateCrossing(x, d, medium, objectY, bisections, a, b);
+        radiance += viewMediumPiece(records, x, d, length(c.hit - x), medium, throughput, push.resolved.x, lastPlane);
         throughput *= c.absorbed;
         int objectB = c.objectB, surface = c.surface;
         vec3 hit = c.hit, nOut = c.nOut, n = c.n;

@@ -432,6 +432,7 @@ static Sweep planRender(const vk::Context& ctx, const Scene& scene, const Packed
     // The view rays leave records where they need the light (not with the per-plane oracle,
     // which looks it up on its plane).
     s.perPlaneView = options.perPlaneView;
+    s.frame.mediumStride = s.perPlaneView ? 0.0f : float(mediumRecordStride(s.frame, packed, s.size, ctx.limits().maxStorageBufferRange));
     s.size.viewRecords = s.perPlaneView ? 0u : viewRecordPool(s.frame, packed, s.size, ctx.limits().maxStorageBufferRange);
     s.frame.viewRecordPool = s.size.viewRecords;
     s.records = s.size.viewRecords > 0;

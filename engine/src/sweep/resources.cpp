@@ -118,6 +118,62 @@ bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScene& pack
     return false;
 }
 
+namespace {
+// The most memory the in-scattering records of the view rays take (all pixels together): one per
+// plane step inside a medium where that fits, one per few plane steps beyond.
+constexpr std::uint64_t kMediumRecordBytes = 256ull << 20;
+
+// The in-scattering records a view ray per plane step would leave at most: per scattering
+// object, the pixels its box covers on the screen (all, where the eye is inside or behind a
+// corner) times the planes its box spans, two more.
+std::uint64_t mediumRecordsWanted(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s) {
+    if (s.lights == 0) return 0;
+    const glm::vec3 eye = frame.eye, fwd = frame.forward, right = frame.right, up = frame.up;
+    std::uint64_t wanted = 0;
+    for (const gpu::GpuObject& o : packed.objects) {
+        const glm::vec3 sigma = packed.materials[o.material].scattering;
+        if (!isTransparentObject(packed, o) || !(sigma.x > 0.0f || sigma.y > 0.0f || sigma.z > 0.0f)) continue;
+        float x0 = 1.0f, x1 = -1.0f, y0 = 1.0f, y1 = -1.0f, z0 = 3.0e38f, z1 = -3.0e38f;
+        bool behind = false;
+        for (int c = 0; c < 8; ++c) {
+            const glm::vec3 corner(c & 1 ? o.boxMax.x : o.boxMin.x, c & 2 ? o.boxMax.y : o.boxMin.y,
+                                   c & 4 ? o.boxMax.z : o.boxMin.z);
+            const glm::vec3 w = corner - eye;
+            const float z = glm::dot(w, fwd);
+            z0 = std::min(z0, z);
+            z1 = std::max(z1, z);
+            if (z <= 1e-6f) {
+                behind = true;
+                continue;
+            }
+            const float x = glm::dot(w, right) / (z * frame.tanHalfFov * frame.aspect), y = glm::dot(w, up) / (z * frame.tanHalfFov);
+            x0 = std::min(x0, x);
+            x1 = std::max(x1, x);
+            y0 = std::min(y0, y);
+            y1 = std::max(y1, y);
+        }
+        if (behind) x0 = y0 = -1.0f, x1 = y1 = 1.0f;
+        x0 = std::max(x0, -1.0f), y0 = std::max(y0, -1.0f), x1 = std::min(x1, 1.0f), y1 = std::min(y1, 1.0f);
+        if (!(x1 > x0 && y1 > y0)) continue;
+        const double pixels = std::ceil(double(x1 - x0) * 0.5 * s.width + 1.0) * std::ceil(double(y1 - y0) * 0.5 * s.height + 1.0);
+        const double planes = std::min(double(frame.planeCount), double(z1 - z0) / frame.planeSpacing + 2.0);
+        wanted += std::uint64_t(std::min(pixels, double(s.width) * s.height) * planes);
+    }
+    return wanted;
+}
+}  // namespace
+
+std::uint32_t mediumRecordStride(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s,
+                                 VkDeviceSize maxRange) {
+    const std::uint64_t wanted = mediumRecordsWanted(frame, packed, s);
+    if (wanted == 0) return 0;
+    const std::uint64_t record = gpu::VIEW_RECORD_VEC4S * sizeof(gpu::vec4);
+    const std::uint64_t others = std::uint64_t(gpu::VIEW_RECORDS_PER_PIXEL) * s.width * s.height;
+    const std::uint64_t budget = std::min<std::uint64_t>(kMediumRecordBytes, maxRange) / record;
+    const std::uint64_t room = std::max<std::uint64_t>(budget > others ? budget - others : 0, 1);
+    return std::uint32_t(std::min<std::uint64_t>((wanted + room - 1) / room, std::max<std::uint64_t>(1, std::uint64_t(frame.planeCount))));
+}
+
 // The pool of light records: where the view rays look some light up (a highlight on a
 // transparent object, a receiver that looks the light up), VIEW_RECORDS_PER_PIXEL per pixel, as
 // many as one storage buffer holds on the device (`maxRange`); none otherwise.
@@ -127,7 +183,11 @@ std::uint32_t viewRecordPool(const gpu::FrameParams& frame, const PackedScene& p
     const bool glass = std::any_of(packed.objects.begin(), packed.objects.end(),
                                    [&](const gpu::GpuObject& o) { return isTransparentObject(packed, o); });
     if (!glass && !receiversLookLightUp(frame, packed, s)) return 0;
-    const std::uint64_t wanted = std::uint64_t(gpu::VIEW_RECORDS_PER_PIXEL) * s.width * s.height;
+    std::uint64_t wanted = std::uint64_t(gpu::VIEW_RECORDS_PER_PIXEL) * s.width * s.height;
+    if (frame.mediumStride > 0.0f) {  // the in-scattering records (mediumRecordStride)
+        const auto stride = std::uint64_t(frame.mediumStride);
+        wanted += (mediumRecordsWanted(frame, packed, s) + stride - 1) / stride;
+    }
     const std::uint64_t fits = maxRange / (gpu::VIEW_RECORD_VEC4S * sizeof(gpu::vec4));
     return std::uint32_t(std::min<std::uint64_t>({wanted, fits, 0xFFFFFFFFull / 4}));
 }

@@ -37,7 +37,14 @@ bool isTransparentObject(const PackedScene& packed, const gpu::GpuObject& o);
 // Whether some receiver (opaque object) looks some light up on the planes: a light without
 // deposits, or a receiver beyond the deposit slots.
 bool receiversLookLightUp(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s);
-// The pool of view records the scene needs, as far as one buffer of `maxRange` bytes holds it.
+// The plane steps one in-scattering record of a view ray covers in a scattering medium
+// (FrameParams.mediumStride): 1 where a record per plane step for every pixel a scattering
+// object's box covers, over the planes the box spans, fits kMediumRecordBytes and one buffer of
+// `maxRange` bytes, more where it would not; 0 where no object scatters or no light shines.
+std::uint32_t mediumRecordStride(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s,
+                                 VkDeviceSize maxRange);
+// The pool of view records the scene needs, as far as one buffer of `maxRange` bytes holds it
+// (with frame.mediumStride set: the in-scattering records too).
 std::uint32_t viewRecordPool(const gpu::FrameParams& frame, const PackedScene& packed, const SweepSize& s,
                              VkDeviceSize maxRange);
 
