@@ -282,4 +282,57 @@ bool survive(inout vec3 beta, int depth) {
 
 int eyeMedium() { return int(ref.eyeObject) - 1; }
 
+// ---------------------------------------------------------------------------------------------
+// Participating media (paper eq. 3-4): free flights by delta tracking.
+
+// Whether paths in `medium` fly through it by delta tracking (it scatters or emits); otherwise
+// Beer-Lambert over the whole segment is exact.
+bool trackedMedium(int medium) {
+    if (medium < 0 || (!HAS_SCATTERING && !HAS_EMISSION)) return false;
+    vec3 s = scatteringAt(medium, vec3(0.0)), e = emissionAt(medium, vec3(0.0));
+    return any(greaterThan(s, vec3(0.0))) || any(greaterThan(e, vec3(0.0)));
+}
+
+const int FLIGHT_SURFACE = 0;    // the path reached the surface at tSurface
+const int FLIGHT_SCATTERED = 1;  // it scatters at x + d t
+const int FLIGHT_ABSORBED = 2;   // it ends, absorbed
+
+// Delta tracking (Woodcock) of a path in `medium` from x along d, up to the surface at tSurface:
+// tentative collisions at the rate of the majorant (the largest channel of extinctionBound),
+// each an absorption, a scattering or a null collision with the probabilities of the channels'
+// mean coefficients at the point (absorptionAt, scatteringAt, the majorant's rest), beta taking
+// each channel's ratio to that mean (spectral tracking: unbiased per channel). The medium's
+// emission is gathered at every tentative collision as beta E / majorant (the collision
+// estimator of the integral of the transmittance times E) into `emitted`.
+int deltaTrack(vec3 x, vec3 d, int medium, float tSurface, inout vec3 beta, inout vec3 emitted, out float t) {
+    vec3 bound = extinctionBound(medium);
+    float majorant = max(max(bound.r, bound.g), bound.b);
+    t = 0.0;
+    if (!(majorant > 0.0)) return FLIGHT_SURFACE;
+    for (int k = 0; k < 100000; ++k) {
+        t -= log(1.0 - rand()) / majorant;
+        if (t >= tSurface) return FLIGHT_SURFACE;
+        vec3 p = x + d * t;
+        if (HAS_EMISSION) emitted += beta * emissionAt(medium, p) / majorant;
+        vec3 sa = absorptionAt(medium, p), ss = scatteringAt(medium, p);
+        vec3 sn = max(vec3(majorant) - sa - ss, vec3(0.0));
+        float pa = (sa.r + sa.g + sa.b) / (3.0 * majorant), ps = (ss.r + ss.g + ss.b) / (3.0 * majorant);
+        float u = rand();
+        if (u < pa) return FLIGHT_ABSORBED;
+        if (u < pa + ps) {
+            beta *= ss / (ps * majorant);
+            return FLIGHT_SCATTERED;
+        }
+        beta *= sn / max((1.0 - pa - ps) * majorant, 1e-30);
+    }
+    return FLIGHT_ABSORBED;
+}
+
+// What a shadow ray keeps over a straight piece of length len in `medium` (homogeneous media:
+// exp(-sigma_t len) at the piece's middle; a graded medium would need ratio tracking).
+vec3 shadowTransmittance(int medium, vec3 x, vec3 d, float len) {
+    if (medium < 0) return vec3(1.0);
+    return exp(-extinctionAt(medium, x + d * (0.5 * len)) * len);
+}
+
 #endif

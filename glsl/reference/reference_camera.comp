@@ -7,7 +7,12 @@
 // constant environment is found. Dielectric interfaces: the lights' Cook-Torrance highlight (as
 // the sweep shades it), then Fresnel-weighted choice of reflection or refraction (Snell; total
 // internal reflection), radiance scaled by (n1/n2)^2 on refraction. Media absorb by
-// Beer-Lambert. The radiance is added to the pixel's sum; the pixel owns its sum, so no atomics.
+// Beer-Lambert; participating media (scattering or emitting) are flown through by delta tracking
+// (deltaTrack), gathering their emission, and a path scattered in them does next-event estimation
+// to every light by the phase function, then samples Henyey-Greenstein for its new direction.
+// Shadow rays pass boundaries that do not change the index (smoke, ior 1 media), attenuated by
+// each medium's extinction. The radiance is added to the pixel's sum; the pixel owns its sum, so
+// no atomics.
 // Where the path needs light that came through glass (its first receiver reached through glass or
 // inside a medium, the first interfaces it meets from inside a medium), it leaves a visible point
 // in the hash grid for this pass's photons (reference_light.comp).
@@ -57,10 +62,14 @@ void main() {
     }
 
     // Next-event estimation pending at the last vertex: light neeLight.. of the vertex at
-    // neeOrigin, with its normal, view direction, throughput and material.
+    // neeOrigin (in neeMedium), with its normal, view direction, throughput and material; at a
+    // scattering vertex in a medium (neeScatter) the phase function in place of the BRDF. The
+    // shadow ray under way: from shadowX in shadowMedium, carrying `carried` towards the light.
     uint neeLight = lights;
     vec3 neeOrigin = vec3(0.0), neeN = vec3(0.0), neeV = vec3(0.0), neeBeta = vec3(0.0);
-    bool neeReceiver = true;
+    bool neeReceiver = true, neeScatter = false, shadowOn = false;
+    int neeMedium = -1, shadowMedium = -1;
+    vec3 shadowX = vec3(0.0), toLight = vec3(0.0), carried = vec3(0.0);
     GpuMaterial neeMaterial;
     float neeN1 = 1.0, neeN2 = 1.0;
     int depth = 0;
@@ -74,26 +83,37 @@ void main() {
     float behindSpecular = 0.0;
 
     for (int step = 0; step < 4096; ++step) {
-        // The next shadow ray with something to carry, if any.
-        bool shadow = false;
-        vec3 toLight = vec3(0.0), carried = vec3(0.0);
-        for (; neeLight < lights; ++neeLight) {
+        // The next shadow ray with something to carry, if any (or the one under way).
+        bool shadow = shadowOn;
+        for (; !shadow && neeLight < lights; ++neeLight) {
             toLight = -frame.lights[neeLight].direction.xyz;
-            if (dot(neeN, toLight) <= 0.0) continue;
-            vec3 f = neeReceiver ? materialBrdfCos(neeMaterial, neeN, neeV, toLight)
-                                 : vec3(cookTorrance(neeN, neeV, toLight, neeMaterial.roughness, neeN1, neeN2));
+            if (!neeScatter && dot(neeN, toLight) <= 0.0) continue;
+            vec3 f = neeScatter    ? vec3(henyeyGreenstein(dot(-toLight, neeV), phaseOf(neeMedium)))
+                     : neeReceiver ? materialBrdfCos(neeMaterial, neeN, neeV, toLight)
+                                   : vec3(cookTorrance(neeN, neeV, toLight, neeMaterial.roughness, neeN1, neeN2));
             carried = neeBeta * frame.lights[neeLight].irradiance.rgb * f;
             if (any(greaterThan(carried, vec3(0.0)))) {
                 shadow = true;
+                shadowX = neeOrigin;
+                shadowMedium = neeMedium;
                 break;
             }
         }
         if (!shadow && !alive) break;
 
-        Event e = traceEvent(shadow ? neeOrigin : x, shadow ? toLight : d, shadow ? -1 : medium, INF,
+        Event e = traceEvent(shadow ? shadowX : x, shadow ? toLight : d, shadow ? shadowMedium : medium, INF,
                              !shadow && entering);
         if (shadow) {
-            if (!e.hit) radiance += carried;  // a shadow ray that meets any object is blocked
+            // A boundary that keeps the index (a medium of ior 1 in air, smoke) lets the light
+            // through, attenuated by the medium's extinction; any other object blocks it.
+            shadowOn = e.hit && !isOpaque(e.owner) && iorOf(e.owner) == iorOf(shadowMedium);
+            if (shadowOn) {
+                carried *= shadowTransmittance(shadowMedium, shadowX, toLight, e.t);
+                shadowX += toLight * e.tAfter - e.normal * offset;
+                shadowMedium = e.owner;
+                continue;
+            }
+            if (!e.hit) radiance += carried;
             ++neeLight;
             continue;
         }
@@ -102,7 +122,29 @@ void main() {
             radiance += beta * env;
             break;
         }
-        beta *= exp(-absorptionOf(medium) * e.t);
+        if (trackedMedium(medium)) {
+            float tc;
+            int flight = deltaTrack(x, d, medium, e.t, beta, radiance, tc);
+            if (flight == FLIGHT_ABSORBED) break;
+            if (flight == FLIGHT_SCATTERED) {
+                vec3 p = x + d * tc;
+                if (lightNee) {
+                    neeLight = 0u;
+                    neeScatter = true;
+                    neeOrigin = p;
+                    neeMedium = medium;
+                    neeV = -d;
+                    neeBeta = beta;
+                }
+                d = henyeyGreensteinSample(d, phaseOf(medium), rand(), rand());
+                x = p;
+                ++depth;
+                if (depth >= int(ref.maxDepth) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
+                continue;
+            }
+        } else {
+            beta *= exp(-absorptionOf(medium) * e.t);
+        }
         vec3 n = e.normal;
         vec3 v = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
@@ -123,6 +165,8 @@ void main() {
             if (lightNee && medium < 0) {
                 neeLight = 0u;
                 neeReceiver = true;
+                neeScatter = false;
+                neeMedium = -1;
                 neeMaterial = m;
                 neeOrigin = origin;
                 neeN = n;
@@ -136,9 +180,11 @@ void main() {
         } else {
             int surface = interfaceObject(medium, e.owner);
             float n1 = iorOf(medium), n2 = iorOf(e.owner);
-            if (lightNee && medium < 0) {  // the lights' highlight, as the sweep shades it
+            if (lightNee && medium < 0 && n1 != n2) {  // the lights' highlight, as the sweep shades it
                 neeLight = 0u;
                 neeReceiver = false;
+                neeScatter = false;
+                neeMedium = -1;
                 neeMaterial = materialAt(materialOf(surface));
                 neeN1 = n1;
                 neeN2 = n2;
@@ -147,10 +193,12 @@ void main() {
                 neeV = v;
                 neeBeta = beta;
             }
-            if (beforeFirstReceiver) specularBefore = true;
+            // (A boundary that keeps the index, a medium's of ior 1, bends no light: shadow rays
+            // pass it.)
+            if (beforeFirstReceiver && n1 != n2) specularBefore = true;
             // The lights' highlight on an interface seen from inside a medium (light that came in
             // through glass): by the photons at the first such faces (as many as there are slots).
-            if (beforeFirstReceiver && medium >= 0 && lights > 0u) {
+            if (beforeFirstReceiver && medium >= 0 && lights > 0u && n1 != n2) {
                 if (density && REF_VISIBLE_INTERFACE + innerFaces < ref.visibleSlots)
                     addVisiblePoint(pixel, REF_VISIBLE_INTERFACE + innerFaces++, surface, before, n, v, beta, n1, n2);
                 else

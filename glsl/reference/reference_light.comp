@@ -154,7 +154,21 @@ void main() {
         }
         entering = false;
         if (!e.hit) break;
-        beta *= exp(-absorptionOf(medium) * e.t);
+        if (trackedMedium(medium)) {  // a participating medium: delta tracking, Henyey-Greenstein
+            float tc;
+            vec3 emitted = vec3(0.0);  // (a medium's emission is the camera pass's)
+            int flight = deltaTrack(x, d, medium, e.t, beta, emitted, tc);
+            if (flight == FLIGHT_ABSORBED) break;
+            if (flight == FLIGHT_SCATTERED) {
+                x += d * tc;
+                d = henyeyGreensteinSample(d, phaseOf(medium), rand(), rand());
+                ++depth;
+                if (depth >= int(ref.maxDepth) || !any(greaterThan(beta, vec3(0.0))) || !survive(beta, depth)) alive = false;
+                continue;
+            }
+        } else {
+            beta *= exp(-absorptionOf(medium) * e.t);
+        }
         vec3 n = e.normal;
         vec3 toLight = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;
@@ -176,10 +190,11 @@ void main() {
             d = l;
             x = origin;
         } else {
-            counts = true;
-            if (density && medium >= 0)
-                gatherAt(REF_VISIBLE_INTERFACE, interfaceObject(medium, e.owner), before, n, toLight, flux0 * beta, photon);
             float n1 = iorOf(medium), n2 = iorOf(e.owner);
+            // (A boundary that keeps the index bends no light: the camera pass's shadow rays pass it.)
+            counts = counts || n1 != n2;
+            if (density && medium >= 0 && n1 != n2)
+                gatherAt(REF_VISIBLE_INTERFACE, interfaceObject(medium, e.owner), before, n, toLight, flux0 * beta, photon);
             float fr = fresnelDielectric(dot(n, toLight), n1, n2);
             if (rand() < fr) {
                 d = reflect(d, n);
