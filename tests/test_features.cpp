@@ -120,7 +120,9 @@ TEST(Features, SpecializationConstantsFromFeatures) {
         .set(gpu::SPEC_HAS_ABSORPTION, false)
         .set(gpu::SPEC_LIGHT_COUNT, 2u)
         .set(gpu::SPEC_HAS_MESHES, false)
-        .set(gpu::SPEC_HAS_COATED, false);
+        .set(gpu::SPEC_HAS_COATED, false)
+        .set(gpu::SPEC_HAS_SCATTERING, false)
+        .set(gpu::SPEC_HAS_EMISSION, false);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
     f.meshTriangles = 2;  // a scene with meshes keeps their code
     expected.set(gpu::SPEC_HAS_MESHES, true);
@@ -128,6 +130,17 @@ TEST(Features, SpecializationConstantsFromFeatures) {
     f.hasCoated = true;  // and one with coated receivers the layered shading
     expected.set(gpu::SPEC_HAS_COATED, true);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
+    f.hasScattering = true;  // a scattering medium its in-scattering and extinction
+    expected.set(gpu::SPEC_HAS_SCATTERING, true);
+    EXPECT_EQ(specializationConstants(f).key(), expected.key());
+    f.hasEmission = true;  // an emitting one its emission
+    expected.set(gpu::SPEC_HAS_EMISSION, true);
+    EXPECT_EQ(specializationConstants(f).key(), expected.key());
+    // The clear-glass samples compile the media out.
+    for (const char* name : {"fig4-ellipsoid", "fig5-perturbed", "fig6-vessel"}) {
+        EXPECT_FALSE(sampleFeatures(name).hasScattering) << name;
+        EXPECT_FALSE(sampleFeatures(name).hasEmission) << name;
+    }
     // Fig. 4 and Fig. 6 differ (tree operations), so their pipelines are cached apart.
     EXPECT_NE(specializationConstants(sampleFeatures("fig4-ellipsoid")).key(),
               specializationConstants(sampleFeatures("fig6-vessel")).key());

@@ -141,6 +141,42 @@ TEST_F(Specialization, CoatedReceiversSpecializedEqualGeneral) {
     EXPECT_GT(differs, 0.01);
 }
 
+namespace {
+// A smoke slab over a floor, a glowing ball in it, lit at 30 degrees.
+std::string mediaScene(const std::string& smoke) {
+    return fmt::format(R"(
+render {{ width 48 height 36 slices 24 }}
+camera {{ eye 0 1.6 2.2  target 0 0.3 0  up 0 1 0  fov 40 }}
+light {{ direction 0.5 -0.8660254 -0.3  irradiance 2 2 2 }}
+bounds {{ min -1.2 -0.05 -1.2  max 1.2 1 1.2 }}
+material smoke {{ {} }}
+material glow {{ ior 1.2  emission 0.6 0.3 0.1 }}
+material floor {{ albedo 0.8 0.8 0.8 }}
+object smoke {{ material smoke  intersect {{ plane {{ point 0 0.7 0  normal 0 1 0 }}  plane {{ point 0 0.2 0  normal 0 -1 0 }} }} }}
+object glow {{ material glow  sphere {{ center 0.3 0.45 0  radius 0.15 }} }}
+object floor {{ material floor  plane {{ point 0 0 0  normal 0 1 0 }} }}
+)",
+                       smoke);
+}
+}  // namespace
+
+// The media are compiled out of scenes without them and kept (the same image as the general
+// shaders) in a scene with a scattering and an emitting one.
+TEST_F(Specialization, MediaSpecializedEqualGeneral) {
+    const Scene media = parseScene(mediaScene("absorption 0.2 0.2 0.2  scattering 1.5 1 0.5  phase 0.4"), "media.scene");
+    EXPECT_TRUE(deriveFeatures(media).hasScattering);
+    EXPECT_TRUE(deriveFeatures(media).hasEmission);
+    const RenderResult a = render(media, general()), b = render(media, RenderOptions{});
+    EXPECT_EQ(b.viewRecordsDropped, 0u);
+    expectSame(a.image, b.image, "smoke and glow");
+    // And the smoke does show: the same scene with a clear medium differs.
+    const ImageRGBA c = render(parseScene(mediaScene("ior 1"), "clear.scene"), RenderOptions{}).image;
+    double differs = 0.0;
+    for (std::size_t i = 0; i < a.image.pixels.size(); ++i)
+        differs = std::max(differs, double(std::abs(a.image.pixels[i] - c.pixels[i])));
+    EXPECT_GT(differs, 0.01);
+}
+
 // The general sweep with one optimisation switched on, for each sample and each optimisation.
 namespace {
 
