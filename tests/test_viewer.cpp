@@ -480,5 +480,30 @@ TEST(ViewStateLayered, SavesCoatAndSubsurfaceEdits) {
     EXPECT_THROW(state.apply(SetMaterial{0, m}), std::invalid_argument);
 }
 
+// A medium's scattering, phase and emission are edited live and saved into the scene text, which
+// loads back with them; a phase outside (-1, 1) is refused.
+TEST(ViewStateMedia, SavesScatteringAndPhaseEdits) {
+    const std::string text = "light { direction 0 -1 -1 irradiance 1 1 1 }\n"
+                             "material m { ior 1.33  scattering 1 1 1 }\n"
+                             "object o { material m  sphere { center 0 0 0  radius 1 } }\n";
+    SyntaxTree source;
+    LoadResult loaded = parseSceneText(text, "t.scene", {}, &source);
+    ASSERT_TRUE(loaded.ok());
+    ViewState state(*loaded.scene);
+    state.setSource(source);
+    Material m = state.scene().materials[0];
+    m.scattering = glm::dvec3(2.0, 1.5, 0.5);
+    m.phase = 0.6;
+    m.emission = glm::dvec3(0.1, 0.0, 0.0);
+    state.apply(SetMaterial{0, m});
+    const LoadResult back = parseSceneText(state.sceneText(), "edited.scene");
+    ASSERT_TRUE(back.ok()) << state.sceneText();
+    EXPECT_EQ(back.scene->materials[0].scattering, glm::dvec3(2.0, 1.5, 0.5));
+    EXPECT_EQ(back.scene->materials[0].phase, 0.6);
+    EXPECT_EQ(back.scene->materials[0].emission, glm::dvec3(0.1, 0.0, 0.0));
+    m.phase = 1.0;
+    EXPECT_THROW(state.apply(SetMaterial{0, m}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace caustica::test

@@ -237,6 +237,9 @@ void materialSection(const Scene& scene, std::vector<Edit>& edits) {
             if (m.transparent) {
                 changed |= dragDouble("ior", m.ior, 0.002, 1.0, 3.0);
                 changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
+                changed |= dragDouble3("scattering", m.scattering, 0.01, 0.0, 100.0, "%.2f");
+                changed |= dragDouble("phase", m.phase, 0.005, -0.99, 0.99);
+                changed |= dragDouble3("emission", m.emission, 0.01, 0.0, 100.0, "%.2f");
             } else {
                 changed |= color3("albedo", m.albedo);
                 if (m.coat > 1.0) {  // the coat's highlight replaces Schlick's lobe

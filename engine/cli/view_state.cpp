@@ -46,6 +46,12 @@ void checkMaterial(const Material& m) {
     require(m.coat == 0.0 || (std::isfinite(m.coat) && m.coat > 1.0 && m.coat <= 3.0), "coat must be in (1, 3] or 0");
     require(!m.subsurface || m.coat != 0.0, "subsurface needs a coat");
     require(!m.transparent || (m.coat == 0.0 && !m.subsurface), "a transparent material has no coat");
+    require(finite(m.scattering) && glm::all(glm::greaterThanEqual(m.scattering, glm::dvec3(0.0))),
+            "scattering must be >= 0");
+    require(finite(m.emission) && glm::all(glm::greaterThanEqual(m.emission, glm::dvec3(0.0))), "emission must be >= 0");
+    require(std::isfinite(m.phase) && m.phase > -1.0 && m.phase < 1.0, "phase must be in (-1, 1)");
+    require(m.transparent || (m.scattering == glm::dvec3(0.0) && m.emission == glm::dvec3(0.0)),
+            "an opaque material has no medium");
 }
 
 Shape* findShapeIn(Node& node, int& remaining) {
@@ -158,6 +164,9 @@ void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
         if (m.transparent) {
             if (m.ior != fm.ior) setNumber(item, "ior", m.ior);
             if (m.absorption != fm.absorption) setVector(item, "absorption", m.absorption);
+            if (m.scattering != fm.scattering) setVector(item, "scattering", m.scattering);
+            if (m.phase != fm.phase) setNumber(item, "phase", m.phase);
+            if (m.emission != fm.emission) setVector(item, "emission", m.emission);
         } else {
             if (m.albedo != fm.albedo) setVector(item, "albedo", m.albedo);
             if (m.schlick != fm.schlick) setNumber(item, "schlick", m.schlick);
