@@ -135,9 +135,13 @@ int runRender(const RenderCliOptions& options) {
         if (!result.depositsLeftOut.empty())
             fmt::print("note: the receivers look the light up on the plane before them: their deposits do not fit ({})\n",
                        result.depositsLeftOut);
+        if (result.mediumStride > 1)
+            fmt::print("note: the media's single scattering is gathered once per {} plane steps (a record per plane "
+                       "step would not fit; docs/method.md, \"Participating media\")\n",
+                       result.mediumStride);
         if (result.viewRecordsDropped > 0)
             fmt::print("warning: {} of the view rays' {} light queries were left out (their pool was full): some "
-                       "highlights are missing\n",
+                       "highlights or some of the media's in-scattering are missing\n",
                        result.viewRecordsDropped, result.viewRecords + result.viewRecordsDropped);
         printLedger(result);
         fmt::print("wrote {}\n", output);

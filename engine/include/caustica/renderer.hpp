@@ -156,6 +156,7 @@ struct RenderResult {
     std::uint32_t receiverSlots = 0;       // receivers lit by deposits (0: every receiver looked the light up)
     std::uint64_t viewRecords = 0;         // light records the view rays left (highlights, receivers looking the light up)
     std::uint64_t viewRecordsDropped = 0;  // ... and those the full pool left out (their light is missing)
+    std::uint32_t mediumStride = 0;        // plane steps one in-scattering record covers (0: no scattering medium)
     std::string depositsLeftOut;           // why the scene's receivers could have had deposits but had none ("" = they had, or could not)
     std::uint64_t meshTriangles = 0;       // triangles of the scene's meshes
     double bvhBuildMs = 0.0;               // the meshes' hierarchy built for this render (0: none, or kept from the last)

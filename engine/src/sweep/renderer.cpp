@@ -533,6 +533,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     result.meshTriangles = packed.meshTriangles.size();
     result.bvhBuildMs = 1e3 * packed.bvhBuildSeconds;
     Sweep s = planRender(ctx, scene, packed, options, result.depositsLeftOut);
+    result.mediumStride = std::uint32_t(s.frame.mediumStride);
     checkResources(ctx, s.size);  // before anything is allocated
     result.receiverSlots = s.size.receiverSlots;
     result.memory = estimateMemory(s.size);

@@ -170,7 +170,9 @@ std::uint32_t mediumRecordStride(const gpu::FrameParams& frame, const PackedScen
     const std::uint64_t record = gpu::VIEW_RECORD_VEC4S * sizeof(gpu::vec4);
     const std::uint64_t others = std::uint64_t(gpu::VIEW_RECORDS_PER_PIXEL) * s.width * s.height;
     const std::uint64_t budget = std::min<std::uint64_t>(kMediumRecordBytes, maxRange) / record;
-    const std::uint64_t room = std::max<std::uint64_t>(budget > others ? budget - others : 0, 1);
+    // Where one buffer cannot even hold the other records' pool, the media take half of it (the
+    // records are taken first come; the ones beyond are counted).
+    const std::uint64_t room = std::max<std::uint64_t>(budget > others ? budget - others : budget / 2, 1);
     return std::uint32_t(std::min<std::uint64_t>((wanted + room - 1) / room, std::max<std::uint64_t>(1, std::uint64_t(frame.planeCount))));
 }
 
