@@ -129,6 +129,9 @@ TEST(SceneOverrides, MaterialParameters) {
     expectSameAsEdit("material.glass.ior=1.33", "ior 1.5", "ior 1.33");
     expectSameAsEdit("material.glass.absorption=0.1,0.1,0", "ior 1.5", "ior 1.5 absorption 0.1 0.1 0");
     expectSameAsEdit("material.floor.schlick=0.2", "albedo 0.8 0.8 0.8", "albedo 0.8 0.8 0.8 schlick 0.2");
+    expectSameAsEdit("material.glass.scattering=1,2,3", "ior 1.5", "ior 1.5 scattering 1 2 3");
+    expectSameAsEdit("material.glass.phase=-0.4", "ior 1.5", "ior 1.5 phase -0.4");
+    expectSameAsEdit("material.glass.emission=0.5,0,0", "ior 1.5", "ior 1.5 emission 0.5 0 0");
 }
 
 TEST(SceneOverrides, ObjectMaterialAndTransforms) {
@@ -169,6 +172,12 @@ TEST(SceneOverrides, ValuesAreCheckedLikeTheFileWithTheArgumentNamed) {
               "--set material.glass.ior=abc: error: 'ior' takes numbers, got the name 'abc'");
     EXPECT_EQ(firstError({"material.floor.albedo=2,0,0"}),
               "--set material.floor.albedo=2,0,0: error: 'albedo' must be in [0, 1], got 2");
+    EXPECT_EQ(firstError({"material.glass.phase=1"}), "--set material.glass.phase=1: error: 'phase' must be in (-1, 1), got 1");
+    EXPECT_EQ(firstError({"material.glass.scattering=0,-1,0"}),
+              "--set material.glass.scattering=0,-1,0: error: 'scattering' must not be negative, got -1");
+    EXPECT_EQ(firstError({"material.floor.scattering=1,1,1"}),
+              "--set material.floor.scattering=1,1,1: error: parameter 'scattering' is not used by an opaque receiver "
+              "(one with 'albedo', 'schlick' or 'coat' and no 'ior'): a medium is transparent");
     // The override made the floor transparent: the file's own albedo is the error, where it is written.
     EXPECT_EQ(firstError({"material.floor.ior=1.2"}),
               "base.scene:6:18: error: parameter 'albedo' is not used by a transparent material (one with 'ior')");
