@@ -17,6 +17,7 @@
 #include <caustica/dsl/format.hpp>
 #include <caustica/dsl/parser.hpp>
 #include <caustica/features.hpp>
+#include <caustica/pack.hpp>
 #include <caustica/reference.hpp>
 #include <caustica/renderer.hpp>
 #include <caustica_shading.h>
@@ -194,6 +195,27 @@ TEST(MediaScene, FormatKeepsTheKeys) {
     EXPECT_EQ(a.scene->materials[0].phase, b.scene->materials[0].phase);
     EXPECT_EQ(a.scene->materials[0].emission, b.scene->materials[0].emission);
     EXPECT_EQ(formatSceneText(formatted, "f.scene"), formatted);
+}
+
+// A model built in code is checked as the file is: a medium on an opaque receiver, a phase outside
+// (-1, 1) or a negative scattering is refused before anything is packed.
+TEST(MediaScene, ModelsBuiltInCodeAreChecked) {
+    const LoadResult r = parseSceneText(withMaterial("material m { scattering 1 1 1 }"), "t.scene");
+    ASSERT_TRUE(r.ok());
+    EXPECT_NO_THROW(checkSceneModel(*r.scene));
+    Scene s = *r.scene;
+    s.materials[0].phase = 1.0;
+    EXPECT_THROW(checkSceneModel(s), std::invalid_argument);
+    s = *r.scene;
+    s.materials[0].scattering = glm::dvec3(1.0, -1.0, 0.0);
+    EXPECT_THROW(checkSceneModel(s), std::invalid_argument);
+    s = *r.scene;
+    s.materials[0].transparent = false;  // an opaque receiver with a medium
+    EXPECT_THROW(checkSceneModel(s), std::invalid_argument);
+    // Packed, the medium reaches the GPU material.
+    const PackedScene packed = packScene(*r.scene);
+    EXPECT_EQ(packed.materials[0].scattering, glm::vec3(1.0f));
+    EXPECT_EQ(packed.materials[0].ior, 1.0f);
 }
 
 // ---------------------------------------------------------------------------------------------
