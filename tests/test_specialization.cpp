@@ -169,8 +169,9 @@ TEST_F(Specialization, MediaSpecializedEqualGeneral) {
     const RenderResult a = render(media, general()), b = render(media, RenderOptions{});
     EXPECT_EQ(b.viewRecordsDropped, 0u);
     expectSame(a.image, b.image, "smoke and glow");
-    // And the smoke does show: the same scene with a clear medium differs.
-    const ImageRGBA c = render(parseScene(mediaScene("ior 1"), "clear.scene"), RenderOptions{}).image;
+    // And the smoke does show: the same scene with a clear medium differs (the general shaders:
+    // no other pipeline to compile).
+    const ImageRGBA c = render(parseScene(mediaScene("ior 1"), "clear.scene"), general()).image;
     double differs = 0.0;
     for (std::size_t i = 0; i < a.image.pixels.size(); ++i)
         differs = std::max(differs, double(std::abs(a.image.pixels[i] - c.pixels[i])));
