@@ -237,6 +237,9 @@ PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
         g.coat = m.transparent ? 0.0f : float(m.coat);
         g.subsurface = !m.transparent && m.subsurface ? 1.0f : 0.0f;
         g.metal = m.transparent ? glm::vec3(0.0f) : glm::vec3(m.metal);
+        g.scattering = glm::vec3(m.transparent ? m.scattering : glm::dvec3(0.0));
+        g.phase = m.transparent ? float(m.phase) : 0.0f;
+        g.emission = glm::vec3(m.transparent ? m.emission : glm::dvec3(0.0));
         out.materials.push_back(g);
     }
     Packer packer(scene, out);

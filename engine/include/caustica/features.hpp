@@ -28,6 +28,8 @@ struct ObjectFeatures {
     bool absorbs = false;          // transparent with a non-zero absorption
     bool coated = false;           // an opaque receiver under a coat
     bool metal = false;            // a metal mirror
+    bool scatters = false;         // transparent with a non-zero scattering (a participating medium)
+    bool emits = false;            // transparent with a non-zero emission
     bool unbounded = false;        // a shape without a box of its own: clipped by the bounds
     bool csg() const { return hasUnion || hasIntersect || hasSubtract; }
 };
@@ -42,6 +44,8 @@ struct SceneFeatures {
     bool hasAbsorption = false;
     bool hasCoated = false;        // any receiver with a coat (layered shading)
     bool hasMetal = false;         // any metal mirror
+    bool hasScattering = false;    // any medium that scatters (extinction, in-scattering)
+    bool hasEmission = false;      // any medium that emits
     bool hasOpaque = false;        // any receiver
     int lights = 0;                // lights the sweep carries (at most gpu::MAX_LIGHTS)
     bool environment = false;      // non-zero environment radiance

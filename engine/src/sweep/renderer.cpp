@@ -432,6 +432,7 @@ static Sweep planRender(const vk::Context& ctx, const Scene& scene, const Packed
     // The view rays leave records where they need the light (not with the per-plane oracle,
     // which looks it up on its plane).
     s.perPlaneView = options.perPlaneView;
+    s.frame.mediumStride = s.perPlaneView ? 0.0f : float(mediumRecordStride(s.frame, packed, s.size, ctx.limits().maxStorageBufferRange));
     s.size.viewRecords = s.perPlaneView ? 0u : viewRecordPool(s.frame, packed, s.size, ctx.limits().maxStorageBufferRange);
     s.frame.viewRecordPool = s.size.viewRecords;
     s.records = s.size.viewRecords > 0;
@@ -532,6 +533,7 @@ RenderResult Renderer::render(const Scene& scene, const RenderOptions& options) 
     result.meshTriangles = packed.meshTriangles.size();
     result.bvhBuildMs = 1e3 * packed.bvhBuildSeconds;
     Sweep s = planRender(ctx, scene, packed, options, result.depositsLeftOut);
+    result.mediumStride = std::uint32_t(s.frame.mediumStride);
     checkResources(ctx, s.size);  // before anything is allocated
     result.receiverSlots = s.size.receiverSlots;
     result.memory = estimateMemory(s.size);
