@@ -26,7 +26,7 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
         {"light", {"direction", "irradiance", "frame"}},
         {"environment", {"radiance"}},
         {"bounds", {"min", "max"}},
-        {"material", {"ior", "absorption", "roughness", "albedo", "schlick", "coat", "subsurface"}},
+        {"material", {"ior", "absorption", "roughness", "albedo", "schlick", "coat", "subsurface", "transfer"}},
         {"object", {"material"}},
         {"mesh", {"file", "material"}},
         {"sphere", {"center", "radius"}},

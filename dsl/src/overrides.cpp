@@ -352,9 +352,40 @@ private:
         if (steps_.size() < 2) throw PathError{fmt::format("'material' needs a name and a key: material.NAME.{{{}}}", joined(keys))};
         SyntaxItem& m = named("material");
         const std::string prefix = "material." + steps_[1];
+        if (steps_.size() > 2 && steps_[2] == "transfer") return transferPoint(m, prefix + ".transfer");
         expectLength(3, fmt::format("'{}'", prefix), prefixed(prefix, keys));
         if (!contains(keys, steps_[2])) unknownKey(steps_[2], fmt::format("material '{}'", steps_[1]), keys, prefixed(prefix, keys));
         put(m, steps_[2]);
+    }
+
+    // material.NAME.transfer.N.KEY: the `at` of the transfer function's point N (the N-th `at`,
+    // from 0) or the value of KEY there, replaced or added after that `at`.
+    void transferPoint(SyntaxItem& m, const std::string& prefix) {
+        const std::vector<std::string> keys = {"at", "ior", "absorption", "scattering", "emission"};
+        SyntaxItem* transfer = nullptr;
+        for (auto& c : m.children)
+            if (c.keyword == "transfer" && c.hasBlock) transfer = transfer ? transfer : &c;
+        if (!transfer)
+            throw PathError{fmt::format("material '{}' has no transfer block to set a point of", steps_[1])};
+        std::vector<std::size_t> ats;
+        for (std::size_t i = 0; i < transfer->children.size(); ++i)
+            if (transfer->children[i].keyword == "at") ats.push_back(i);
+        const std::string form = prefix + ".N.{" + joined(keys) + "}";
+        if (steps_.size() != 5) throw PathError{fmt::format("a transfer point is set as {}", form)};
+        const auto n = index(steps_[3]);
+        if (!n || *n >= ats.size())
+            throw PathError{fmt::format("no transfer point '{}': material '{}' has {} (0 to {})", steps_[3], steps_[1],
+                                        ats.size(), ats.empty() ? 0 : ats.size() - 1)};
+        const std::string& key = steps_[4];
+        if (!contains(keys, key)) unknownKey(key, fmt::format("transfer point {}", *n), keys, {form});
+        const std::size_t at = ats[*n], end = *n + 1 < ats.size() ? ats[*n + 1] : transfer->children.size();
+        if (key == "at") return replace(transfer->children[at]);
+        for (std::size_t i = at + 1; i < end; ++i)
+            if (transfer->children[i].keyword == key) return replace(transfer->children[i]);
+        SyntaxItem p;
+        p.keyword = key;
+        replace(p);
+        transfer->children.insert(transfer->children.begin() + std::ptrdiff_t(at + 1), std::move(p));
     }
 
     void object() {

@@ -497,8 +497,21 @@ private:
     void material(const SyntaxItem& item) {
         std::string name = statementForm(item, true);
         Params p(item, detail::blockSpecs("material"), sink_);
-        for (auto& c : item.children)
-            if (!p.take(c)) unknown(c, p.names(), "in 'material'");
+        const SyntaxItem* transferItem = nullptr;
+        for (auto& c : item.children) {
+            if (c.keyword == "transfer") {
+                if (transferItem)
+                    sink_.error(c.loc, fmt::format("duplicate 'transfer' (first given at {})", where(transferItem->loc)));
+                else
+                    transferItem = &c;
+                continue;
+            }
+            if (!p.take(c)) {
+                std::vector<std::string> known = p.names();
+                known.push_back("transfer");
+                unknown(c, known, "in 'material'");
+            }
+        }
         Material m;
         m.name = name;
         m.loc = item.loc;
@@ -514,7 +527,11 @@ private:
                                                      "(one with 'ior')", k));
             if (auto* it = p.good("absorption"))
                 if (nonNegative(it)) m.absorption = vec(*it);
+            if (transferItem) m.transfer = transfer(*transferItem);
         } else {
+            if (transferItem)
+                sink_.error(transferItem->loc, "'transfer' is not used by an opaque material (one without 'ior'): "
+                                               "only a transparent object has an inside for it");
             if (auto* it = p.item("absorption"))
                 sink_.error(it->loc, "parameter 'absorption' is not used by an opaque material (one without 'ior')");
             if (auto* it = p.good("albedo"))
@@ -547,6 +564,109 @@ private:
         materialIndex_[name] = static_cast<int>(scene_.materials.size());
         scene_.materials.push_back(m);
         materialUsed_.push_back(false);
+    }
+
+    // `transfer { at V key values ... }`: per key the points that name it, in the order written,
+    // which must be that of increasing `at`.
+    TransferFunction transfer(const SyntaxItem& item) {
+        TransferFunction t;
+        t.loc = item.loc;
+        statementForm(item, false);
+        if (!item.hasBlock) {
+            sink_.error(item.loc, "'transfer' takes a block: transfer { at 0 ior 1.5  at 0.3 ior 1.6 }");
+            return t;
+        }
+        static const std::vector<std::string> known = {"at", "ior", "absorption", "scattering", "emission"};
+        const SyntaxItem* at = nullptr;  // the point being filled
+        double atValue = 0.0;
+        bool atGood = false, atGaveValues = true;
+        std::set<std::string> atKeys;
+        auto closePoint = [&] {
+            if (at && !atGaveValues)
+                sink_.error(at->loc, fmt::format("'at {}' gives no values: follow it with keys, e.g. at {} ior 1.5",
+                                                 at->args.empty() ? "" : at->args[0].text,
+                                                 at->args.empty() ? "0" : at->args[0].text));
+        };
+        for (auto& c : item.children) {
+            if (c.hasBlock || !c.nested.empty()) {
+                sink_.error(c.hasBlock ? c.blockLoc : c.nested.front().loc,
+                            fmt::format("'{}' does not take a block", c.keyword));
+                continue;
+            }
+            if (c.keyword == "at") {
+                closePoint();
+                const bool good = numbers(c, 1);
+                if (good && at && atGood && !(c.args[0].number > atValue))
+                    sink_.error(c.args[0].loc, fmt::format("'at' values must increase: {} follows {} (at {})",
+                                                           c.args[0].text, formatNumber(atValue), where(at->loc)));
+                else if (good) {
+                    atValue = c.args[0].number;
+                    atGood = true;
+                }
+                at = &c;
+                atGaveValues = false;
+                atKeys.clear();
+                continue;
+            }
+            int key = -1;
+            for (int k = 0; k < kTransferKeys; ++k)
+                if (c.keyword == transferKeyName(TransferKey(k))) key = k;
+            if (key < 0) {
+                unknown(c, known, "in 'transfer'");
+                continue;
+            }
+            if (!at) {
+                sink_.error(c.loc, fmt::format("'{}' before the first 'at' in 'transfer': say where it holds, "
+                                               "e.g. at 0 {} ...", c.keyword, c.keyword));
+                continue;
+            }
+            atGaveValues = true;
+            if (!atKeys.insert(c.keyword).second) {
+                sink_.error(c.loc, fmt::format("duplicate '{}' at {} (one value per key and point)", c.keyword,
+                                               at->args.empty() ? "" : at->args[0].text));
+                continue;
+            }
+            const bool isIor = TransferKey(key) == TransferKey::Ior;
+            if (!numbers(c, isIor ? 1 : 3)) continue;
+            if (isIor ? !positive(&c) : !nonNegative(&c)) continue;
+            if (!atGood) continue;  // reported at the `at`
+            auto& points = t.keys[std::size_t(key)];
+            if (int(points.size()) == kMaxTransferPoints) {
+                sink_.error(c.loc, fmt::format("'transfer' gives '{}' at more than {} points", c.keyword,
+                                               kMaxTransferPoints));
+                continue;
+            }
+            TransferPoint point;
+            point.at = atValue;
+            point.value = isIor ? glm::dvec3(num(c)) : vec(c);
+            point.loc = c.loc;
+            points.push_back(point);
+        }
+        closePoint();
+        if (!t.given() && !at) sink_.error(item.loc, "'transfer' is empty: give points, e.g. transfer { at 0 ior 1.5  at 0.3 ior 1.6 }");
+        return t;
+    }
+
+    // Whether `item` holds exactly `count` finite numbers (a located error when not).
+    bool numbers(const SyntaxItem& item, std::size_t count) {
+        for (auto& a : item.args) {
+            if (a.isString || a.isWord) {
+                sink_.error(a.loc, a.isWord && spellsNonFinite(a.text)
+                                       ? fmt::format("'{}' takes finite numbers only, got {}", item.keyword, a.text)
+                                       : fmt::format("'{}' takes numbers, got '{}'", item.keyword, a.text));
+                return false;
+            }
+            if (std::abs(a.number) > kMaxMagnitude) {
+                sink_.error(a.loc, fmt::format("'{}' is too large (magnitude at most 1e30), got {}", item.keyword, a.text));
+                return false;
+            }
+        }
+        if (item.args.size() != count) {
+            sink_.error(item.loc, fmt::format("'{}' takes {} number{} in 'transfer', got {}", item.keyword, count,
+                                              count == 1 ? "" : "s", item.args.size()));
+            return false;
+        }
+        return true;
     }
 
     // The index of the material a `material NAME` argument names, marked used; -1 with a located

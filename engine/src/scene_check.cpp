@@ -148,6 +148,19 @@ void checkSceneModel(const Scene& s) {
             if (m.subsurface && m.coat == 0.0) fail(name + " has subsurface but no coat");
         }
         if (m.transparent && (m.coat != 0.0 || m.subsurface)) fail(name + " is transparent and has a coat");
+        if (m.transfer.given() && !m.transparent) fail(name + " is opaque and has a transfer function");
+        for (int k = 0; k < kTransferKeys; ++k) {
+            const auto& points = m.transfer.keys[std::size_t(k)];
+            const std::string key = fmt::format("{} transfer {}", name, transferKeyName(TransferKey(k)));
+            if (points.size() > std::size_t(kMaxTransferPoints))
+                fail(fmt::format("{} has {} points, at most {}", key, points.size(), kMaxTransferPoints));
+            for (std::size_t p = 0; p < points.size(); ++p) {
+                checkRange(key + " at", points[p].at, -kMaxMagnitude, kMaxMagnitude);
+                if (p > 0 && !(points[p].at > points[p - 1].at)) fail(key + " points are not in increasing 'at'");
+                if (TransferKey(k) == TransferKey::Ior) checkRange(key, points[p].value.x, 0.0, kMaxMagnitude, true);
+                else checkColour(key, points[p].value, kMaxMagnitude);
+            }
+        }
         checkRange(name + " roughness", m.roughness, 0.0, 1.0, true);
     }
     for (std::size_t i = 0; i < s.objects.size(); ++i) {

@@ -61,6 +61,37 @@ struct Node {
     FileLoc loc;
 };
 
+// `transfer { at V key values ... }` in a transparent material: the properties of its inside as
+// piecewise-linear functions of the object's field value F' (0 on the surface, growing inwards).
+// Each key is its own function over the points that name it, sorted by `at`; a key no point names
+// keeps the material's constant, and F' outside a key's points takes its first or last value.
+enum class TransferKey : std::uint32_t { Ior, Absorption, Scattering, Emission };
+inline constexpr int kTransferKeys = 4;
+inline constexpr int kMaxTransferPoints = 64;  // per key
+const char* transferKeyName(TransferKey key);
+
+struct TransferPoint {
+    double at = 0.0;          // F'
+    glm::dvec3 value{0.0};    // ior: x only
+    FileLoc loc;
+};
+
+struct TransferFunction {
+    std::array<std::vector<TransferPoint>, kTransferKeys> keys;  // by TransferKey
+    FileLoc loc;
+    const std::vector<TransferPoint>& points(TransferKey key) const { return keys[std::size_t(key)]; }
+    bool has(TransferKey key) const { return !points(key).empty(); }
+    bool given() const {
+        for (auto& k : keys)
+            if (!k.empty()) return true;
+        return false;
+    }
+};
+
+// The piecewise-linear function through `points` (sorted by `at`) at F' = f, clamped to the
+// first and last values outside them; `constant` where there are no points.
+glm::dvec3 evaluateTransfer(const std::vector<TransferPoint>& points, double f, const glm::dvec3& constant);
+
 struct Material {
     std::string name;
     bool transparent = false;     // true when `ior` was given
@@ -71,6 +102,7 @@ struct Material {
     double schlick = 1.0;         // 1 diffuse ... 0 mirror (opaque receivers)
     double coat = 0.0;            // index of a dielectric coat over an opaque receiver, (1, 3]; 0: none
     bool subsurface = false;      // the coat covers a scattering medium (eq. 7), not a diffuse layer (eq. 6)
+    TransferFunction transfer;    // transparent only: properties as functions of F' inside the object
     FileLoc loc;
 };
 
