@@ -120,13 +120,17 @@ TEST(Features, SpecializationConstantsFromFeatures) {
         .set(gpu::SPEC_HAS_ABSORPTION, false)
         .set(gpu::SPEC_LIGHT_COUNT, 2u)
         .set(gpu::SPEC_HAS_MESHES, false)
-        .set(gpu::SPEC_HAS_COATED, false);
+        .set(gpu::SPEC_HAS_COATED, false)
+        .set(gpu::SPEC_HAS_TRANSFER, false);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
     f.meshTriangles = 2;  // a scene with meshes keeps their code
     expected.set(gpu::SPEC_HAS_MESHES, true);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
     f.hasCoated = true;  // and one with coated receivers the layered shading
     expected.set(gpu::SPEC_HAS_COATED, true);
+    EXPECT_EQ(specializationConstants(f).key(), expected.key());
+    f.hasTransfer = true;  // and one with transfer functions their evaluation and the graded march
+    expected.set(gpu::SPEC_HAS_TRANSFER, true);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
     // Fig. 4 and Fig. 6 differ (tree operations), so their pipelines are cached apart.
     EXPECT_NE(specializationConstants(sampleFeatures("fig4-ellipsoid")).key(),

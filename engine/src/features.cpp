@@ -42,8 +42,15 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         if (object.material >= 0 && std::size_t(object.material) < scene.materials.size()) {
             const Material& m = scene.materials[std::size_t(object.material)];
             f.transparent = m.transparent;
-            f.changesIndex = m.transparent && m.ior != 1.0;
-            f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0);
+            f.transfer = m.transparent && m.transfer.given();
+            auto anyNonZero = [](const std::vector<TransferPoint>& points, bool ior, double constant) {
+                for (const TransferPoint& p : points)
+                    if (ior ? p.value.x != constant : p.value != glm::dvec3(0.0)) return true;
+                return false;
+            };
+            f.changesIndex = m.transparent && (m.ior != 1.0 || anyNonZero(m.transfer.points(TransferKey::Ior), true, 1.0));
+            f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0 ||
+                                          anyNonZero(m.transfer.points(TransferKey::Absorption), false, 0.0));
             f.coated = !m.transparent && m.coat > 1.0;
         }
         s.maxPerturbations = std::max(s.maxPerturbations, f.maxPerturbations);
@@ -55,6 +62,7 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         s.hasRefraction |= f.changesIndex;
         s.hasAbsorption |= f.absorbs;
         s.hasCoated |= f.coated;
+        s.hasTransfer |= f.transfer;
         s.hasOpaque |= !f.transparent;
         s.clipped |= f.unbounded;
         s.objects.push_back(std::move(f));
@@ -81,6 +89,7 @@ vk::SpecConstants specializationConstants(const SceneFeatures& f) {
     c.set(gpu::SPEC_LIGHT_COUNT, std::uint32_t(f.lights));
     c.set(gpu::SPEC_HAS_MESHES, f.meshTriangles > 0);
     c.set(gpu::SPEC_HAS_COATED, f.hasCoated);
+    c.set(gpu::SPEC_HAS_TRANSFER, f.hasTransfer);
     return c;
 }
 

@@ -236,6 +236,17 @@ PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
         g.roughness = float(m.roughness);
         g.coat = m.transparent ? 0.0f : float(m.coat);
         g.subsurface = !m.transparent && m.subsurface ? 1.0f : 0.0f;
+        if (m.transparent && m.transfer.given()) {
+            // The surface's index (Fresnel, Snell's law) is the transfer function's at F' = 0.
+            g.ior = float(evaluateTransfer(m.transfer.points(TransferKey::Ior), 0.0, glm::dvec3(m.ior)).x);
+            g.transfer = 1u + std::uint32_t(out.transfer.size());
+            auto count = [&](TransferKey k) { return float(m.transfer.points(k).size()); };
+            out.transfer.push_back({glm::vec3(count(TransferKey::Ior), count(TransferKey::Absorption),
+                                              count(TransferKey::Scattering)),
+                                    count(TransferKey::Emission)});
+            for (const auto& points : m.transfer.keys)
+                for (const TransferPoint& p : points) out.transfer.push_back({glm::vec3(p.value), float(p.at)});
+        }
         out.materials.push_back(g);
     }
     Packer packer(scene, out);

@@ -54,7 +54,8 @@ CAUSTICA_CONST BINDING_MESH_TRIANGLES = 27;  // GpuTriangle[], in the hierarchy'
 CAUSTICA_CONST BINDING_MESH_SHADING = 28;    // GpuTriangleShading[], in the same order
 CAUSTICA_CONST BINDING_MESH_MATERIALS = 29;  // GpuMeshMaterial[]
 CAUSTICA_CONST BINDING_MESH_TEXELS = 30;     // uint[]: the base colour textures, one RGBA8 (sRGB) texel per uint
-CAUSTICA_CONST BINDING_COUNT = 31;
+CAUSTICA_CONST BINDING_TRANSFER = 31;       // GpuTransferEntry[]: the materials' transfer functions (GpuMaterial.transfer)
+CAUSTICA_CONST BINDING_COUNT = 32;
 
 // The capacities of the scene's uniform buffers (each within 64 KiB, the least
 // maxUniformBufferRange devices have): a scene that fits is read from them (SPEC_SCENE_IN_UBO).
@@ -134,6 +135,7 @@ CAUSTICA_CONST SPEC_SKIP_EMPTY_PIXELS = 106;  // bool: end view rays that can me
 CAUSTICA_CONST SPEC_LIGHT_QUEUE = 107;        // uint: the queue light_splat.comp steps (default LIGHT_QUEUE_MEDIA: any ray)
 CAUSTICA_CONST SPEC_HAS_MESHES = 109;         // bool: the scene has triangle meshes (default true)
 CAUSTICA_CONST SPEC_HAS_COATED = 110;         // bool: some receiver has a coat (default true)
+CAUSTICA_CONST SPEC_HAS_TRANSFER = 113;       // bool: some transparent material has a transfer function (default true)
 CAUSTICA_CONST SPEC_SCENE_IN_UBO = 108;       // bool: the sweep reads the scene from its uniform buffers (default: storage buffers)
 
 // Node opcodes of an object's postfix program.
@@ -199,6 +201,30 @@ struct GpuMaterial {
     vec3 emission;    // rgb radiance emitted per metre
     uint transfer;    // 0: homogeneous; else 1 + the first of its transfer function's entries
 };
+
+// A material's transfer function (docs/method.md, "Transfer functions and graded index"): its
+// properties as piecewise-linear functions of F' inside the object. Its table starts at entry
+// GpuMaterial.transfer - 1 with a header holding the number of points of each key (TRANSFER_*:
+// ior, absorption, scattering in `value`, emission in `at`, as floats), then each key's points
+// in that order, sorted by increasing `at`. A key without points keeps the material's constant.
+struct GpuTransferEntry {
+    vec3 value;  // the key's value at `at` (ior: x)
+    float at;    // F'
+};
+CAUSTICA_CONST TRANSFER_IOR = 0;
+CAUSTICA_CONST TRANSFER_ABSORPTION = 1;
+CAUSTICA_CONST TRANSFER_SCATTERING = 2;
+CAUSTICA_CONST TRANSFER_EMISSION = 3;
+CAUSTICA_CONST TRANSFER_KEYS = 4;
+CAUSTICA_CONST TRANSFER_MAX_POINTS = 64;  // per key (the scene language's limit)
+// A view or light ray inside a graded index marches by steps that turn it by at most
+// TRANSFER_MAX_TURN radians (h |grad n| / n <= TRANSFER_MAX_TURN) and are at most
+// TRANSFER_MAX_STEP of the bounds' diagonal; absorption that varies with F' is integrated by the
+// midpoint rule over steps of at most the same length, and at most TRANSFER_MAX_SAMPLES of them
+// on one straight segment.
+#define TRANSFER_MAX_TURN 0.02
+#define TRANSFER_MAX_STEP (1.0 / 256.0)
+CAUSTICA_CONST TRANSFER_MAX_SAMPLES = 64;
 
 // Triangle meshes. The triangles of every mesh lie in one bounding volume hierarchy; each mesh is
 // also an object (GpuObject, after the functional ones: index >= FrameParams.fieldObjects) for its
@@ -328,6 +354,7 @@ static_assert(sizeof(GpuObject) == 48);
 static_assert(sizeof(GpuMaterial) == 80 && offsetof(GpuMaterial, scattering) == 48 &&
               offsetof(GpuMaterial, emission) == 64);
 static_assert(sizeof(GpuLight) == 48);
+static_assert(sizeof(GpuTransferEntry) == 16 && offsetof(GpuTransferEntry, at) == 12);
 static_assert(offsetof(FrameParams, firstPlaneDepth) == 80 && offsetof(FrameParams, lightTexel) == 104 &&
               offsetof(FrameParams, boundsMin) == 128 && offsetof(FrameParams, width) == 160 &&
               offsetof(FrameParams, objectCount) == 176 && offsetof(FrameParams, viewSolvesCrossings) == 192);

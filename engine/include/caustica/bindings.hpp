@@ -45,6 +45,7 @@ inline constexpr vk::BindingSpec kSweepBindings[] = {
     {gpu::BINDING_MESH_SHADING, vk::BindingKind::StorageBuffer, "mesh shading", "meshes"},
     {gpu::BINDING_MESH_MATERIALS, vk::BindingKind::StorageBuffer, "mesh materials", "meshes"},
     {gpu::BINDING_MESH_TEXELS, vk::BindingKind::StorageBuffer, "mesh textures", "meshes"},
+    {gpu::BINDING_TRANSFER, vk::BindingKind::StorageBuffer, "transfer functions", "materials"},
 };
 
 // The reference keeps the scene's bindings 0-5 (every one a storage buffer) and adds its own.
@@ -65,6 +66,7 @@ inline constexpr vk::BindingSpec kReferenceBindings[] = {
     {gpu::BINDING_MESH_SHADING, vk::BindingKind::StorageBuffer, "reference mesh shading", "meshes"},
     {gpu::BINDING_MESH_MATERIALS, vk::BindingKind::StorageBuffer, "reference mesh materials", "meshes"},
     {gpu::BINDING_MESH_TEXELS, vk::BindingKind::StorageBuffer, "reference mesh textures", "meshes"},
+    {gpu::BINDING_TRANSFER, vk::BindingKind::StorageBuffer, "reference transfer functions", "materials"},
 };
 
 // The sweep's table lists every binding once, in order: row b is binding b.

@@ -27,6 +27,7 @@ struct ObjectFeatures {
     bool changesIndex = false;     // transparent with ior != 1
     bool absorbs = false;          // transparent with a non-zero absorption
     bool coated = false;           // an opaque receiver under a coat
+    bool transfer = false;         // transparent with a transfer function (inner structure, graded index)
     bool unbounded = false;        // a shape without a box of its own: clipped by the bounds
     bool csg() const { return hasUnion || hasIntersect || hasSubtract; }
 };
@@ -40,6 +41,7 @@ struct SceneFeatures {
     bool hasRefraction = false;    // any transparent medium with ior != 1
     bool hasAbsorption = false;
     bool hasCoated = false;        // any receiver with a coat (layered shading)
+    bool hasTransfer = false;      // any transparent medium with a transfer function
     bool hasOpaque = false;        // any receiver
     int lights = 0;                // lights the sweep carries (at most gpu::MAX_LIGHTS)
     bool environment = false;      // non-zero environment radiance

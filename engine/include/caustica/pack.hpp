@@ -30,6 +30,8 @@ struct PackedScene {
     std::vector<gpu::GpuTriangleShading> meshShading;
     std::vector<gpu::GpuMeshMaterial> meshMaterials;
     std::vector<std::uint32_t> meshTexels;  // RGBA8, sRGB
+    // The materials' transfer functions (GpuMaterial.transfer - 1 is the first entry of a table).
+    std::vector<gpu::GpuTransferEntry> transfer;
     double bvhBuildSeconds = 0.0;           // the hierarchy's build (wall time; 0 where it was cached)
 };
 

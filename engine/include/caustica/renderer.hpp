@@ -44,14 +44,14 @@ struct SweepSize {
     std::uint32_t receiverSlots = 0;    // receivers the forward transport deposits light on (PackedScene)
     std::uint32_t viewRecords = 0;      // the pool of light records the view rays may leave (0: they need no light)
     // The scene's buffers as uploaded (each at least 16 bytes), by their place in kSceneInputs.
-    std::uint64_t bufferBytes[11] = {};
+    std::uint64_t bufferBytes[12] = {};
 };
 
 // The bindings of the scene's buffers: the frame, the functional objects' arrays, the meshes'.
 inline constexpr std::uint32_t kSceneInputs[] = {
     gpu::BINDING_FRAME,        gpu::BINDING_SHAPES,         gpu::BINDING_PERTURBATIONS, gpu::BINDING_NODES,
     gpu::BINDING_OBJECTS,      gpu::BINDING_MATERIALS,      gpu::BINDING_MESH_NODES,    gpu::BINDING_MESH_TRIANGLES,
-    gpu::BINDING_MESH_SHADING, gpu::BINDING_MESH_MATERIALS, gpu::BINDING_MESH_TEXELS};
+    gpu::BINDING_MESH_SHADING, gpu::BINDING_MESH_MATERIALS, gpu::BINDING_MESH_TEXELS, gpu::BINDING_TRANSFER};
 static_assert(std::size(kSceneInputs) == std::size(SweepSize{}.bufferBytes));
 
 SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed);

@@ -256,6 +256,7 @@ ReferenceBuffers makeBuffers(vk::Context& context, vk::CommandStream& stream, vk
     input(gpu::BINDING_MESH_SHADING, r.packed.meshShading);
     input(gpu::BINDING_MESH_MATERIALS, r.packed.meshMaterials);
     input(gpu::BINDING_MESH_TEXELS, r.packed.meshTexels);
+    input(gpu::BINDING_TRANSFER, r.packed.transfer);
     input(gpu::BINDING_REF_PARAMS, std::vector<gpu::ReferenceParams>{r.params});
     // The sums start at zero (filled below), so they need no upload.
     auto sums = [&](std::uint32_t binding, VkDeviceSize bytes) {

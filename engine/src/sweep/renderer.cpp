@@ -233,6 +233,7 @@ struct Renderer::Impl {
         uploadArray(gpu::BINDING_MESH_SHADING, packed.meshShading);
         uploadArray(gpu::BINDING_MESH_MATERIALS, packed.meshMaterials);
         uploadArray(gpu::BINDING_MESH_TEXELS, packed.meshTexels);
+        uploadArray(gpu::BINDING_TRANSFER, packed.transfer);
     }
 
     // The GPU time between the two timestamps of `queries`, in nanoseconds.

@@ -60,6 +60,7 @@ SweepSize sweepSize(const gpu::FrameParams& frame, const PackedScene& packed) {
     s.bufferBytes[8] = arrayBytes(packed.meshShading);
     s.bufferBytes[9] = arrayBytes(packed.meshMaterials);
     s.bufferBytes[10] = arrayBytes(packed.meshTexels);
+    s.bufferBytes[11] = arrayBytes(packed.transfer);
     return s;
 }
 
@@ -170,15 +171,16 @@ void checkResources(const vk::Context& context, const SweepSize& s) {
         throw ResourceError("lights", fmt::format("{} lights need {} image layers, {} allows {}; use fewer lights",
                                                   s.lights, layers, device, limits.maxImageArrayLayers));
     // The meshes' buffers (kSceneInputs 6-10): a model too large for the device.
+    constexpr std::size_t kMeshInputsEnd = 11;
     std::uint64_t meshBytes = 0;
-    for (std::size_t i = 6; i < std::size(kSceneInputs); ++i) meshBytes += s.bufferBytes[i];
+    for (std::size_t i = 6; i < kMeshInputsEnd; ++i) meshBytes += s.bufferBytes[i];
     const std::uint64_t meshTriangles = s.bufferBytes[7] / sizeof(gpu::GpuTriangle);
     auto tooLargeMeshes = [&](const std::string& limit) {
         return ResourceError("meshes", fmt::format("the meshes' {} triangles need {} of buffers on the device, more than {} "
                                                    "{}; use models with fewer triangles",
                                                    meshTriangles, gib(meshBytes), device, limit));
     };
-    for (std::size_t i = 6; i < std::size(kSceneInputs); ++i)
+    for (std::size_t i = 6; i < kMeshInputsEnd; ++i)
         if (s.bufferBytes[i] > limits.maxStorageBufferRange)
             throw tooLargeMeshes(fmt::format("allows in one storage buffer ({} bytes for the {})", limits.maxStorageBufferRange,
                                              sweepBinding(kSceneInputs[i]).name));
