@@ -23,6 +23,7 @@ layout(std430, set = 0, binding = BINDING_PERTURBATIONS) readonly buffer Perturb
 layout(std430, set = 0, binding = BINDING_NODES) readonly buffer NodeBuffer { GpuNode nodes[]; };
 layout(std430, set = 0, binding = BINDING_OBJECTS) readonly buffer ObjectBuffer { GpuObject objects[]; };
 layout(std430, set = 0, binding = BINDING_MATERIALS) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
+layout(std430, set = 0, binding = BINDING_TRANSFER) readonly buffer TransferBuffer { GpuTransferEntry transferEntries[]; };
 
 // The same arrays as uniform buffers of fixed capacity (SCENE_UBO_*), for the sweep's shaders
 // (CAUSTICA_SCENE_UBO) where the scene fits them (SPEC_SCENE_IN_UBO): CPU drivers load uniform
@@ -74,6 +75,7 @@ layout(constant_id = SPEC_HAS_TRANSPARENT) const bool HAS_TRANSPARENT = true;
 layout(constant_id = SPEC_HAS_REFRACTION) const bool HAS_REFRACTION = true;
 layout(constant_id = SPEC_HAS_ABSORPTION) const bool HAS_ABSORPTION = true;
 layout(constant_id = SPEC_HAS_COATED) const bool HAS_COATED = true;
+layout(constant_id = SPEC_HAS_TRANSFER) const bool HAS_TRANSFER = true;
 
 #include "mesh.glsl"
 
@@ -168,15 +170,131 @@ float envInMedium(int o) {
 float radianceRatio(float n1, float n2) { return (n1 / n2) * (n1 / n2); }
 vec3 absorptionOf(int o) { return o < 0 || !HAS_ABSORPTION ? vec3(0.0) : materialAbsorption(materialOf(o)); }
 
+// ---------------------------------------------------------------------------------------------
+// Transfer functions (caustica_shared.h, GpuTransferEntry): a material's properties as
+// piecewise-linear functions of F' inside its object. Scenes without them compile all of this
+// out (HAS_TRANSFER).
+
+// The first entry of object o's transfer table + 1; 0 where o is homogeneous.
+uint transferOf(int o) {
+    if (!HAS_TRANSFER || o < 0 || uint(o) >= fieldObjectCount()) return 0u;
+    return materialTransfer(materialOf(o));
+}
+// The first point of key `key` (TRANSFER_*) in the table that starts at entry t, and their count.
+uvec2 transferPoints(uint t, uint key) {
+    GpuTransferEntry h = transferEntries[t];
+    vec4 counts = vec4(h.value, h.at);
+    uint first = t + 1u;
+    for (uint k = 0u; k < key; ++k) first += uint(counts[k]);
+    return uvec2(first, uint(counts[key]));
+}
+// The piecewise-linear function through points p (first, count; count >= 1) at F' = f, clamped
+// to its first and last values outside them, and its slope d/dF' (0 where it is clamped).
+vec3 transferValue(uvec2 p, float f, out vec3 slope) {
+    slope = vec3(0.0);
+    GpuTransferEntry a = transferEntries[p.x];
+    if (f <= a.at) return a.value;
+    for (uint i = 1u; i < min(p.y, TRANSFER_MAX_POINTS); ++i) {
+        GpuTransferEntry b = transferEntries[p.x + i];
+        if (f <= b.at) {
+            slope = (b.value - a.value) / (b.at - a.at);
+            return a.value + slope * (f - a.at);
+        }
+        a = b;
+    }
+    return a.value;
+}
+// Key `key` of object o at x, or `constant` where o has no points of that key.
+vec3 transferAt(int o, uint key, vec3 x, vec3 constant) {
+    uint t = transferOf(o);
+    if (t == 0u) return constant;
+    uvec2 p = transferPoints(t - 1u, key);
+    if (p.y == 0u) return constant;
+    vec3 slope;
+    return transferValue(p, objectEval(uint(o), x).w, slope);
+}
+// The largest value of key `key` of object o anywhere inside it, or `constant`.
+vec3 transferMax(int o, uint key, vec3 constant) {
+    uint t = transferOf(o);
+    if (t == 0u) return constant;
+    uvec2 p = transferPoints(t - 1u, key);
+    if (p.y == 0u) return constant;
+    vec3 m = vec3(0.0);
+    for (uint i = 0u; i < min(p.y, TRANSFER_MAX_POINTS); ++i) m = max(m, transferEntries[p.x + i].value);
+    return m;
+}
+
 // The medium of object o at point x inside it. Homogeneous media return their material's
 // constants; a material with a transfer function evaluates it at x (through F'(x)).
-vec3 absorptionAt(int o, vec3 x) { return absorptionOf(o); }
-vec3 scatteringAt(int o, vec3 x) { return o < 0 ? vec3(0.0) : materialScattering(materialOf(o)); }
-vec3 emissionAt(int o, vec3 x) { return o < 0 ? vec3(0.0) : materialEmission(materialOf(o)); }
+vec3 absorptionAt(int o, vec3 x) {
+    if (!HAS_ABSORPTION) return vec3(0.0);
+    return transferAt(o, TRANSFER_ABSORPTION, x, absorptionOf(o));
+}
+vec3 scatteringAt(int o, vec3 x) {
+    return transferAt(o, TRANSFER_SCATTERING, x, o < 0 ? vec3(0.0) : materialScattering(materialOf(o)));
+}
+vec3 emissionAt(int o, vec3 x) {
+    return transferAt(o, TRANSFER_EMISSION, x, o < 0 ? vec3(0.0) : materialEmission(materialOf(o)));
+}
 float phaseOf(int o) { return o < 0 ? 0.0 : materialPhase(materialOf(o)); }
 // An upper bound of o's extinction (absorption + scattering) anywhere inside it, per channel: the
 // majorant of delta tracking.
-vec3 extinctionBound(int o) { return absorptionOf(o) + scatteringAt(o, vec3(0.0)); }
+vec3 extinctionBound(int o) {
+    vec3 absorption = HAS_ABSORPTION ? transferMax(o, TRANSFER_ABSORPTION, absorptionOf(o)) : vec3(0.0);
+    return absorption + transferMax(o, TRANSFER_SCATTERING, o < 0 ? vec3(0.0) : materialScattering(materialOf(o)));
+}
+
+// The length the transfer functions' steps take at most (TRANSFER_MAX_STEP of the bounds' diagonal).
+float transferStep() { return TRANSFER_MAX_STEP * length(frame.boundsMax.xyz - frame.boundsMin.xyz); }
+
+// The optical depth (absorption integrated, per channel) of medium o along the straight segment
+// a -> b: the constant times the length where o's absorption is homogeneous, else the midpoint
+// rule over steps of at most transferStep() (and at most TRANSFER_MAX_SAMPLES of them).
+vec3 opticalDepth(int o, vec3 a, vec3 b) {
+    float len = length(b - a);
+    uint t = transferOf(o);
+    if (t == 0u || !HAS_ABSORPTION || transferPoints(t - 1u, TRANSFER_ABSORPTION).y == 0u) return absorptionOf(o) * len;
+    int steps = clamp(int(ceil(len / transferStep())), 2, int(TRANSFER_MAX_SAMPLES));
+    vec3 tau = vec3(0.0);
+    for (int k = 0; k < steps; ++k) tau += absorptionAt(o, mix(a, b, (float(k) + 0.5) / float(steps)));
+    return tau * (len / float(steps));
+}
+
+// Whether object o's index varies inside it (a transfer function of ior): rays inside it march
+// (gradedStep) instead of going straight.
+bool isGraded(int o) {
+    uint t = transferOf(o);
+    return HAS_REFRACTION && t != 0u && transferPoints(t - 1u, TRANSFER_IOR).y > 0u;
+}
+// The index of object o at x inside it and its gradient n'(F') grad F', as vec4(grad n, n).
+vec4 iorAt(int o, vec3 x) {
+    uint t = transferOf(o);
+    uvec2 p = t == 0u ? uvec2(0u) : transferPoints(t - 1u, TRANSFER_IOR);
+    if (p.y == 0u) return vec4(0.0, 0.0, 0.0, iorOf(o));
+    vec4 f = objectEval(uint(o), x);
+    vec3 slope;
+    float n = max(transferValue(p, f.w, slope).x, 1e-3);
+    return vec4(slope.x * f.xyz, n);
+}
+
+// One step of a ray at x with direction d through the graded index of object o: the ray equation
+// d/ds (n dx/ds) = grad n, integrated for the optical direction v = n d by the midpoint rule,
+// v(s + h) = v(s) + h grad n(x + d h / 2). The step is at most hMax and transferStep() long, and
+// turns the ray by at most TRANSFER_MAX_TURN radians (h |grad n across d| / n). Returns h; the
+// ray moves along `chord` (the direction at the step's middle: the caller looks for crossings on
+// the straight piece x -> x + chord h), and d ends as the direction there.
+float gradedStep(int o, vec3 x, inout vec3 d, float hMax, out vec3 chord) {
+    vec4 n0 = iorAt(o, x);
+    float across = length(n0.xyz - dot(n0.xyz, d) * d);
+    float h = min(hMax, transferStep());
+    if (across > 0.0) h = min(h, TRANSFER_MAX_TURN * n0.w / across);
+    h = max(h, 1e-3 * transferStep());
+    vec4 nm = iorAt(o, x + 0.5 * h * d);
+    vec3 v = n0.w * d;
+    chord = normalize(v + 0.5 * h * nm.xyz);
+    d = normalize(v + h * nm.xyz);
+    return h;
+}
 
 // The object whose surface separates `from` and `to`: entering a later object, or leaving `from`.
 int interfaceObject(int from, int to) { return to > from ? to : from; }
@@ -201,6 +319,14 @@ vec4 indexField(vec3 p, float width) {
         if (nO <= 0.0) continue;  // opaque: light does not pass, nothing to bend
         if (!inBox(p, objectBoxMin(o).xyz - width, objectBoxMax(o).xyz + width)) continue;
         vec4 f = objectEval(o, p);
+        // A graded index inside (a transfer function of ior): n(F') and its gradient, blended in
+        // as the constant index is (n = n_prev + (n(F') - n_prev) S).
+        vec3 gradO = vec3(0.0);
+        if (isGraded(int(o))) {
+            vec4 g = iorAt(int(o), p);
+            nO = g.w;
+            gradO = g.xyz;
+        }
         float gl = length(f.xyz);
         if (gl < 1e-20) continue;
         float s = f.w / (gl * width);
@@ -211,7 +337,7 @@ vec4 indexField(vec3 p, float width) {
             dt = 0.75 * (1.0 - s * s);
         }
         vec3 gradT = dt / width * (f.xyz / gl);
-        field.xyz = (1.0 - t) * field.xyz + (nO - field.w) * gradT;
+        field.xyz = (1.0 - t) * field.xyz + t * gradO + (nO - field.w) * gradT;
         field.w = mix(field.w, nO, t);
     }
     return field;

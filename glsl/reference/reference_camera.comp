@@ -90,7 +90,17 @@ void main() {
         }
         if (!shadow && !alive) break;
 
-        Event e = traceEvent(shadow ? neeOrigin : x, shadow ? toLight : d, shadow ? -1 : medium, INF,
+        // Inside a graded index the ray marches (gradedStep): each step's straight piece is traced
+        // alone, and the ray bends between them.
+        bool graded = !shadow && !entering && HAS_TRANSFER && isGraded(medium);
+        vec3 dEnd = d;
+        float reach = INF;
+        if (graded) {
+            vec3 chord;
+            reach = gradedStep(medium, x, dEnd, INF, chord);
+            d = chord;
+        }
+        Event e = traceEvent(shadow ? neeOrigin : x, shadow ? toLight : d, shadow ? -1 : medium, reach,
                              !shadow && entering);
         if (shadow) {
             if (!e.hit) radiance += carried;  // a shadow ray that meets any object is blocked
@@ -98,11 +108,17 @@ void main() {
             continue;
         }
         entering = false;
+        if (graded && !e.hit) {  // the step stays in the medium
+            beta *= exp(-absorptionAt(medium, x + d * (0.5 * reach)) * reach);
+            x += d * reach;
+            d = dEnd;
+            continue;
+        }
         if (!e.hit) {
             radiance += beta * env;
             break;
         }
-        beta *= exp(-absorptionOf(medium) * e.t);
+        beta *= exp(-opticalDepth(medium, x, x + d * e.t));
         vec3 n = e.normal;
         vec3 v = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;

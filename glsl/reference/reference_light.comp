@@ -145,16 +145,32 @@ void main() {
     uint connectBase = 0u;
 
     for (int step = 0; step < 4096 && (alive || connect); ++step) {
+        // Inside a graded index the ray marches (gradedStep): each step's straight piece is traced
+        // alone, and the ray bends between them.
+        bool graded = !connect && !entering && HAS_TRANSFER && isGraded(medium);
+        vec3 dEnd = d;
+        float reach = INF;
+        if (graded) {
+            vec3 chord;
+            reach = gradedStep(medium, x, dEnd, INF, chord);
+            d = chord;
+        }
         Event e = traceEvent(connect ? connectOrigin : x, connect ? connectDir : d, connect ? medium : medium,
-                             connect ? connectDistance : INF, !connect && entering);
+                             connect ? connectDistance : reach, !connect && entering);
         if (connect) {
             if (!e.hit) splat(connectBase, connectValue, rand());
             connect = false;
             continue;
         }
         entering = false;
+        if (graded && !e.hit) {  // the step stays in the medium
+            beta *= exp(-absorptionAt(medium, x + d * (0.5 * reach)) * reach);
+            x += d * reach;
+            d = dEnd;
+            continue;
+        }
         if (!e.hit) break;
-        beta *= exp(-absorptionOf(medium) * e.t);
+        beta *= exp(-opticalDepth(medium, x, x + d * e.t));
         vec3 n = e.normal;
         vec3 toLight = -d;
         vec3 before = x + d * e.tBefore, after = x + d * e.tAfter;

@@ -47,14 +47,20 @@ Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         for (int k = 0; k < steps; ++k) {
             vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
             kick += indexField(x, width).xyz * h;
-            tau += absorptionOf(classify(x)) * h;
+            tau += absorptionAt(classify(x), x) * h;
         }
         d = bend(d, n0.w, kick, n2.w);
     }
     int oa = classify(a), ob = classify(b);
     if (!bends && HAS_ABSORPTION) {  // without absorption tau stays 0
         vec3 sa = absorptionOf(oa), sb = absorptionOf(ob);
-        if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
+        if (transferOf(oa) != 0u || transferOf(ob) != 0u) {  // varying with F': by steps
+            const int steps = 8;
+            for (int k = 0; k < steps; ++k) {
+                vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
+                tau += absorptionAt(classify(x), x) * (len / float(steps));
+            }
+        } else if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
             tau = sa * len;
         } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
             float lo = 0.0, hi = 1.0;
@@ -79,6 +85,33 @@ Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         }
     }
     return Propagation(transmittance, reflected);
+}
+
+// A ray (view or light) inside graded medium `medium` (isGraded) marched to the plane at depth zj by
+// gradedStep, absorbing on the way. Stops at the first step whose straight piece leaves the
+// medium: then x is that step's start, d its chord and a, b the probes either side of the
+// crossing, and it returns the owner past it; `medium` where the ray reached the plane (or can no
+// longer reach it: then dot(d, forward) <= 1e-4).
+int marchGraded(inout vec3 x, inout vec3 d, int medium, float zj, inout vec3 transmittance, out vec3 a, out vec3 b) {
+    vec3 fwd = frame.forward.xyz;
+    float eps = 1e-6 * length(frame.boundsMax.xyz - frame.boundsMin.xyz);
+    for (int k = 0; k < 4096; ++k) {
+        float df = dot(d, fwd);
+        if (df <= 1e-4) return medium;
+        float t = (zj - depthOf(x)) / df;
+        if (t <= eps) return medium;
+        vec3 dEnd = d, chord;
+        float h = gradedStep(medium, x, dEnd, t, chord);
+        int objectY = probeOwner(x, chord, h, medium, 1, false, a, b);
+        if (objectY != medium) {
+            d = chord;
+            return objectY;
+        }
+        transmittance *= exp(-absorptionAt(medium, x + chord * (0.5 * h)) * h);
+        x += chord * h;
+        d = dEnd;
+    }
+    return medium;
 }
 
 const int kLightCrossings = 4;  // surfaces one light ray may cross between two planes
@@ -115,15 +148,23 @@ LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         float t = (zj - depthOf(x)) / df;
         if (t <= 0.0) return r;
         vec3 a, b;
-        int objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
-        if (objectB == medium || crossing == kLightCrossings) {
-            r.transmittance *= exp(-absorptionOf(medium) * t);
-            x += d * t;
-            return r;
+        int objectB;
+        if (HAS_TRANSFER && crossing < kLightCrossings && isGraded(medium)) {
+            // Inside a graded index the ray bends: it marches to the plane or its next surface.
+            objectB = marchGraded(x, d, medium, zj, r.transmittance, a, b);
+            if (objectB == medium) return r;  // on the plane, or turned back (the caller books it)
+            t = max((zj - depthOf(x)) / max(dot(d, fwd), 1e-3), 0.0);
+        } else {
+            objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
+            if (objectB == medium || crossing == kLightCrossings) {
+                r.transmittance *= exp(-opticalDepth(medium, x, x + d * t));
+                x += d * t;
+                return r;
+            }
         }
         objectB = bisectOwner(a, b, medium, objectB, bisections);
         vec3 hit = 0.5 * (a + b);
-        r.transmittance *= exp(-absorptionOf(medium) * length(hit - x));
+        r.transmittance *= exp(-opticalDepth(medium, x, hit));
         if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
             r.receiverHit = vec4(hit, float(objectB));
             r.receiverTransmittance = r.transmittance;

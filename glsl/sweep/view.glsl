@@ -8,6 +8,7 @@
 
 const int kMaxCrossings = 4;  // surfaces one ray may cross between two planes
 
+
 // The fraction of light l that reaches p straight, outside the sweep: 0 behind an opaque object,
 // Beer-Lambert through media (their refraction is not followed).
 vec3 straightLight(vec3 p, uint l, float h) {
@@ -22,7 +23,7 @@ vec3 straightLight(vec3 p, uint l, float h) {
         if (!inBounds(q)) return tr;
         int o = classify(q);
         if (isOpaque(o)) return vec3(0.0);
-        tr *= exp(-absorptionOf(o) * h);
+        tr *= exp(-absorptionAt(o, q - toLight * (0.5 * h)) * h);
     }
     return tr;
 }
@@ -71,7 +72,7 @@ ViewCrossing locateCrossing(vec3 x, vec3 d, int medium, int objectY, int bisecti
     ViewCrossing c;
     c.objectB = bisectOwner(a, b, medium, objectY, bisections);
     c.hit = 0.5 * (a + b);
-    c.absorbed = exp(-absorptionOf(medium) * length(c.hit - x));
+    c.absorbed = exp(-opticalDepth(medium, x, c.hit));
     c.surface = interfaceObject(medium, c.objectB);
     c.nOut = outwardNormal(c.surface, c.hit);
     c.n = dot(c.nOut, d) < 0.0 ? c.nOut : -c.nOut;  // facing the ray
@@ -122,7 +123,7 @@ vec3 finishOffSweep(vec3 x, vec3 d, int medium, vec3 env, int bisections) {
             objectY = classify(y);
         }
         if (objectY == medium) {
-            beta *= exp(-absorptionOf(medium) * h);
+            beta *= exp(-absorptionAt(medium, x + d * (0.5 * h)) * h);
             x = y;
             continue;
         }

@@ -39,7 +39,7 @@ void main() {
         vec3 a, b;
         int objectY = probeOwner(x, d, t, medium, kViewProbes, solvedCrossings(), a, b);
         if (objectY == medium || crossing == kMaxCrossings) {
-            throughput *= exp(-absorptionOf(medium) * t);
+            throughput *= exp(-opticalDepth(medium, x, x + d * t));
             x += d * t;
             break;
         }

@@ -56,7 +56,7 @@ void main() {
             }
             // Crossings solved for: the next one is found on the whole rest of the ray at once,
             // and its plane is the one it lies in front of.
-            if (solvedCrossings()) {
+            if (solvedCrossings() && !(HAS_TRANSFER && isGraded(medium))) {
                 float tEnd = (planeDepth(lastPlane) - depthOf(x)) / df;
                 if (tEnd <= 0.0) {
                     j = lastPlane + 1u;
@@ -64,7 +64,7 @@ void main() {
                 }
                 objectY = sceneHasMeshes() ? probeOwner(x, d, tEnd, medium, 0, true, a, b) : solvedOwner(x, d, tEnd, medium, a, b);
                 if (objectY == medium) {
-                    throughput *= exp(-absorptionOf(medium) * tEnd);
+                    throughput *= exp(-opticalDepth(medium, x, x + d * tEnd));
                     x += d * tEnd;
                     j = lastPlane + 1u;
                     break;
@@ -93,13 +93,23 @@ void main() {
                 }
             }
             float t = (planeDepth(j) - depthOf(x)) / df;
+            // Inside a graded index the ray bends: it marches to the plane (or its next surface).
+            if (HAS_TRANSFER && t > 0.0 && crossed < kMaxCrossings && isGraded(medium)) {
+                objectY = marchGraded(x, d, medium, planeDepth(j), throughput, a, b);
+                if (objectY != medium) {
+                    found = true;
+                    break;
+                }
+                if (dot(d, fwd) <= 1e-4) continue;  // turned: it leaves the sweep (above)
+                t = 0.0;
+            }
             if (t > 0.0) {
                 objectY = crossed == kMaxCrossings ? medium : probeOwner(x, d, t, medium, kViewProbes, false, a, b);
                 if (objectY != medium) {
                     found = true;
                     break;
                 }
-                throughput *= exp(-absorptionOf(medium) * t);
+                throughput *= exp(-opticalDepth(medium, x, x + d * t));
                 x += d * t;
             }
             ++j;
