@@ -159,7 +159,7 @@ const RegisterCommand registerRender(30, [](CLI::App& app) -> std::function<int(
     sub->add_option("--set", options->sets,
                     "Override any scene value, PATH=VALUE: a render key (width, slices, ...), render.KEY, camera.fov, "
                     "camera.eye=0,2,3, light.N.KEY, environment.radiance, bounds.min, material.NAME.KEY, "
-                    "object.NAME.KEY, object.NAME.shape.N.KEY (docs/scene-language.md, \"Overrides\")")
+                    "material.NAME.transfer.N.KEY, object.NAME.KEY, object.NAME.shape.N.KEY (docs/scene-language.md, \"Overrides\")")
         ->take_all();
     sub->add_option("--device", options->device, "Vulkan device: index or part of its name (see `caustica devices`)");
     sub->add_flag("--validate", options->validate,

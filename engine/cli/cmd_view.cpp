@@ -226,6 +226,30 @@ void lightSection(const Scene& scene, std::vector<Edit>& edits) {
     }
 }
 
+// The points of a transfer function, per key: each point's place `at` (kept between its
+// neighbours', so that they stay in increasing order) and its value.
+bool transferEditor(TransferFunction& t) {
+    if (!t.given() || !ImGui::TreeNodeEx("transfer", ImGuiTreeNodeFlags_DefaultOpen, "transfer (of F')")) return false;
+    bool changed = false;
+    for (int k = 0; k < kTransferKeys; ++k) {
+        auto& points = t.keys[std::size_t(k)];
+        const char* key = transferKeyName(TransferKey(k));
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            ImGui::PushID(k * 1000 + int(i));
+            const double lo = i > 0 ? points[i - 1].at + 1e-4 : -1e3;
+            const double hi = i + 1 < points.size() ? points[i + 1].at - 1e-4 : 1e3;
+            ImGui::SetNextItemWidth(ImGui::GetFontSize() * 5.0f);
+            changed |= dragDouble(fmt::format("{} at##at", key).c_str(), points[i].at, 0.002, lo, hi);
+            ImGui::SameLine();
+            if (TransferKey(k) == TransferKey::Ior) changed |= dragDouble("##value", points[i].value.x, 0.002, 1.0, 3.0);
+            else changed |= dragDouble3("##value", points[i].value, 0.01, 0.0, 100.0, "%.2f");
+            ImGui::PopID();
+        }
+    }
+    ImGui::TreePop();
+    return changed;
+}
+
 void materialSection(const Scene& scene, std::vector<Edit>& edits) {
     if (!ImGui::CollapsingHeader("Materials", ImGuiTreeNodeFlags_DefaultOpen)) return;
     for (std::size_t i = 0; i < scene.materials.size(); ++i) {
@@ -237,6 +261,7 @@ void materialSection(const Scene& scene, std::vector<Edit>& edits) {
             if (m.transparent) {
                 changed |= dragDouble("ior", m.ior, 0.002, 1.0, 3.0);
                 changed |= dragDouble3("absorption", m.absorption, 0.01, 0.0, 100.0, "%.2f");
+                changed |= transferEditor(m.transfer);
             } else {
                 changed |= color3("albedo", m.albedo);
                 if (m.coat > 1.0) {  // the coat's highlight replaces Schlick's lobe

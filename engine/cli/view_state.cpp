@@ -46,7 +46,21 @@ void checkMaterial(const Material& m) {
     require(m.coat == 0.0 || (std::isfinite(m.coat) && m.coat > 1.0 && m.coat <= 3.0), "coat must be in (1, 3] or 0");
     require(!m.subsurface || m.coat != 0.0, "subsurface needs a coat");
     require(!m.transparent || (m.coat == 0.0 && !m.subsurface), "a transparent material has no coat");
+    require(m.transparent || !m.transfer.given(), "an opaque material has no transfer function");
+    for (int k = 0; k < kTransferKeys; ++k) {
+        const auto& points = m.transfer.keys[std::size_t(k)];
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            require(std::isfinite(points[i].at) && (i == 0 || points[i].at > points[i - 1].at),
+                    "transfer points must be in increasing 'at'");
+            if (TransferKey(k) == TransferKey::Ior)
+                require(std::isfinite(points[i].value.x) && points[i].value.x > 0.0, "transfer ior must be > 0");
+            else
+                require(finite(points[i].value) && glm::all(glm::greaterThanEqual(points[i].value, glm::dvec3(0.0))),
+                        "transfer values must be >= 0");
+        }
+    }
 }
+
 
 Shape* findShapeIn(Node& node, int& remaining) {
     if (node.op == NodeOp::Shape) return remaining-- == 0 ? &node.shape : nullptr;
@@ -126,6 +140,50 @@ void collectShapes(SyntaxItem& item, std::vector<SyntaxItem*>& out) {
         if (isShape(c.keyword) || isTree(c.keyword)) collectShapes(c, out);
 }
 
+bool sameTransfer(const TransferFunction& a, const TransferFunction& b) {
+    for (int k = 0; k < kTransferKeys; ++k) {
+        const auto &pa = a.keys[std::size_t(k)], &pb = b.keys[std::size_t(k)];
+        if (pa.size() != pb.size()) return false;
+        for (std::size_t i = 0; i < pa.size(); ++i)
+            if (pa[i].at != pb[i].at || pa[i].value != pb[i].value) return false;
+    }
+    return true;
+}
+
+// The `transfer { ... }` block of `t`: one `at` per distinct place, each with the keys it names.
+void setTransfer(SyntaxItem& material, const TransferFunction& t) {
+    std::vector<double> places;
+    for (auto& points : t.keys)
+        for (auto& p : points) places.push_back(p.at);
+    std::sort(places.begin(), places.end());
+    places.erase(std::unique(places.begin(), places.end()), places.end());
+    SyntaxItem block;
+    block.keyword = "transfer";
+    block.hasBlock = true;
+    for (double at : places) {
+        SyntaxItem point;
+        point.keyword = "at";
+        point.args = {numberValue(at)};
+        block.children.push_back(point);
+        for (int k = 0; k < kTransferKeys; ++k)
+            for (auto& p : t.keys[std::size_t(k)]) {
+                if (p.at != at) continue;
+                SyntaxItem value;
+                value.keyword = transferKeyName(TransferKey(k));
+                value.args = {numberValue(p.value.x)};
+                if (TransferKey(k) != TransferKey::Ior)
+                    value.args = {numberValue(p.value.x), numberValue(p.value.y), numberValue(p.value.z)};
+                block.children.push_back(value);
+            }
+    }
+    for (SyntaxItem& c : material.children)
+        if (c.keyword == "transfer") {
+            c.children = std::move(block.children);
+            return;
+        }
+    material.children.push_back(std::move(block));
+}
+
 // Writes what differs between `edited` and `file` (the scene `tree` gives) into `tree`.
 void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
     const RenderSettings &r = edited.render, &f = file.render;
@@ -158,6 +216,7 @@ void writeEdits(SyntaxTree& tree, const Scene& file, const Scene& edited) {
         if (m.transparent) {
             if (m.ior != fm.ior) setNumber(item, "ior", m.ior);
             if (m.absorption != fm.absorption) setVector(item, "absorption", m.absorption);
+            if (!sameTransfer(m.transfer, fm.transfer)) setTransfer(item, m.transfer);
         } else {
             if (m.albedo != fm.albedo) setVector(item, "albedo", m.albedo);
             if (m.schlick != fm.schlick) setNumber(item, "schlick", m.schlick);
