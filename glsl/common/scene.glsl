@@ -247,17 +247,52 @@ vec3 extinctionBound(int o) {
 // The length the transfer functions' steps take at most (TRANSFER_MAX_STEP of the bounds' diagonal).
 float transferStep() { return TRANSFER_MAX_STEP * length(frame.boundsMax.xyz - frame.boundsMin.xyz); }
 
+// The integral over F' of the piecewise-linear function through points p (count >= 1) from its
+// first point's `at` to f, clamped values included (negative below the first point).
+vec3 transferIntegral(uvec2 p, float f) {
+    GpuTransferEntry a = transferEntries[p.x];
+    if (f <= a.at) return a.value * (f - a.at);
+    vec3 sum = vec3(0.0);
+    for (uint i = 1u; i < min(p.y, TRANSFER_MAX_POINTS); ++i) {
+        GpuTransferEntry b = transferEntries[p.x + i];
+        if (f <= b.at) {
+            float u = (f - a.at) / (b.at - a.at);
+            return sum + (f - a.at) * (a.value + 0.5 * u * (b.value - a.value));
+        }
+        sum += 0.5 * (a.value + b.value) * (b.at - a.at);
+        a = b;
+    }
+    return sum + a.value * (f - a.at);
+}
+
 // The optical depth (absorption integrated, per channel) of medium o along the straight segment
-// a -> b: the constant times the length where o's absorption is homogeneous, else the midpoint
-// rule over steps of at most transferStep() (and at most TRANSFER_MAX_SAMPLES of them).
+// a -> b: the constant times the length where o's absorption is homogeneous. Where it is a
+// transfer function of F', the segment is cut into steps of at most transferStep() (between 2
+// and TRANSFER_MAX_SAMPLES of them) over each of which F' is taken as linear between its values
+// at the step's ends: the step's depth is then exact, h (S(F1) - S(F0)) / (F1 - F0) with S the
+// integral of the function over F' (transferIntegral), so that a jump of the absorption (a stiff
+// transfer function) is integrated to where F' crosses it, not to the nearest sample.
 vec3 opticalDepth(int o, vec3 a, vec3 b) {
     float len = length(b - a);
     uint t = transferOf(o);
-    if (t == 0u || !HAS_ABSORPTION || transferPoints(t - 1u, TRANSFER_ABSORPTION).y == 0u) return absorptionOf(o) * len;
+    uvec2 p = t == 0u || !HAS_ABSORPTION ? uvec2(0u) : transferPoints(t - 1u, TRANSFER_ABSORPTION);
+    if (p.y == 0u) return absorptionOf(o) * len;
     int steps = clamp(int(ceil(len / transferStep())), 2, int(TRANSFER_MAX_SAMPLES));
-    vec3 tau = vec3(0.0);
-    for (int k = 0; k < steps; ++k) tau += absorptionAt(o, mix(a, b, (float(k) + 0.5) / float(steps)));
-    return tau * (len / float(steps));
+    float h = len / float(steps);
+    vec3 tau = vec3(0.0), slope;
+    float f0 = objectEval(uint(o), a).w;
+    vec3 s0 = transferIntegral(p, f0);
+    for (int k = 1; k <= steps; ++k) {
+        float f1 = objectEval(uint(o), mix(a, b, float(k) / float(steps))).w;
+        vec3 s1 = transferIntegral(p, f1);
+        float df = f1 - f0;
+        // Where F' hardly changes over the step the difference quotient loses its digits: the
+        // function's value at the middle instead.
+        tau += abs(df) > 1e-4 * max(abs(f0), 1.0) ? (s1 - s0) * (h / df) : transferValue(p, 0.5 * (f0 + f1), slope) * h;
+        f0 = f1;
+        s0 = s1;
+    }
+    return tau;
 }
 
 // Whether object o's index varies inside it (a transfer function of ior): rays inside it march
