@@ -279,16 +279,17 @@ vec3 opticalDepth(int o, vec3 a, vec3 b) {
     if (p.y == 0u) return absorptionOf(o) * len;
     int steps = clamp(int(ceil(len / transferStep())), 2, int(TRANSFER_MAX_SAMPLES));
     float h = len / float(steps);
-    vec3 tau = vec3(0.0), slope;
-    float f0 = objectEval(uint(o), a).w;
-    vec3 s0 = transferIntegral(p, f0);
-    for (int k = 1; k <= steps; ++k) {
+    vec3 tau = vec3(0.0), slope, s0 = vec3(0.0);
+    float f0 = 0.0;
+    // (One field evaluation in the loop: CPU drivers inline every call, and compile each copy.)
+    for (int k = 0; k <= steps; ++k) {
         float f1 = objectEval(uint(o), mix(a, b, float(k) / float(steps))).w;
         vec3 s1 = transferIntegral(p, f1);
         float df = f1 - f0;
         // Where F' hardly changes over the step the difference quotient loses its digits: the
         // function's value at the middle instead.
-        tau += abs(df) > 1e-4 * max(abs(f0), 1.0) ? (s1 - s0) * (h / df) : transferValue(p, 0.5 * (f0 + f1), slope) * h;
+        if (k > 0)
+            tau += abs(df) > 1e-4 * max(abs(f0), 1.0) ? (s1 - s0) * (h / df) : transferValue(p, 0.5 * (f0 + f1), slope) * h;
         f0 = f1;
         s0 = s1;
     }
@@ -319,12 +320,22 @@ vec4 iorAt(int o, vec3 x) {
 // ray moves along `chord` (the direction at the step's middle: the caller looks for crossings on
 // the straight piece x -> x + chord h), and d ends as the direction there.
 float gradedStep(int o, vec3 x, inout vec3 d, float hMax, out vec3 chord) {
-    vec4 n0 = iorAt(o, x);
-    float across = length(n0.xyz - dot(n0.xyz, d) * d);
-    float h = min(hMax, transferStep());
-    if (across > 0.0) h = min(h, TRANSFER_MAX_TURN * n0.w / across);
-    h = max(h, 1e-3 * transferStep());
-    vec4 nm = iorAt(o, x + 0.5 * h * d);
+    vec4 n0 = vec4(0.0), nm = vec4(0.0);
+    float h = 0.0;
+    // Two evaluations of the index, at x and at the step's middle, from one call (CPU drivers
+    // inline every call).
+    for (int k = 0; k < 2; ++k) {
+        vec4 n = iorAt(o, x + 0.5 * h * d);
+        if (k == 1) {
+            nm = n;
+            break;
+        }
+        n0 = n;
+        float across = length(n0.xyz - dot(n0.xyz, d) * d);
+        h = min(hMax, transferStep());
+        if (across > 0.0) h = min(h, TRANSFER_MAX_TURN * n0.w / across);
+        h = max(h, 1e-3 * transferStep());
+    }
     vec3 v = n0.w * d;
     chord = normalize(v + 0.5 * h * nm.xyz);
     d = normalize(v + h * nm.xyz);

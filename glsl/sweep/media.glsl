@@ -40,27 +40,23 @@ Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     bool bends = HAS_REFRACTION && (n0.w != n1.w || n1.w != n2.w ||
                  dot(n0.xyz, n0.xyz) + dot(n1.xyz, n1.xyz) + dot(n2.xyz, n2.xyz) > 0.0);
     vec3 tau = vec3(0.0);
-    if (bends) {
+    int oa = classify(a), ob = classify(b);
+    // Absorption that varies with F' is sampled along the segment as the bending is.
+    bool varies = transferOf(oa) != 0u || transferOf(ob) != 0u;
+    if (bends || varies) {
         const int steps = 8;
         float h = len / float(steps);
         vec3 kick = vec3(0.0);  // integral of grad n along the segment
         for (int k = 0; k < steps; ++k) {
             vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
-            kick += indexField(x, width).xyz * h;
+            if (bends) kick += indexField(x, width).xyz * h;
             tau += absorptionAt(classify(x), x) * h;
         }
-        d = bend(d, n0.w, kick, n2.w);
+        if (bends) d = bend(d, n0.w, kick, n2.w);
     }
-    int oa = classify(a), ob = classify(b);
-    if (!bends && HAS_ABSORPTION) {  // without absorption tau stays 0
+    if (!bends && !varies && HAS_ABSORPTION) {  // without absorption tau stays 0
         vec3 sa = absorptionOf(oa), sb = absorptionOf(ob);
-        if (transferOf(oa) != 0u || transferOf(ob) != 0u) {  // varying with F': by steps
-            const int steps = 8;
-            for (int k = 0; k < steps; ++k) {
-                vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
-                tau += absorptionAt(classify(x), x) * (len / float(steps));
-            }
-        } else if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
+        if (oa == ob || sa == sb) {  // one absorption all along (into a receiver, say): nothing to locate
             tau = sa * len;
         } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
             float lo = 0.0, hi = 1.0;
