@@ -4,13 +4,14 @@ file(GLOB CAUSTICA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/te
 add_executable(caustica_tests ${CAUSTICA_TEST_SOURCES})
 
 # The shaders only the tests run (tests/shaders/*.comp), compiled as the engine's are, into
-# <caustica/test_shaders/NAME.h>; they may include the engine's shared ones (glsl/common/).
+# <caustica/test_shaders/NAME.h>; they may include the engine's shared ones (glsl/common/) and
+# the reference's layout (glsl/reference/reference_shared.h).
 set(CAUSTICA_TEST_SHADER_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 file(GLOB CAUSTICA_TEST_SHADER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.comp)
 caustica_compile_shaders(caustica_test_shaders
   OUTPUT_DIR ${CAUSTICA_TEST_SHADER_DIR}/caustica/test_shaders
   SOURCES ${CAUSTICA_TEST_SHADER_SOURCES}
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl/common)
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl/common ${PROJECT_SOURCE_DIR}/glsl/reference)
 add_dependencies(caustica_tests caustica_test_shaders)
 target_include_directories(caustica_tests PRIVATE ${CAUSTICA_TEST_SHADER_DIR})
 find_package(nlohmann_json REQUIRED)

@@ -141,6 +141,25 @@ TEST_F(Specialization, CoatedReceiversSpecializedEqualGeneral) {
     EXPECT_GT(differs, 0.01);
 }
 
+// Transfer functions and the graded march are compiled out of scenes without them
+// (SPEC_HAS_TRANSFER); in a scene with them the specialized shaders give the general image, and
+// the transfer function does show: the same scene without its block differs.
+TEST_F(Specialization, TransferScenesSpecializedEqualGeneral) {
+    for (const char* name : {"inner-structure", "grin-rod"}) {
+        const Scene scene = sample(name, 64, 48, 24);
+        ASSERT_TRUE(deriveFeatures(scene).hasTransfer) << name;
+        const ImageRGBA a = render(scene, general()).image, b = render(scene, RenderOptions{}).image;
+        expectSame(a, b, name);
+        Scene plain = scene;
+        for (Material& m : plain.materials) m.transfer = {};
+        EXPECT_FALSE(deriveFeatures(plain).hasTransfer);
+        const ImageRGBA c = render(plain, RenderOptions{}).image;
+        double differs = 0.0;
+        for (std::size_t i = 0; i < a.pixels.size(); ++i) differs = std::max(differs, double(std::abs(a.pixels[i] - c.pixels[i])));
+        EXPECT_GT(differs, 0.01) << name;
+    }
+}
+
 // The general sweep with one optimisation switched on, for each sample and each optimisation.
 namespace {
 
