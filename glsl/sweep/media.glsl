@@ -145,6 +145,7 @@ LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         if (t <= 0.0) return r;
         vec3 a, b;
         int objectB;
+        bool reaches = false;  // the plane, in this medium
         if (HAS_TRANSFER && crossing < kLightCrossings && isGraded(medium)) {
             // Inside a graded index the ray bends: it marches to the plane or its next surface.
             objectB = marchGraded(x, d, medium, zj, r.transmittance, a, b);
@@ -152,15 +153,19 @@ LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
             t = max((zj - depthOf(x)) / max(dot(d, fwd), 1e-3), 0.0);
         } else {
             objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
-            if (objectB == medium || crossing == kLightCrossings) {
-                r.transmittance *= exp(-opticalDepth(medium, x, x + d * t));
-                x += d * t;
-                return r;
-            }
+            reaches = objectB == medium || crossing == kLightCrossings;
         }
-        objectB = bisectOwner(a, b, medium, objectB, bisections);
-        vec3 hit = 0.5 * (a + b);
+        vec3 hit = x + d * t;
+        if (!reaches) {
+            objectB = bisectOwner(a, b, medium, objectB, bisections);
+            hit = 0.5 * (a + b);
+        }
+        // (One absorption for both ends: CPU drivers inline every call, and compile each copy.)
         r.transmittance *= exp(-opticalDepth(medium, x, hit));
+        if (reaches) {
+            x = hit;
+            return r;
+        }
         if (isOpaque(objectB)) {  // into a receiver: on to the plane, where the resolve absorbs it
             r.receiverHit = vec4(hit, float(objectB));
             r.receiverTransmittance = r.transmittance;
