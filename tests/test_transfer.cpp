@@ -497,3 +497,42 @@ TEST_F(TransferRender, ReferenceAgreesWithTheIntegral) {
                     sumRef.x / sumWant.x, sumRef.y / sumWant.y, sumRef.z / sumWant.z);
     }
 }
+
+// The GRIN rod of samples/grin-rod.scene (its back focal distance on the floor): the sweep and
+// the reference both march its graded index and show the focus as a spot many times brighter
+// than the open floor, at the same place.
+TEST_F(TransferRender, GradedRodsFocusAgreesWithTheReference) {
+    Scene scene = loadScene(std::string(CAUSTICA_SOURCE_DIR) + "/samples/grin-rod.scene");
+    scene.render.width = 64;
+    scene.render.height = 48;
+    scene.render.slices = 48;
+    const ImageRGBA sweep = renderer().render(scene).image;
+    ReferenceOptions options;
+    options.spp = 16;
+    const ImageRGBA ref = referenceRenderer().render(scene, options);
+    struct Peak {
+        int x = 0, y = 0;
+        double value = 0.0, floor = 0.0;
+    };
+    auto peak = [](const ImageRGBA& image) {
+        Peak p;
+        for (int y = image.height / 2; y < image.height; ++y)  // the floor under the rod
+            for (int x = 0; x < image.width; ++x) {
+                const float* v = image.at(x, y);
+                EXPECT_TRUE(std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]));
+                const double lum = (v[0] + v[1] + v[2]) / 3.0;
+                if (lum > p.value) p = {x, y, lum, 0.0};
+            }
+        const float* open = image.at(image.width / 8, image.height - 2);  // lit floor, left of the rod
+        p.floor = (open[0] + open[1] + open[2]) / 3.0;
+        return p;
+    };
+    const Peak a = peak(sweep), b = peak(ref);
+    std::printf("[transfer] GRIN rod focus: sweep %.3f at %d,%d (floor %.3f), reference %.3f at %d,%d (floor %.3f)\n",
+                a.value, a.x, a.y, a.floor, b.value, b.x, b.y, b.floor);
+    EXPECT_GT(a.value, 3.0 * a.floor);
+    EXPECT_GT(b.value, 3.0 * b.floor);
+    EXPECT_NEAR(a.floor, b.floor, 0.05 * b.floor);
+    EXPECT_LE(std::abs(a.x - b.x), 2);
+    EXPECT_LE(std::abs(a.y - b.y), 2);
+}
