@@ -4,7 +4,8 @@
 // evaluation against the device's (scene.glsl), the graded march (gradedStep) against the ray
 // equation's exact solutions (a linear gradient, a GRIN rod's focal length), and the sweep and
 // the reference against Beer-Lambert integrated in C++ through an absorber that varies with F'
-// (a smooth one and a stiff one). The specialization: test_specialization.cpp.
+// (a smooth one and a stiff one), and against each other at a GRIN rod's focus. The
+// specialization: test_specialization.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
