@@ -123,7 +123,8 @@ TEST(Features, SpecializationConstantsFromFeatures) {
         .set(gpu::SPEC_HAS_COATED, false)
         .set(gpu::SPEC_HAS_METAL, false)
         .set(gpu::SPEC_HAS_SCATTERING, false)
-        .set(gpu::SPEC_HAS_EMISSION, false);
+        .set(gpu::SPEC_HAS_EMISSION, false)
+        .set(gpu::SPEC_HAS_TRANSFER, false);
     EXPECT_EQ(specializationConstants(f).key(), expected.key());
     f.meshTriangles = 2;  // a scene with meshes keeps their code
     expected.set(gpu::SPEC_HAS_MESHES, true);
@@ -145,6 +146,9 @@ TEST(Features, SpecializationConstantsFromFeatures) {
         EXPECT_FALSE(sampleFeatures(name).hasScattering) << name;
         EXPECT_FALSE(sampleFeatures(name).hasEmission) << name;
     }
+    f.hasTransfer = true;  // and one with transfer functions their evaluation and the graded march
+    expected.set(gpu::SPEC_HAS_TRANSFER, true);
+    EXPECT_EQ(specializationConstants(f).key(), expected.key());
     // Fig. 4 and Fig. 6 differ (tree operations), so their pipelines are cached apart.
     EXPECT_NE(specializationConstants(sampleFeatures("fig4-ellipsoid")).key(),
               specializationConstants(sampleFeatures("fig6-vessel")).key());

@@ -28,7 +28,7 @@ const std::map<std::string, std::vector<std::string>>& parameterOrder() {
         {"environment", {"radiance"}},
         {"bounds", {"min", "max"}},
         {"material", {"ior", "absorption", "roughness", "albedo", "schlick", "coat", "subsurface", "metal", "scattering", "phase",
-                      "emission"}},
+                      "emission", "transfer"}},
         {"object", {"material"}},
         {"mesh", {"file", "material"}},
         {"sphere", {"center", "radius"}},

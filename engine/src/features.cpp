@@ -42,12 +42,21 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         if (object.material >= 0 && std::size_t(object.material) < scene.materials.size()) {
             const Material& m = scene.materials[std::size_t(object.material)];
             f.transparent = m.transparent;
-            f.changesIndex = m.transparent && m.ior != 1.0;
-            f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0);
+            f.transfer = m.transparent && m.transfer.given();
+            auto anyNonZero = [](const std::vector<TransferPoint>& points, bool ior, double constant) {
+                for (const TransferPoint& p : points)
+                    if (ior ? p.value.x != constant : p.value != glm::dvec3(0.0)) return true;
+                return false;
+            };
+            f.changesIndex = m.transparent && (m.ior != 1.0 || anyNonZero(m.transfer.points(TransferKey::Ior), true, 1.0));
+            f.absorbs = m.transparent && (m.absorption.x != 0.0 || m.absorption.y != 0.0 || m.absorption.z != 0.0 ||
+                                          anyNonZero(m.transfer.points(TransferKey::Absorption), false, 0.0));
             f.coated = !m.transparent && m.coat > 1.0;
             f.metal = !m.transparent && m.metal != glm::dvec3(0.0);
-            f.scatters = m.transparent && (m.scattering.x != 0.0 || m.scattering.y != 0.0 || m.scattering.z != 0.0);
-            f.emits = m.transparent && (m.emission.x != 0.0 || m.emission.y != 0.0 || m.emission.z != 0.0);
+            f.scatters = m.transparent && (m.scattering.x != 0.0 || m.scattering.y != 0.0 || m.scattering.z != 0.0 ||
+                                           anyNonZero(m.transfer.points(TransferKey::Scattering), false, 0.0));
+            f.emits = m.transparent && (m.emission.x != 0.0 || m.emission.y != 0.0 || m.emission.z != 0.0 ||
+                                        anyNonZero(m.transfer.points(TransferKey::Emission), false, 0.0));
         }
         s.maxPerturbations = std::max(s.maxPerturbations, f.maxPerturbations);
         s.totalPerturbations += f.totalPerturbations;
@@ -61,6 +70,7 @@ SceneFeatures deriveFeatures(const Scene& scene) {
         s.hasMetal |= f.metal;
         s.hasScattering |= f.scatters;
         s.hasEmission |= f.emits;
+        s.hasTransfer |= f.transfer;
         s.hasOpaque |= !f.transparent;
         s.clipped |= f.unbounded;
         s.objects.push_back(std::move(f));
@@ -90,6 +100,7 @@ vk::SpecConstants specializationConstants(const SceneFeatures& f) {
     c.set(gpu::SPEC_HAS_METAL, f.hasMetal);
     c.set(gpu::SPEC_HAS_SCATTERING, f.hasScattering);
     c.set(gpu::SPEC_HAS_EMISSION, f.hasEmission);
+    c.set(gpu::SPEC_HAS_TRANSFER, f.hasTransfer);
     return c;
 }
 

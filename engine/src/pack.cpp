@@ -240,6 +240,17 @@ PackedScene packScene(const Scene& scene, MeshBvhCache* cache) {
         g.scattering = glm::vec3(m.transparent ? m.scattering : glm::dvec3(0.0));
         g.phase = m.transparent ? float(m.phase) : 0.0f;
         g.emission = glm::vec3(m.transparent ? m.emission : glm::dvec3(0.0));
+        if (m.transparent && m.transfer.given()) {
+            // The surface's index (Fresnel, Snell's law) is the transfer function's at F' = 0.
+            g.ior = float(evaluateTransfer(m.transfer.points(TransferKey::Ior), 0.0, glm::dvec3(m.ior)).x);
+            g.transfer = 1u + std::uint32_t(out.transfer.size());
+            auto count = [&](TransferKey k) { return float(m.transfer.points(k).size()); };
+            out.transfer.push_back({glm::vec3(count(TransferKey::Ior), count(TransferKey::Absorption),
+                                              count(TransferKey::Scattering)),
+                                    count(TransferKey::Emission)});
+            for (const auto& points : m.transfer.keys)
+                for (const TransferPoint& p : points) out.transfer.push_back({glm::vec3(p.value), float(p.at)});
+        }
         out.materials.push_back(g);
     }
     Packer packer(scene, out);

@@ -101,7 +101,17 @@ void main() {
         }
         if (!shadow && !alive) break;
 
-        Event e = traceEvent(shadow ? shadowX : x, shadow ? toLight : d, shadow ? shadowMedium : medium, INF,
+        // Inside a graded index the ray marches (gradedStep): each step's straight piece is traced
+        // alone, and the ray bends between them.
+        bool graded = !shadow && !entering && HAS_TRANSFER && isGraded(medium);
+        vec3 dEnd = d;
+        float reach = INF;
+        if (graded) {
+            vec3 chord;
+            reach = gradedStep(medium, x, dEnd, INF, chord);
+            d = chord;
+        }
+        Event e = traceEvent(shadow ? shadowX : x, shadow ? toLight : d, shadow ? shadowMedium : medium, reach,
                              !shadow && entering);
         if (shadow) {
             // A boundary that keeps the index (a medium of ior 1 in air, smoke) lets the light
@@ -118,6 +128,12 @@ void main() {
             continue;
         }
         entering = false;
+        if (graded && !e.hit) {  // the step stays in the medium
+            beta *= exp(-opticalDepth(medium, x, x + d * reach));
+            x += d * reach;
+            d = dEnd;
+            continue;
+        }
         if (!e.hit) {
             radiance += beta * env;
             break;
@@ -143,7 +159,7 @@ void main() {
                 continue;
             }
         } else {
-            beta *= exp(-absorptionOf(medium) * e.t);
+            beta *= exp(-opticalDepth(medium, x, x + d * e.t));
         }
         vec3 n = e.normal;
         vec3 v = -d;

@@ -145,14 +145,30 @@ void main() {
     uint connectBase = 0u;
 
     for (int step = 0; step < 4096 && (alive || connect); ++step) {
+        // Inside a graded index the ray marches (gradedStep): each step's straight piece is traced
+        // alone, and the ray bends between them.
+        bool graded = !connect && !entering && HAS_TRANSFER && isGraded(medium);
+        vec3 dEnd = d;
+        float reach = INF;
+        if (graded) {
+            vec3 chord;
+            reach = gradedStep(medium, x, dEnd, INF, chord);
+            d = chord;
+        }
         Event e = traceEvent(connect ? connectOrigin : x, connect ? connectDir : d, connect ? medium : medium,
-                             connect ? connectDistance : INF, !connect && entering);
+                             connect ? connectDistance : reach, !connect && entering);
         if (connect) {
             if (!e.hit) splat(connectBase, connectValue, rand());
             connect = false;
             continue;
         }
         entering = false;
+        if (graded && !e.hit) {  // the step stays in the medium
+            beta *= exp(-opticalDepth(medium, x, x + d * reach));
+            x += d * reach;
+            d = dEnd;
+            continue;
+        }
         if (!e.hit) break;
         if (trackedMedium(medium)) {  // a participating medium: delta tracking, Henyey-Greenstein
             float tc;
@@ -167,7 +183,7 @@ void main() {
                 continue;
             }
         } else {
-            beta *= exp(-absorptionOf(medium) * e.t);
+            beta *= exp(-opticalDepth(medium, x, x + d * e.t));
         }
         vec3 n = e.normal;
         vec3 toLight = -d;

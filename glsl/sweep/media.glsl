@@ -42,20 +42,22 @@ Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
     bool bends = HAS_REFRACTION && (n0.w != n1.w || n1.w != n2.w ||
                  dot(n0.xyz, n0.xyz) + dot(n1.xyz, n1.xyz) + dot(n2.xyz, n2.xyz) > 0.0);
     vec3 tau = vec3(0.0);
-    if (bends) {
+    int oa = classify(a), ob = classify(b);
+    // Extinction that varies with F' is sampled along the segment as the bending is.
+    bool varies = transferOf(oa) != 0u || transferOf(ob) != 0u;
+    if (bends || varies) {
         const int steps = 8;
         float h = len / float(steps);
         vec3 kick = vec3(0.0);  // integral of grad n along the segment
         for (int k = 0; k < steps; ++k) {
             vec3 x = a + seg * ((float(k) + 0.5) / float(steps));
-            kick += indexField(x, width).xyz * h;
+            if (bends) kick += indexField(x, width).xyz * h;
             tau += extinctionAt(classify(x), x) * h;
         }
-        d = bend(d, n0.w, kick, n2.w);
+        if (bends) d = bend(d, n0.w, kick, n2.w);
     }
-    int oa = classify(a), ob = classify(b);
-    if (!bends && (HAS_ABSORPTION || HAS_SCATTERING)) {  // without extinction tau stays 0
-        vec3 sa = extinctionAt(oa, a), sb = extinctionAt(ob, b);
+    if (!bends && !varies && (HAS_ABSORPTION || HAS_SCATTERING)) {  // without extinction tau stays 0
+        vec3 sa = absorptionOf(oa) + scatteringOf(oa), sb = absorptionOf(ob) + scatteringOf(ob);
         if (oa == ob || sa == sb) {  // one extinction all along (into a receiver, say): nothing to locate
             tau = sa * len;
         } else {  // a sharp step of absorption: locate it, so that stiff media follow exp(-sigma d)
@@ -81,6 +83,33 @@ Propagation propagateThroughMedia(vec3 a, vec3 b, inout vec3 d) {
         }
     }
     return Propagation(transmittance, reflected);
+}
+
+// A ray (view or light) inside graded medium `medium` (isGraded) marched to the plane at depth zj by
+// gradedStep, absorbing on the way. Stops at the first step whose straight piece leaves the
+// medium: then x is that step's start, d its chord and a, b the probes either side of the
+// crossing, and it returns the owner past it; `medium` where the ray reached the plane (or can no
+// longer reach it: then dot(d, forward) <= 1e-4).
+int marchGraded(inout vec3 x, inout vec3 d, int medium, float zj, inout vec3 transmittance, out vec3 a, out vec3 b) {
+    vec3 fwd = frame.forward.xyz;
+    float eps = 1e-6 * length(frame.boundsMax.xyz - frame.boundsMin.xyz);
+    for (int k = 0; k < 4096; ++k) {
+        float df = dot(d, fwd);
+        if (df <= 1e-4) return medium;
+        float t = (zj - depthOf(x)) / df;
+        if (t <= eps) return medium;
+        vec3 dEnd = d, chord;
+        float h = gradedStep(medium, x, dEnd, t, chord);
+        int objectY = probeOwner(x, chord, h, medium, 1, false, a, b);
+        if (objectY != medium) {
+            d = chord;
+            return objectY;
+        }
+        transmittance *= exp(-extinctionAt(medium, x + chord * (0.5 * h)) * h);
+        x += chord * h;
+        d = dEnd;
+    }
+    return medium;
 }
 
 const int kLightCrossings = 4;  // surfaces one light ray may cross between two planes
@@ -118,15 +147,28 @@ LightTrace traceLightToPlane(inout vec3 x, inout vec3 d, float zj) {
         float t = (zj - depthOf(x)) / df;
         if (t <= 0.0) return r;
         vec3 a, b;
-        int objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
-        if (objectB == medium || crossing == kLightCrossings) {
-            r.transmittance *= exp(-extinctionAt(medium, x + d * (0.5 * t)) * t);
-            x += d * t;
+        int objectB;
+        bool reaches = false;  // the plane, in this medium
+        if (HAS_TRANSFER && crossing < kLightCrossings && isGraded(medium)) {
+            // Inside a graded index the ray bends: it marches to the plane or its next surface.
+            objectB = marchGraded(x, d, medium, zj, r.transmittance, a, b);
+            if (objectB == medium) return r;  // on the plane, or turned back (the caller books it)
+            t = max((zj - depthOf(x)) / max(dot(d, fwd), 1e-3), 0.0);
+        } else {
+            objectB = probeOwner(x, d, t, medium, kLightProbes, lightSolvesCrossings(), a, b);
+            reaches = objectB == medium || crossing == kLightCrossings;
+        }
+        vec3 hit = x + d * t;
+        if (!reaches) {
+            objectB = bisectOwner(a, b, medium, objectB, bisections);
+            hit = 0.5 * (a + b);
+        }
+        // (One absorption for both ends: CPU drivers inline every call, and compile each copy.)
+        r.transmittance *= exp(-opticalDepth(medium, x, hit));
+        if (reaches) {
+            x = hit;
             return r;
         }
-        objectB = bisectOwner(a, b, medium, objectB, bisections);
-        vec3 hit = 0.5 * (a + b);
-        r.transmittance *= exp(-extinctionAt(medium, 0.5 * (x + hit)) * length(hit - x));
         if (isMetal(objectB)) {  // a mirror: reflected on, with its share of the light
             vec3 nOut = outwardNormal(objectB, hit);
             vec3 n = dot(nOut, d) < 0.0 ? nOut : -nOut;

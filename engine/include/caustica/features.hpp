@@ -30,6 +30,7 @@ struct ObjectFeatures {
     bool metal = false;            // a metal mirror
     bool scatters = false;         // transparent with a non-zero scattering (a participating medium)
     bool emits = false;            // transparent with a non-zero emission
+    bool transfer = false;         // transparent with a transfer function (inner structure, graded index)
     bool unbounded = false;        // a shape without a box of its own: clipped by the bounds
     bool csg() const { return hasUnion || hasIntersect || hasSubtract; }
 };
@@ -46,6 +47,7 @@ struct SceneFeatures {
     bool hasMetal = false;         // any metal mirror
     bool hasScattering = false;    // any medium that scatters (extinction, in-scattering)
     bool hasEmission = false;      // any medium that emits
+    bool hasTransfer = false;      // any transparent medium with a transfer function
     bool hasOpaque = false;        // any receiver
     int lights = 0;                // lights the sweep carries (at most gpu::MAX_LIGHTS)
     bool environment = false;      // non-zero environment radiance
