@@ -17,6 +17,7 @@
 #include <caustica/pack.hpp>
 #include <caustica/reference.hpp>
 #include <caustica/renderer.hpp>
+#include <caustica_shading.h>
 #include <caustica_shared.h>
 
 #include "optics_test.hpp"
@@ -1023,4 +1024,83 @@ object floor {{ material white  plane {{ point 0 0 0  normal 0 1 0 }} }}
     std::printf("[stability] floor 0.05 deep in the bounds: %.4f; 0.2 deep: %.4f (E/pi = %.4f)\n", thin, found, 1 / kPi);
     EXPECT_NEAR(thin, 1.0 / kPi, 1e-3) << "a floor thinner than a plane is missed";
     EXPECT_NEAR(found, 1.0 / kPi, 1e-3);
+}
+
+// --- participating media and graded index -----------------------------------------------------
+
+namespace {
+
+struct StiffMedium {
+    const char* name;
+    double scattering, g;
+};
+
+class StiffScattering : public Stability, public ::testing::WithParamInterface<StiffMedium> {};
+
+}  // namespace
+
+// Single scattering in a slab 0.3 thick (from above, the light at 30 degrees) at the ends of the
+// scattering coefficient (1e-4 and 1e3 per metre: optically nothing and a slab whose first
+// millimetre scatters all the light) and of the phase function's g (+-0.99): the sweep follows the
+// closed form L = sigma_s p(l.v) E (1 - e^{-sigma_t d k}) / (sigma_t k cos a),
+// k = 1 / cos(theta) + 1 / cos(a) (derived in tests/test_media.cpp), within 3 % at the middle of
+// the image.
+TEST_P(StiffScattering, SlabFollowsTheSingleScatteringClosedForm) {
+    const StiffMedium& c = GetParam();
+    const double deg = 30.0, d = 0.3, a = glm::radians(deg);
+    const Scene scene = parseScene(fmt::format(R"(
+render {{ width 24 height 24 slices 32 }}
+camera {{ eye 0 3 0.001  target 0 0 0  up 0 0 -1  fov 8 }}
+light {{ direction {} {} 0  irradiance 2 2 2 }}
+bounds {{ min -0.8 -0.05 -0.8  max 0.8 0.8 0.8 }}
+material slab {{ scattering {} {} {}  phase {} }}
+object slab {{ material slab  intersect {{ plane {{ point 0 0.5 0  normal 0 1 0 }}  plane {{ point 0 {} 0  normal 0 -1 0 }} }} }}
+)",
+                                               std::sin(a), -std::cos(a), c.scattering, c.scattering, c.scattering, c.g,
+                                               0.5 - d),
+                                   "stiff-medium.scene");
+    const ImageRGBA img = render(scene);
+    double worst = 0.0;
+    for (int y = 8; y < 16; ++y)
+        for (int x = 8; x < 16; ++x) {
+            const glm::dvec3 l(std::sin(a), -std::cos(a), 0.0), v = -pixelRay(scene, x, y).dir;
+            const double k = 1.0 / std::cos(a) + 1.0 / v.y, s = c.scattering;
+            const double want = s * shading::henyeyGreenstein(glm::dot(l, v), c.g) * 2.0 *
+                                -std::expm1(-s * d * k) / (s * k * v.y);
+            worst = std::max(worst, std::abs(img.at(x, y)[1] / want - 1.0));
+        }
+    std::printf("[stability] %s: single scattering within %.4f of the closed form\n", c.name, worst);
+    EXPECT_LE(worst, 0.03) << c.name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Stability, StiffScattering,
+                         ::testing::Values(StiffMedium{"ThinForward", 1e-4, 0.99}, StiffMedium{"ThinBackward", 1e-4, -0.99},
+                                           StiffMedium{"DenseForward", 1e3, 0.99}, StiffMedium{"DenseBackward", 1e3, -0.99},
+                                           StiffMedium{"DenseIsotropic", 1e3, 0.0}),
+                         [](const ::testing::TestParamInfo<StiffMedium>& info) { return std::string(info.param.name); });
+
+// An index gradient of 0.5 per centimetre: a slab 2 cm thick whose index rises from 1.3 at its
+// faces to 1.8 a centimetre in (a transfer function of F', the distance from the nearer face).
+// Light at 45 degrees bends in it and leaves parallel to itself (n sin(theta) is kept across the
+// layers), so the floor below gets the light's irradiance times the two faces' Fresnel
+// transmission, E cos45 (1 - R)^2 / pi, with R at 1 -> 1.3 (the index does not jump inside).
+TEST_F(Stability, SteepIndexGradientTransmitsTheFacesFresnelShare) {
+    const double c45 = std::cos(glm::radians(45.0));
+    const ImageRGBA img = render(R"(
+render { width 24 height 24 slices 48 }
+camera { eye 0 3 0.001  target 0 0 0  up 0 0 -1  fov 8 }
+light { direction -0.70710678 -0.70710678 0  irradiance 2 2 2 }
+bounds { min -0.8 -0.05 -0.8  max 0.8 0.4 0.8 }
+material grin { ior 1.3  transfer { at 0 ior 1.3  at 0.01 ior 1.8 } }
+material white { albedo 1 1 1  schlick 1 }
+object slab { material grin  intersect { plane { point 0 0.32 0  normal 0 1 0 }  plane { point 0 0.3 0  normal 0 -1 0 } } }
+object floor { material white  plane { point 0 0 0  normal 0 1 0 } }
+)");
+    const double r = test::fresnel(c45, 1.0, 1.3);
+    const double want = 2.0 * c45 * (1.0 - r) * (1.0 - r) / kPi;
+    double worst = 0.0;
+    for (int y = 8; y < 16; ++y)
+        for (int x = 8; x < 16; ++x) worst = std::max(worst, std::abs(img.at(x, y)[1] / want - 1.0));
+    std::printf("[stability] index gradient 0.5 per cm: floor within %.4f of E cos45 (1 - R)^2 / pi\n", worst);
+    EXPECT_LE(worst, 0.03);
 }

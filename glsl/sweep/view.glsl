@@ -209,10 +209,11 @@ vec3 mediumPathIntegral3(vec3 sigmaT, float len) {
 // throughput, in closed form for a homogeneous medium: E (1 - e^{-sigma_t len}) / sigma_t. In a
 // scattering medium it leaves the records of its single scattering: the piece is cut where it
 // crosses every frame.mediumStride-th plane, and each part between planes P - stride and P
-// (depth) is a record of plane P (RECORD_MEDIUM, within firstPlane .. lastPlane), at the part's
-// middle, weighted by sigma_s times the integral of the path's transmittance over the part;
-// view_answer.comp multiplies in each light there (attenuated from plane P - 1 to it) and the
-// phase function towards the eye.
+// (depth) is a record of plane P (RECORD_MEDIUM, within firstPlane .. lastPlane) at the part's
+// start, with its length, weighted by sigma_s and the path's transmittance up to it;
+// view_answer.comp integrates each light over the part in closed form (the light attenuated from
+// plane P - 1, the view path from the part's start: both exponentials fall linearly along it) and
+// multiplies in the phase function towards the eye.
 vec3 viewMediumPiece(inout uint records, vec3 x, vec3 d, float len, int medium, vec3 throughput, uint firstPlane,
                      uint lastPlane) {
     vec3 added = vec3(0.0);
@@ -234,11 +235,11 @@ vec3 viewMediumPiece(inout uint records, vec3 x, vec3 d, float len, int medium, 
         float t1 = min((frame.firstPlaneDepth + m * span - z0) / df, len);
         if (t1 <= t0) continue;
         uint j = uint(clamp(m * frame.mediumStride, float(firstPlane), float(lastPlane)));
-        vec3 p = x + d * (0.5 * (t0 + t1));
-        vec3 w = throughput * exp(-sigmaT * t0) * scatteringAt(medium, p) * mediumPathIntegral3(sigmaT, t1 - t0);
-        // (Its normal's place holds the depth where the piece starts: the light looked up on
-        // plane j - 1 has crossed the medium from there, or from that plane, to p.)
-        leaveRecord(records, j, p, vec3(z0, 0.0, 0.0), medium, -d, RECORD_MEDIUM, w, medium);
+        vec3 w = throughput * exp(-sigmaT * t0) * scatteringAt(medium, x + d * (0.5 * (t0 + t1)));
+        // (Its normal's place holds the depth where the piece starts, the light looked up on
+        // plane j - 1 having crossed the medium from there or from that plane, and the part's
+        // length.)
+        leaveRecord(records, j, x + d * t0, vec3(z0, t1 - t0, 0.0), medium, -d, RECORD_MEDIUM, w, medium);
         t0 = t1;
     }
     return added;

@@ -18,14 +18,22 @@ void main() {
     int medium = int(r1.w) - 1, into = int(r3.w) - 1;
     vec3 lit = vec3(0.0);
     if (HAS_SCATTERING && r2.w == RECORD_MEDIUM) {  // single scattering in a medium: its weight holds sigma_s and the path
-        // The light of plane j - 1, attenuated over its way through the medium from that plane
-        // (or from where the view's piece entered the medium, r1.x, if that is nearer) to a.
-        float g = phaseOf(medium), back = max(depthOf(a) - max(planeDepth(j - 1u), r1.x), 0.0);
-        vec3 sigmaT = extinctionAt(medium, a);
+        // The view ray's part from a over r1.y. At its point s the light of plane j - 1 has come
+        // through the medium from that plane (or from where the view's piece entered the medium,
+        // r1.x, if that is nearer) over back / (l.f) + s (d.f) / (l.f), and the view path s
+        // from a: the part's single scattering is E e^{-sigma_t back / (l.f)} times the integral
+        // of e^{-sigma_t kappa s} over the part, kappa = 1 + (d.f) / (l.f), in closed form (an
+        // optically thick medium scatters its light within the first millimetre of a part).
+        float len = r1.y, g = phaseOf(medium);
+        vec3 fwd = frame.forward.xyz, mid = a - v * (0.5 * len);
+        float back = max(depthOf(a) - max(planeDepth(j - 1u), r1.x), 0.0);
+        vec3 sigmaT = extinctionAt(medium, mid);
         for (uint l = 0u; l < lightCount(); ++l) {
-            LightSample s = lightAt(a, l, j, medium);
-            float along = back / max(dot(s.direction, frame.forward.xyz), 1e-3);
-            lit += s.intensity * exp(-sigmaT * along) * henyeyGreenstein(dot(s.direction, v), g);
+            LightSample s = lightAt(mid, l, j, medium);
+            float lf = max(dot(s.direction, fwd), 1e-3);
+            float kappa = 1.0 + max(dot(-v, fwd), 0.0) / lf;
+            lit += s.intensity * exp(-sigmaT * (back / lf)) * mediumPathIntegral3(sigmaT * kappa, len) *
+                   henyeyGreenstein(dot(s.direction, v), g);
         }
     } else if (r2.w == RECORD_RECEIVER) {
         GpuMaterial m = materialAt(materialOf(into));
