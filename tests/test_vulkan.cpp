@@ -398,7 +398,7 @@ TEST(MemoryEstimate, CountsImagesBuffersAndReadback) {
     // The scene buffers, the forward transport's splat targets (its ledger of 4 floats per light
     // slot, then 6 floats per texel and light) and its light rays (two vec4 per texel and light,
     // in two buffers for even and odd planes).
-    const std::uint64_t scene = sizeof(gpu::FrameParams) + 10 * 16,
+    const std::uint64_t scene = sizeof(gpu::FrameParams) + (std::size(s.bufferBytes) - 1) * 16,
                         flux = 4ull * 4 * gpu::MAX_LIGHTS + 6ull * 4 * 320 * 200 * 3;
     // The light queues: a count per light, plane (at least one) and queue, and a ray id per texel,
     // light and queue; their indirect dispatches, three words each.
