@@ -374,6 +374,30 @@ TEST_F(MediaRender, EmissionOfASlabMatchesTheClosedForm) {
     }
 }
 
+// The reference gathers a medium's emission too, also where the medium neither absorbs nor
+// scatters (its delta tracking has only null collisions there): a glowing slab of index 1 seen
+// from above is E d, per channel, within the estimator's noise over the image's middle.
+TEST_F(MediaRender, ReferenceGathersEmissionOfANonAbsorbingSlab) {
+    const glm::dvec3 emission(0.4, 1.0, 2.0);
+    const double d = 0.3;
+    std::string text = slabScene(fmt::format("ior 1  emission {} {} {}", emission.x, emission.y, emission.z), d, 0.0, 16);
+    text.replace(text.find("irradiance 2 2 2"), 16, "irradiance 0 0 0");
+    Scene scene = parseScene(text, "glow.scene");
+    scene.render.width = 16;
+    scene.render.height = 16;
+    ReferenceOptions options;
+    options.spp = 64;
+    const ImageRGBA img = referenceRenderer().render(scene, options);
+    for (int ch = 0; ch < 3; ++ch) {
+        double sum = 0.0;
+        int n = 0;
+        for (int y = 4; y < 12; ++y)
+            for (int x = 4; x < 12; ++x, ++n) sum += img.at(x, y)[ch];
+        const double want = emission[ch] * d;
+        EXPECT_NEAR(sum / n, want, 0.05 * want) << "channel " << ch;
+    }
+}
+
 // The reference's volumetric path (delta tracking, next-event estimation by the phase function)
 // on a thin back-scattering smoke, per channel from nearly pure absorption to no absorption at
 // all: its mean over the image within its noise of the single-scattering closed form and of the

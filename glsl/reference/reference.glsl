@@ -287,10 +287,16 @@ int eyeMedium() { return int(ref.eyeObject) - 1; }
 
 // Whether paths in `medium` fly through it by delta tracking (it scatters or emits); otherwise
 // Beer-Lambert over the whole segment is exact.
+// The largest emission of `medium` anywhere inside it (its transfer function's, if it has one).
+vec3 emissionBound(int medium) {
+    if (medium < 0 || !HAS_EMISSION) return vec3(0.0);
+    return transferMax(medium, TRANSFER_EMISSION, materialEmission(materialOf(medium)));
+}
+// Whether a path through `medium` is tracked (it scatters or emits somewhere inside it).
 bool trackedMedium(int medium) {
     if (medium < 0 || (!HAS_SCATTERING && !HAS_EMISSION)) return false;
-    vec3 s = scatteringAt(medium, vec3(0.0)), e = emissionAt(medium, vec3(0.0));
-    return any(greaterThan(s, vec3(0.0))) || any(greaterThan(e, vec3(0.0)));
+    vec3 s = HAS_SCATTERING ? transferMax(medium, TRANSFER_SCATTERING, scatteringOf(medium)) : vec3(0.0);
+    return any(greaterThan(s, vec3(0.0))) || any(greaterThan(emissionBound(medium), vec3(0.0)));
 }
 
 const int FLIGHT_SURFACE = 0;    // the path reached the surface at tSurface
@@ -303,10 +309,14 @@ const int FLIGHT_ABSORBED = 2;   // it ends, absorbed
 // mean coefficients at the point (absorptionAt, scatteringAt, the majorant's rest), beta taking
 // each channel's ratio to that mean (spectral tracking: unbiased per channel). The medium's
 // emission is gathered at every tentative collision as beta E / majorant (the collision
-// estimator of the integral of the transmittance times E) into `emitted`.
+// estimator of the integral of the transmittance times E) into `emitted`. A medium that emits but
+// neither absorbs nor scatters gets a majorant of its own (only null collisions, at 16 per bounds'
+// diagonal), so that its emission is gathered.
 int deltaTrack(vec3 x, vec3 d, int medium, float tSurface, inout vec3 beta, inout vec3 emitted, out float t) {
     vec3 bound = extinctionBound(medium);
     float majorant = max(max(bound.r, bound.g), bound.b);
+    if (any(greaterThan(emissionBound(medium), vec3(0.0))))
+        majorant = max(majorant, 16.0 / length(frame.boundsMax.xyz - frame.boundsMin.xyz));
     t = 0.0;
     if (!(majorant > 0.0)) return FLIGHT_SURFACE;
     for (int k = 0; k < 100000; ++k) {
